@@ -1,0 +1,71 @@
+cmake_minimum_required(VERSION 3.16)
+project(raslam VERSION 0.1.0 LANGUAGES C CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type (default Release)" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+option(RASLAM_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(RASLAM_BUILD_EXAMPLES "Build the example walkthroughs" ON)
+option(RASLAM_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks" OFF)
+
+include(GNUInstallDirs)
+include(cmake/RaslamModule.cmake)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(ZLIB REQUIRED)
+# PCL's config prints a lot and, asked for everything, drags VTK; ask for what we link.
+find_package(PCL 1.10 REQUIRED COMPONENTS common io search kdtree registration filters)
+
+add_subdirectory(modules/core)
+add_subdirectory(modules/io)
+add_subdirectory(modules/sim)
+add_subdirectory(modules/registration)
+add_subdirectory(modules/eval)
+add_subdirectory(modules/pipeline)
+
+# Umbrella target: everything, through <raslam/raslam.hpp>.
+add_library(raslam INTERFACE)
+add_library(raslam::raslam ALIAS raslam)
+target_include_directories(raslam INTERFACE
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+foreach(module core io sim registration eval pipeline)
+  if(TARGET raslam::${module})  # TEMPORARY while modules are being written in parallel
+    target_link_libraries(raslam INTERFACE raslam::${module})
+  endif()
+endforeach()
+install(TARGETS raslam EXPORT raslamTargets)
+install(DIRECTORY include/raslam DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+
+add_subdirectory(tools/raslam)
+
+if(RASLAM_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+
+if(RASLAM_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+if(RASLAM_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+
+# Package config so another project can find_package(raslam) and link raslam::raslam.
+include(CMakePackageConfigHelpers)
+install(EXPORT raslamTargets NAMESPACE raslam:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/raslam)
+configure_package_config_file(cmake/raslamConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/raslamConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/raslam)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/raslamConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/raslamConfig.cmake ${PROJECT_BINARY_DIR}/raslamConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/raslam)

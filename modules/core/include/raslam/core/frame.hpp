@@ -1,0 +1,75 @@
+#pragma once
+
+#include <cstddef>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/StdVector>
+
+#include "raslam/core/pose2.hpp"
+
+namespace raslam {
+
+/// One planar laser sweep as recorded: beam i points at angle_min + i * angle_increment in the
+/// laser frame (x forward, y left). A reading at or beyond `no_return_range_meters` means that beam
+/// saw nothing; it is never an obstacle.
+struct LaserScan {
+  double angle_min_radians = 0.0;
+  double angle_increment_radians = 0.0;
+  double no_return_range_meters = 0.0;
+  std::vector<float> ranges_meters;
+};
+
+/// How the relative motion of a frame was obtained.
+enum class MotionSource {
+  kNone,            ///< first frame: nothing to be relative to
+  kScanMatch,       ///< scan matching alone
+  kScanMatchFused,  ///< scan matching fused with odometry (information addition)
+  kPrediction,      ///< the match failed; the prediction (odometry or constant velocity) stands
+};
+
+/// What registration said about this frame. Failure is an expected outcome, not an error.
+struct MatchSummary {
+  bool attempted = false;
+  bool accepted = false;
+  std::string failure;  ///< empty when accepted; otherwise why the match was rejected
+  int iterations = 0;
+  double fitness_square_meters = 0.0;  ///< mean squared distance of matched points
+  std::size_t correspondences = 0;
+};
+
+/// Everything known about one scan as it moves through the pipeline. Sources fill the recorded
+/// fields; stages fill the estimated ones. Poses are of the robot unless a name says otherwise.
+struct Frame {
+  // Recorded.
+  std::size_t index = 0;       ///< 0-based position in the input sequence
+  std::string timestamp;       ///< the log's timestamp text, exactly as written
+  double time_seconds = 0.0;   ///< the same timestamp as a number
+  LaserScan scan;
+  Pose2 robot_from_laser;      ///< laser mounting
+  std::optional<Pose2> odom_from_robot;  ///< wheel odometry, absent without odometry
+
+  // Estimated.
+  /// Valid scan endpoints in the robot frame (z = 0 plane), after preprocessing.
+  std::vector<Eigen::Vector2f, Eigen::aligned_allocator<Eigen::Vector2f>> points_robot;
+  std::optional<PoseGaussian> odometry_increment;  ///< previous robot -> this robot, from odometry
+  PoseGaussian increment;                          ///< u_k: previous robot -> this robot, as used
+  MotionSource motion_source = MotionSource::kNone;
+  MatchSummary match;
+  PoseGaussian map_from_robot;                     ///< pose belief N(x̂_k, P_k)
+
+  Pose2 map_from_laser() const { return map_from_robot.mean * robot_from_laser; }
+};
+
+/// A stream of frames (a log reader, a simulator, a PCD sequence).
+class FrameSource {
+ public:
+  virtual ~FrameSource() = default;
+  /// Fills `frame` with the next scan and returns true, or returns false at the end.
+  /// Throws InputError on malformed input.
+  virtual bool Next(Frame& frame) = 0;
+};
+
+}  // namespace raslam

@@ -1,0 +1,1 @@
+# module io: to be written

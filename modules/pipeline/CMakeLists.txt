@@ -1,0 +1,1 @@
+# module pipeline: to be written

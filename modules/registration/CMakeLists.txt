@@ -1,0 +1,1 @@
+# module registration: to be written

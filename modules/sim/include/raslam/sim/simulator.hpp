@@ -1,0 +1,72 @@
+#pragma once
+
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "raslam/core/frame.hpp"
+#include "raslam/core/trajectory.hpp"
+#include "raslam/sim/world.hpp"
+
+namespace raslam::sim {
+
+struct LaserModelOptions {
+  int beam_count = 180;
+  double angle_min_radians = -M_PI / 2.0;
+  double angle_increment_radians = M_PI / 180.0;
+  double max_range_meters = 30.0;          ///< beyond this the laser sees nothing
+  double no_return_range_meters = 50.0;    ///< value written for a beam that saw nothing
+  double range_noise_stddev_meters = 0.01;
+  double dropout_probability = 0.02;       ///< a beam randomly reports no return
+};
+
+struct OdometryModelOptions {
+  double translation_noise_per_meter = 0.05;     ///< stddev of translation error per metre driven
+  double rotation_noise_per_radian = 0.05;       ///< stddev of heading error per radian turned
+  double rotation_noise_per_meter_radians = 0.01;  ///< heading drift per metre driven
+};
+
+struct SimulatorOptions {
+  LaserModelOptions laser;
+  OdometryModelOptions odometry;
+  bool with_odometry = true;
+  double scan_period_seconds = 0.2;
+  double speed_meters_per_second = 0.6;
+  double turn_rate_radians_per_second = 0.8;
+  double start_time_seconds = 100.0;
+  std::uint32_t seed = 42;
+};
+
+/// Drives a robot along the waypoints of a path (straight legs, turning on the spot toward the next
+/// waypoint) and emits one frame per scan period: a ray-cast scan with noise and no-returns,
+/// noisy odometry (accumulated, so it drifts like real wheels), and the exact pose kept as truth.
+/// Same options and seed, same frames. The laser sits at the robot origin.
+class Simulator : public FrameSource {
+ public:
+  Simulator(World world, std::vector<Eigen::Vector2d> waypoints, SimulatorOptions options = {});
+
+  bool Next(Frame& frame) override;
+
+  /// Exact robot poses of every frame emitted so far, stamped as the frames are.
+  const Trajectory& ground_truth() const { return ground_truth_; }
+  const World& world() const { return world_; }
+
+ private:
+  // (private members as the implementation needs)
+  World world_;
+  std::vector<Eigen::Vector2d> waypoints_;
+  const SimulatorOptions options_;
+  Trajectory ground_truth_;
+};
+
+/// The demo path through MakeDemoWorld(): one loop of the corridors and a pass through the hall,
+/// returning near the start, about 120 m long.
+std::vector<Eigen::Vector2d> MakeDemoPath();
+
+/// Relations for evaluating a trajectory against exact truth, in the style of Kümmerle et al.:
+/// every frame to the frame `step` later, plus pairs of frames that are far apart in time but
+/// within `loop_distance_meters` of each other (a sample of them, deterministic).
+std::vector<Relation> RelationsFromTruth(const Trajectory& truth, int step = 1,
+                                         double loop_distance_meters = 2.0);
+
+}  // namespace raslam::sim

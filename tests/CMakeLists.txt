@@ -1,0 +1,30 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Tests that need the real logs read RASLAM_DATA at run time; this is the default when it is unset.
+set(RASLAM_DEFAULT_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data")
+
+add_library(raslam_test_support STATIC support/test_support.cpp)
+target_include_directories(raslam_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(raslam_test_support PUBLIC raslam::core GTest::gtest)
+target_compile_definitions(raslam_test_support PRIVATE
+  RASLAM_DEFAULT_DATA_DIR="${RASLAM_DEFAULT_DATA_DIR}"
+  RASLAM_TEST_FIXTURE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+
+# raslam_add_gtest(<name> <source> <libraries...>)
+function(raslam_add_gtest name source)
+  add_executable(${name} ${source})
+  target_compile_options(${name} PRIVATE -Wall -Wextra)
+  target_link_libraries(${name} PRIVATE raslam_test_support GTest::gtest_main ${ARGN})
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST
+    PROPERTIES ENVIRONMENT "RASLAM_BIN_DIR=${PROJECT_BINARY_DIR}/bin")
+endfunction()
+
+add_subdirectory(core)
+add_subdirectory(io)
+add_subdirectory(sim)
+add_subdirectory(eval)
+add_subdirectory(registration)
+add_subdirectory(pipeline)
+add_subdirectory(tools)

@@ -1,0 +1,51 @@
+#include "test_support.hpp"
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <sstream>
+
+namespace raslam {
+void PrintTo(const Pose2& pose, std::ostream* os) {
+  *os << "(x=" << pose.x() << " m, y=" << pose.y() << " m, theta=" << pose.theta() << " rad)";
+}
+}  // namespace raslam
+
+namespace raslam::testing {
+
+std::optional<std::string> DataDir() {
+  const char* env = std::getenv("RASLAM_DATA");
+  const std::string dir = (env != nullptr && *env != '\0') ? env : RASLAM_DEFAULT_DATA_DIR;
+  if (!std::filesystem::is_directory(dir)) return std::nullopt;
+  return dir;
+}
+
+std::string FixtureDir() { return RASLAM_TEST_FIXTURE_DIR; }
+
+std::string BinDir() {
+  const char* env = std::getenv("RASLAM_BIN_DIR");
+  return env != nullptr ? env : "bin";
+}
+
+std::string MakeTempDir() {
+  std::string pattern = (std::filesystem::temp_directory_path() / "raslam_test_XXXXXX").string();
+  if (mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
+  return pattern;
+}
+
+::testing::AssertionResult PosesNear(const Pose2& expected, const Pose2& actual,
+                                     double tolerance_meters, double tolerance_radians) {
+  const bool ok = std::abs(expected.x() - actual.x()) <= tolerance_meters &&
+                  std::abs(expected.y() - actual.y()) <= tolerance_meters &&
+                  std::abs(NormalizeAngle(expected.theta() - actual.theta())) <= tolerance_radians;
+  std::ostringstream text;
+  PrintTo(expected, &text);
+  text << " vs actual ";
+  PrintTo(actual, &text);
+  if (ok) return ::testing::AssertionSuccess() << text.str();
+  return ::testing::AssertionFailure() << "expected " << text.str() << " (tolerance "
+                                       << tolerance_meters << " m, " << tolerance_radians
+                                       << " rad)";
+}
+
+}  // namespace raslam::testing
