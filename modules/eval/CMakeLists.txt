@@ -1,1 +1,3 @@
-# module eval: to be written
+raslam_add_module(eval
+  SOURCES src/relation_metric.cpp
+  PUBLIC_DEPS raslam::core)

@@ -1,1 +1,3 @@
-# module sim: to be written
+raslam_add_module(sim
+  SOURCES src/world.cpp src/simulator.cpp
+  PUBLIC_DEPS raslam::core)

@@ -1,1 +1,1 @@
-# tests for eval: to be written
+raslam_add_gtest(eval_test relation_metric_test.cpp raslam::eval)

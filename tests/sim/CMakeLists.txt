@@ -1,1 +1,1 @@
-# tests for sim: to be written
+raslam_add_gtest(sim_test simulator_test.cpp raslam::sim)

@@ -28,7 +28,8 @@ struct RelationErrors {
 };
 
 /// Matches relation timestamps to trajectory timestamps by exact string. Relations with a missing
-/// end are counted and skipped. When no relation can be used every statistic is 0.
+/// end are counted and skipped; a timestamp repeated in the trajectory means its first pose. When
+/// no relation can be used every statistic is 0.
 RelationErrors EvaluateRelations(const std::vector<Relation>& relations,
                                  const Trajectory& trajectory);
 

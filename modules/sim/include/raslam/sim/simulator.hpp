@@ -1,5 +1,6 @@
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <random>
 #include <vector>
@@ -40,7 +41,9 @@ struct SimulatorOptions {
 /// Drives a robot along the waypoints of a path (straight legs, turning on the spot toward the next
 /// waypoint) and emits one frame per scan period: a ray-cast scan with noise and no-returns,
 /// noisy odometry (accumulated, so it drifts like real wheels), and the exact pose kept as truth.
-/// Same options and seed, same frames. The laser sits at the robot origin.
+/// Same options and seed, same frames. The laser sits at the robot origin. The robot starts at the
+/// first waypoint facing the second, and odometry starts at that true pose; the constructor throws
+/// std::invalid_argument naming the field for invalid options or fewer than two waypoints.
 class Simulator : public FrameSource {
  public:
   Simulator(World world, std::vector<Eigen::Vector2d> waypoints, SimulatorOptions options = {});
@@ -52,11 +55,23 @@ class Simulator : public FrameSource {
   const World& world() const { return world_; }
 
  private:
-  // (private members as the implementation needs)
+  /// Advances the true pose by one scan period: turn on the spot until facing the next waypoint,
+  /// then drive straight to it. Returns false once the last waypoint has been reached.
+  bool Advance();
+  LaserScan CastScan();
+  Pose2 NoisyOdometryIncrement(const Pose2& true_increment);
+
   World world_;
   std::vector<Eigen::Vector2d> waypoints_;
   const SimulatorOptions options_;
   Trajectory ground_truth_;
+
+  std::mt19937 laser_rng_;     ///< range noise and dropouts
+  std::mt19937 odometry_rng_;  ///< separate, so scans do not depend on with_odometry
+  Pose2 map_from_robot_;       ///< true pose
+  Pose2 odom_from_robot_;      ///< accumulated noisy odometry; starts equal to the true pose
+  std::size_t next_waypoint_ = 1;
+  std::size_t frames_emitted_ = 0;
 };
 
 /// The demo path through MakeDemoWorld(): one loop of the corridors and a pass through the hall,
@@ -65,7 +80,9 @@ std::vector<Eigen::Vector2d> MakeDemoPath();
 
 /// Relations for evaluating a trajectory against exact truth, in the style of Kümmerle et al.:
 /// every frame to the frame `step` later, plus pairs of frames that are far apart in time but
-/// within `loop_distance_meters` of each other (a sample of them, deterministic).
+/// within `loop_distance_meters` of each other (a sample of them, deterministic: every 10th frame
+/// with the earliest frame more than 50 frames later that is that close). Throws
+/// std::invalid_argument for step < 1.
 std::vector<Relation> RelationsFromTruth(const Trajectory& truth, int step = 1,
                                          double loop_distance_meters = 2.0);
 

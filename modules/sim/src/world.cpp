@@ -1,0 +1,134 @@
+#include "raslam/sim/world.hpp"
+
+#include <cmath>
+#include <initializer_list>
+
+namespace raslam::sim {
+namespace {
+
+// Plain doubles rather than Eigen expressions: this is the inner loop of the simulator
+// (beams x walls per frame) and it should stay fast in unoptimised builds too.
+
+// Ray o + t·d against segment a + s·e, e = b - a, s in [0, 1]: solving o + t·d = a + s·e by
+// Cramer's rule gives t = (a - o) × e / (d × e) and s = (a - o) × d / (d × e). Parallel rays miss.
+std::optional<double> RaySegment(double ox, double oy, double dx, double dy, const Wall& wall) {
+  const double ex = wall.to.x() - wall.from.x(), ey = wall.to.y() - wall.from.y();
+  const double denominator = dx * ey - dy * ex;
+  if (std::abs(denominator) < 1e-12) return std::nullopt;
+  const double ax = wall.from.x() - ox, ay = wall.from.y() - oy;
+  const double t = (ax * ey - ay * ex) / denominator;
+  const double s = (ax * dy - ay * dx) / denominator;
+  if (t < 0.0 || s < 0.0 || s > 1.0) return std::nullopt;
+  return t;
+}
+
+// Ray o + t·d (|d| = 1) against the circle |p - c| = r: t² + 2(f·d)t + |f|² - r² = 0 with f = o - c.
+// The nearer non-negative root; from inside the pillar that is the far root.
+std::optional<double> RayCircle(double ox, double oy, double dx, double dy, const Pillar& pillar) {
+  const double fx = ox - pillar.center.x(), fy = oy - pillar.center.y();
+  const double half_b = fx * dx + fy * dy;
+  const double c = fx * fx + fy * fy - pillar.radius_meters * pillar.radius_meters;
+  const double discriminant = half_b * half_b - c;
+  if (discriminant < 0.0) return std::nullopt;
+  const double root = std::sqrt(discriminant);
+  if (-half_b - root >= 0.0) return -half_b - root;
+  if (-half_b + root >= 0.0) return -half_b + root;
+  return std::nullopt;
+}
+
+void AddPolyline(World& world, std::initializer_list<Eigen::Vector2d> points) {
+  const Eigen::Vector2d* previous = nullptr;
+  for (const Eigen::Vector2d& point : points) {
+    if (previous != nullptr) world.walls.push_back({*previous, point});
+    previous = &point;
+  }
+}
+
+void AddWall(World& world, double x0, double y0, double x1, double y1) {
+  world.walls.push_back({{x0, y0}, {x1, y1}});
+}
+
+void AddBox(World& world, double x_min, double y_min, double x_max, double y_max) {
+  AddPolyline(world, {{x_min, y_min}, {x_max, y_min}, {x_max, y_max}, {x_min, y_max}, {x_min, y_min}});
+}
+
+}  // namespace
+
+std::optional<double> World::CastRay(const Eigen::Vector2d& origin, double angle_radians,
+                                     double max_range_meters) const {
+  const double ox = origin.x(), oy = origin.y();
+  const double dx = std::cos(angle_radians), dy = std::sin(angle_radians);
+  std::optional<double> nearest;
+  const auto keep_nearer = [&](const std::optional<double>& t) {
+    if (t && *t <= max_range_meters && (!nearest || *t < *nearest)) nearest = t;
+  };
+  for (const Wall& wall : walls) keep_nearer(RaySegment(ox, oy, dx, dy, wall));
+  for (const Pillar& pillar : pillars) keep_nearer(RayCircle(ox, oy, dx, dy, pillar));
+  return nearest;
+}
+
+// Floor plan (metres, x east, y north):
+//   corridor loop, 2.5 m wide, between the outer walls and the central block [2.5, 17.5]²;
+//   the block holds four rooms (walls x = 10, y = 10), each with a doorway onto the corridor;
+//   the hall [20, 30] x [0, 20] east of the loop, reached through two openings in x = 20, holds
+//   six pillars. Door recesses (0.3 m deep) and stubs (0.3 m) break up every corridor wall.
+World MakeDemoWorld() {
+  World world;
+
+  // Outer walls, counter-clockwise from the south-west corner; recesses go outward.
+  AddPolyline(world, {{0, 0}, {6, 0}, {6, -0.3}, {7, -0.3}, {7, 0}, {13, 0}, {13, -0.3},
+                      {14, -0.3}, {14, 0}, {30, 0}});
+  AddPolyline(world, {{30, 0}, {30, 15}, {30.3, 15}, {30.3, 16.5}, {30, 16.5}, {30, 20}});
+  AddPolyline(world, {{30, 20}, {16.5, 20}, {16.5, 20.3}, {15.5, 20.3}, {15.5, 20}, {12, 20},
+                      {12, 20.3}, {11, 20.3}, {11, 20}, {4.5, 20}, {4.5, 20.3}, {3.5, 20.3},
+                      {3.5, 20}, {0, 20}});
+  AddPolyline(world, {{0, 20}, {0, 14.5}, {-0.3, 14.5}, {-0.3, 13.5}, {0, 13.5}, {0, 10},
+                      {-0.3, 10}, {-0.3, 9}, {0, 9}, {0, 0}});
+  AddWall(world, 30, 10, 29.6, 10);  // stub into the hall
+
+  // Wall between the east corridor and the hall, with openings at y in [3, 5.5] and [14.5, 17].
+  AddWall(world, 20, 0, 20, 3);
+  AddWall(world, 20, 5.5, 20, 14.5);
+  AddWall(world, 20, 17, 20, 20);
+  AddWall(world, 20, 8.5, 19.7, 8.5);   // stubs into the east corridor
+  AddWall(world, 20, 11.5, 19.7, 11.5);
+  AddWall(world, 20, 9.5, 20.4, 9.5);   // and one into the hall
+
+  // Central block, recesses go inward, doorways are gaps between polylines.
+  // South side: recess at x in [5.5, 6.5], doorway to the south-east room at x in [14, 15.2].
+  AddPolyline(world, {{2.5, 2.5}, {5.5, 2.5}, {5.5, 2.8}, {6.5, 2.8}, {6.5, 2.5}, {14, 2.5}});
+  AddWall(world, 15.2, 2.5, 17.5, 2.5);
+  AddWall(world, 9, 2.5, 9, 2.2);
+  // East side: recess at y in [6, 7], doorway to the north-east room at y in [12, 13.2].
+  AddPolyline(world, {{17.5, 2.5}, {17.5, 6}, {17.2, 6}, {17.2, 7}, {17.5, 7}, {17.5, 12}});
+  AddWall(world, 17.5, 13.2, 17.5, 17.5);
+  AddWall(world, 17.5, 15.5, 17.8, 15.5);
+  // North side: recess at x in [12.5, 13.5], doorway to the north-west room at x in [5.45, 7.05].
+  AddPolyline(world, {{17.5, 17.5}, {13.5, 17.5}, {13.5, 17.2}, {12.5, 17.2}, {12.5, 17.5},
+                      {7.05, 17.5}});
+  AddWall(world, 5.45, 17.5, 2.5, 17.5);
+  AddWall(world, 15, 17.5, 15, 17.8);
+  AddWall(world, 9, 17.5, 9, 17.8);
+  // West side: recess at y in [12, 13], doorway to the south-west room at y in [5.2, 6.8].
+  AddPolyline(world, {{2.5, 17.5}, {2.5, 13}, {2.8, 13}, {2.8, 12}, {2.5, 12}, {2.5, 6.8}});
+  AddWall(world, 2.5, 5.2, 2.5, 2.5);
+  AddWall(world, 2.5, 15, 2.2, 15);
+  AddWall(world, 2.5, 9, 2.2, 9);
+
+  // Walls between the rooms, with inner doors.
+  AddWall(world, 10, 2.5, 10, 6);
+  AddWall(world, 10, 7, 10, 13);
+  AddWall(world, 10, 14, 10, 17.5);
+  AddWall(world, 2.5, 10, 13, 10);
+  AddWall(world, 14, 10, 17.5, 10);
+
+  // Furniture: a cabinet in the north-west room, a table in the south-west room.
+  AddBox(world, 3, 15.5, 4, 16.5);
+  AddBox(world, 7, 4, 8, 5);
+
+  world.pillars = {{{21.5, 7.5}, 0.15}, {{24.0, 7.0}, 0.3},  {{26.5, 7.5}, 0.2},
+                   {{25.5, 13.0}, 0.4}, {{27.5, 16.5}, 0.25}, {{24.5, 17.5}, 0.3}};
+  return world;
+}
+
+}  // namespace raslam::sim
