@@ -1,1 +1,8 @@
-# module io: to be written
+raslam_add_module(io
+  SOURCES
+    src/atomic_file.cpp
+    src/carmen_reader.cpp
+    src/pcd_scan.cpp
+    src/trajectory_io.cpp
+  PUBLIC_DEPS raslam::core
+  PRIVATE_DEPS ZLIB::ZLIB pcl_io pcl_common)

@@ -10,7 +10,8 @@ namespace raslam::io {
 
 using Points2f = std::vector<Eigen::Vector2f, Eigen::aligned_allocator<Eigen::Vector2f>>;
 
-/// Reads a PCD file (any PCL point type with x, y, z) as planar points; z is dropped.
+/// Reads a PCD file (any PCL point type with x, y, z) as planar points; z is dropped, and so are
+/// points whose x or y is not finite (the holes of an organised cloud).
 /// Throws InputError when the file is unreadable or not a PCD.
 Points2f ReadPcdScan(const std::string& path);
 

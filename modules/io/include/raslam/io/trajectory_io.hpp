@@ -14,7 +14,8 @@ namespace raslam::io {
 std::vector<Relation> ReadRelations(const std::string& path);
 
 /// Reads a TUM trajectory: `timestamp x y z qx qy qz qw` per line ('#' and blank lines skipped);
-/// the heading is the yaw of the quaternion. Timestamps keep their exact text.
+/// the heading is the yaw of the quaternion. Timestamps keep their exact text. Throws InputError
+/// with file and line on a malformed line and on a file that is unreadable or holds no pose.
 Trajectory ReadTum(const std::string& path);
 
 /// Writes a TUM trajectory atomically (temporary file, then rename), one line per pose with the
