@@ -11,11 +11,12 @@ target_compile_definitions(raslam_test_support PRIVATE
   RASLAM_DEFAULT_DATA_DIR="${RASLAM_DEFAULT_DATA_DIR}"
   RASLAM_TEST_FIXTURE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 
-# raslam_add_gtest(<name> <source> <libraries...>)
-function(raslam_add_gtest name source)
-  add_executable(${name} ${source})
+# raslam_add_gtest(<name> SOURCES <sources...> LIBRARIES <libraries...>)
+function(raslam_add_gtest name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBRARIES" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
   target_compile_options(${name} PRIVATE -Wall -Wextra)
-  target_link_libraries(${name} PRIVATE raslam_test_support GTest::gtest_main ${ARGN})
+  target_link_libraries(${name} PRIVATE raslam_test_support GTest::gtest_main ${ARG_LIBRARIES})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST
     PROPERTIES ENVIRONMENT "RASLAM_BIN_DIR=${PROJECT_BINARY_DIR}/bin")

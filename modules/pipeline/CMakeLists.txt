@@ -1,1 +1,5 @@
-# module pipeline: to be written
+find_package(yaml-cpp REQUIRED)
+raslam_add_module(pipeline
+  SOURCES src/stages.cpp src/runner.cpp src/config.cpp
+  PUBLIC_DEPS raslam::core raslam::registration
+  PRIVATE_DEPS yaml-cpp)

@@ -1,1 +1,1 @@
-raslam_add_gtest(core_test pose2_test.cpp raslam::core)
+raslam_add_gtest(core_test SOURCES pose2_test.cpp LIBRARIES raslam::core)

@@ -1,1 +1,1 @@
-raslam_add_gtest(eval_test relation_metric_test.cpp raslam::eval)
+raslam_add_gtest(eval_test SOURCES relation_metric_test.cpp LIBRARIES raslam::eval)

@@ -1,1 +1,1 @@
-# tests for pipeline: to be written
+raslam_add_gtest(pipeline_test SOURCES pipeline_test.cpp LIBRARIES raslam::pipeline raslam::sim raslam::eval raslam::io)

@@ -1,1 +1,6 @@
-# tests for registration: to be written
+raslam_add_gtest(registration_test SOURCES icp_scan_matcher_test.cpp LIBRARIES raslam::registration raslam::io)
+
+# Not a test: regenerates the PCD fixtures of registration_test from the simulator.
+add_executable(make_registration_fixtures make_fixtures.cpp)
+target_link_libraries(make_registration_fixtures PRIVATE raslam::sim raslam::io)
+set_target_properties(make_registration_fixtures PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)

@@ -1,1 +1,1 @@
-raslam_add_gtest(sim_test simulator_test.cpp raslam::sim)
+raslam_add_gtest(sim_test SOURCES simulator_test.cpp LIBRARIES raslam::sim)

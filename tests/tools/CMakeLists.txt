@@ -1,1 +1,2 @@
-# tests for tools: to be written
+raslam_add_gtest(cli_test SOURCES cli_test.cpp)
+add_dependencies(cli_test raslam_cli)

@@ -1,1 +1,5 @@
-# CLI: to be written
+add_executable(raslam_cli main.cpp staged_outputs.cpp)
+set_target_properties(raslam_cli PROPERTIES OUTPUT_NAME raslam)
+target_compile_options(raslam_cli PRIVATE -Wall -Wextra)
+target_link_libraries(raslam_cli PRIVATE raslam::raslam)
+install(TARGETS raslam_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

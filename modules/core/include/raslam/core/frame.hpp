@@ -51,6 +51,10 @@ struct Frame {
   Pose2 robot_from_laser;      ///< laser mounting
   std::optional<Pose2> odom_from_robot;  ///< wheel odometry, absent without odometry
 
+  // Carried from the previous frame by the runner; absent for the first frame.
+  std::optional<PoseGaussian> previous_map_from_robot;  ///< the previous frame's posterior
+  double previous_time_seconds = 0.0;
+
   // Estimated.
   /// Valid scan endpoints in the robot frame (z = 0 plane), after preprocessing.
   std::vector<Eigen::Vector2f, Eigen::aligned_allocator<Eigen::Vector2f>> points_robot;

@@ -1,0 +1,21 @@
+#pragma once
+
+// Everything raslam offers, for programs that link raslam::raslam.
+#include "raslam/core/errors.hpp"
+#include "raslam/core/frame.hpp"
+#include "raslam/core/pose2.hpp"
+#include "raslam/core/stage.hpp"
+#include "raslam/core/trajectory.hpp"
+#include "raslam/eval/relation_metric.hpp"
+#include "raslam/io/atomic_file.hpp"
+#include "raslam/io/carmen_reader.hpp"
+#include "raslam/io/pcd_scan.hpp"
+#include "raslam/io/trajectory_io.hpp"
+#include "raslam/pipeline/config.hpp"
+#include "raslam/pipeline/runner.hpp"
+#include "raslam/pipeline/stages.hpp"
+#include "raslam/registration/icp_scan_matcher.hpp"
+#include "raslam/registration/local_submap.hpp"
+#include "raslam/registration/motion.hpp"
+#include "raslam/sim/simulator.hpp"
+#include "raslam/sim/world.hpp"

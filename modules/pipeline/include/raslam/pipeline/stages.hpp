@@ -1,0 +1,90 @@
+#pragma once
+
+#include <memory>
+#include <optional>
+
+#include "raslam/core/stage.hpp"
+#include "raslam/registration/icp_scan_matcher.hpp"
+#include "raslam/registration/local_submap.hpp"
+#include "raslam/registration/motion.hpp"
+
+namespace raslam::pipeline {
+
+struct PreprocessOptions {
+  double min_range_meters = 0.1;   ///< closer returns (the robot itself, dust) are dropped
+  double max_range_meters = 40.0;  ///< farther returns are dropped (also every no-return reading)
+};
+
+/// DESIGN step 1: valid returns of the scan as points in the robot frame (mounting applied).
+class PreprocessStage : public Stage {
+ public:
+  explicit PreprocessStage(const PreprocessOptions& options);
+
+ protected:
+  void ProcessFrame(Frame& frame) override;
+
+ private:
+  const PreprocessOptions options_;
+};
+
+/// The odometry increment since the previous frame, with its noise model. Frames without
+/// odometry pass through untouched.
+class OdometryStage : public Stage {
+ public:
+  explicit OdometryStage(const registration::OdometryNoiseOptions& noise);
+
+ protected:
+  void ProcessFrame(Frame& frame) override;
+
+ private:
+  const registration::OdometryNoiseOptions noise_;
+  std::optional<Pose2> previous_odom_from_robot_;
+};
+
+struct ScanMatchOptions {
+  registration::IcpOptions icp;
+  /// Fuse an accepted match with the odometry increment by information addition.
+  bool fuse_odometry = true;
+  /// Standard deviation of the constant-velocity prediction used without odometry, per second
+  /// since the previous frame.
+  double prediction_translation_stddev_meters_per_second = 0.5;
+  double prediction_rotation_stddev_radians_per_second = 0.5;
+};
+
+/// DESIGN step 2: the relative motion u_k by ICP against the local submap, starting from the
+/// odometry increment or a constant-velocity prediction; on a failed match the prediction
+/// stands. Writes frame.increment, frame.motion_source, frame.match and a first
+/// frame.map_from_robot = previous posterior ⊕ u_k.
+class ScanMatchStage : public Stage {
+ public:
+  ScanMatchStage(const ScanMatchOptions& options,
+                 std::shared_ptr<const registration::LocalSubmap> submap);
+
+ protected:
+  void CheckInputs(const Frame& frame) const override;
+  void ProcessFrame(Frame& frame) override;
+
+ private:
+  PoseGaussian Predict(const Frame& frame) const;
+
+  const ScanMatchOptions options_;
+  std::shared_ptr<const registration::LocalSubmap> submap_;
+  registration::IcpScanMatcher matcher_;
+  std::size_t matcher_target_version_ = 0;
+  std::optional<Pose2> last_increment_;
+  double last_interval_seconds_ = 0.0;
+};
+
+/// Offers the scan to the local submap at the frame's final pose. Runs last.
+class SubmapUpdateStage : public Stage {
+ public:
+  explicit SubmapUpdateStage(std::shared_ptr<registration::LocalSubmap> submap);
+
+ protected:
+  void ProcessFrame(Frame& frame) override;
+
+ private:
+  std::shared_ptr<registration::LocalSubmap> submap_;
+};
+
+}  // namespace raslam::pipeline

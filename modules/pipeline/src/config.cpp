@@ -1,0 +1,174 @@
+#include "raslam/pipeline/config.hpp"
+
+#include <cstdio>
+#include <functional>
+#include <map>
+#include <sstream>
+#include <variant>
+#include <vector>
+
+#include <yaml-cpp/yaml.h>
+
+#include "raslam/core/errors.hpp"
+
+namespace raslam::pipeline {
+namespace {
+
+using Value = std::variant<double*, int*, std::size_t*, bool*>;
+
+struct Binding {
+  std::string section;  ///< dotted path of the section, e.g. "scan_match.icp"
+  std::string key;
+  Value value;
+  std::string unit;     ///< for the comment in ToYaml
+};
+
+// The one list of configurable fields. Names equal the option struct fields.
+std::vector<Binding> Bind(RunOptions& o) {
+  auto& p = o.preprocess;
+  auto& n = o.odometry_noise;
+  auto& s = o.scan_match;
+  auto& i = o.scan_match.icp;
+  auto& m = o.submap;
+  return {
+      {"preprocess", "min_range_meters", &p.min_range_meters, "m"},
+      {"preprocess", "max_range_meters", &p.max_range_meters, "m"},
+      {"odometry_noise", "translation_stddev_per_meter", &n.translation_stddev_per_meter, "m/m"},
+      {"odometry_noise", "translation_stddev_per_radian_meters", &n.translation_stddev_per_radian_meters, "m/rad"},
+      {"odometry_noise", "rotation_stddev_per_meter_radians", &n.rotation_stddev_per_meter_radians, "rad/m"},
+      {"odometry_noise", "rotation_stddev_per_radian", &n.rotation_stddev_per_radian, "rad/rad"},
+      {"odometry_noise", "min_translation_stddev_meters", &n.min_translation_stddev_meters, "m"},
+      {"odometry_noise", "min_rotation_stddev_radians", &n.min_rotation_stddev_radians, "rad"},
+      {"scan_match", "fuse_odometry", &s.fuse_odometry, "bool"},
+      {"scan_match", "prediction_translation_stddev_meters_per_second", &s.prediction_translation_stddev_meters_per_second, "m/s"},
+      {"scan_match", "prediction_rotation_stddev_radians_per_second", &s.prediction_rotation_stddev_radians_per_second, "rad/s"},
+      {"scan_match.icp", "max_correspondence_distance_meters", &i.max_correspondence_distance_meters, "m"},
+      {"scan_match.icp", "coarse_correspondence_distance_meters", &i.coarse_correspondence_distance_meters, "m, 0 = off"},
+      {"scan_match.icp", "max_iterations", &i.max_iterations, "count"},
+      {"scan_match.icp", "transformation_epsilon", &i.transformation_epsilon, "squared transform change"},
+      {"scan_match.icp", "min_points", &i.min_points, "count"},
+      {"scan_match.icp", "inlier_distance_meters", &i.inlier_distance_meters, "m"},
+      {"scan_match.icp", "min_inlier_fraction", &i.min_inlier_fraction, "fraction"},
+      {"scan_match.icp", "max_fitness_square_meters", &i.max_fitness_square_meters, "m^2"},
+      {"scan_match.icp", "point_to_line_iterations", &i.point_to_line_iterations, "count, 0 = off"},
+      {"scan_match.icp", "point_to_line_huber_meters", &i.point_to_line_huber_meters, "m"},
+      {"scan_match.icp", "normal_radius_meters", &i.normal_radius_meters, "m"},
+      {"scan_match.icp", "normal_max_neighbors", &i.normal_max_neighbors, "count"},
+      {"scan_match.icp", "min_translation_stddev_meters", &i.min_translation_stddev_meters, "m"},
+      {"scan_match.icp", "min_rotation_stddev_radians", &i.min_rotation_stddev_radians, "rad"},
+      {"submap", "max_scans", &m.max_scans, "count"},
+      {"submap", "min_translation_meters", &m.min_translation_meters, "m"},
+      {"submap", "min_rotation_radians", &m.min_rotation_radians, "rad"},
+  };
+}
+
+std::vector<std::string> Split(const std::string& dotted) {
+  std::vector<std::string> parts;
+  std::size_t start = 0;
+  for (std::size_t dot = dotted.find('.'); dot != std::string::npos; dot = dotted.find('.', start)) {
+    parts.push_back(dotted.substr(start, dot - start));
+    start = dot + 1;
+  }
+  parts.push_back(dotted.substr(start));
+  return parts;
+}
+
+std::size_t LineOf(const YAML::Node& node) { return static_cast<std::size_t>(node.Mark().line + 1); }
+
+void Assign(const std::string& path, const std::string& name, const YAML::Node& node, Value value) {
+  try {
+    std::visit(
+        [&](auto* field) {
+          using T = std::remove_pointer_t<decltype(field)>;
+          if constexpr (std::is_same_v<T, std::size_t>) {
+            const long long v = node.as<long long>();
+            if (v < 0) throw InputError(path, LineOf(node), name + " must not be negative");
+            *field = static_cast<std::size_t>(v);
+          } else {
+            *field = node.as<T>();
+          }
+        },
+        value);
+  } catch (const YAML::Exception&) {
+    throw InputError(path, LineOf(node), "'" + name + "': value '" + node.Scalar() +
+                                             "' has the wrong type");
+  }
+}
+
+void Walk(const std::string& path, const YAML::Node& node, const std::string& section,
+          const std::map<std::string, Value>& fields, const std::map<std::string, bool>& sections) {
+  if (!node.IsMap())
+    throw InputError(path, LineOf(node), "'" + (section.empty() ? "top level" : section) +
+                                             "' must be a mapping of option names");
+  for (const auto& entry : node) {
+    const std::string key = entry.first.as<std::string>();
+    const std::string name = section.empty() ? key : section + "." + key;
+    if (const auto field = fields.find(name); field != fields.end()) {
+      Assign(path, name, entry.second, field->second);
+    } else if (sections.count(name) != 0) {
+      Walk(path, entry.second, name, fields, sections);
+    } else {
+      throw InputError(path, LineOf(entry.first), "unknown option '" + name + "'");
+    }
+  }
+}
+
+}  // namespace
+
+RunOptions LoadRunOptions(const std::string& path, const RunOptions& defaults) {
+  RunOptions options = defaults;
+  std::map<std::string, Value> fields;
+  std::map<std::string, bool> sections;
+  for (const Binding& b : Bind(options)) {
+    fields.emplace(b.section + "." + b.key, b.value);
+    for (std::size_t dot = b.section.find('.'); dot != std::string::npos;
+         dot = b.section.find('.', dot + 1))
+      sections[b.section.substr(0, dot)] = true;
+    sections[b.section] = true;
+  }
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw InputError(path, 0, "cannot read the configuration file");
+  } catch (const YAML::ParserException& e) {
+    throw InputError(path, static_cast<std::size_t>(e.mark.line + 1), e.msg);
+  }
+  if (root.IsNull()) return options;  // an empty file changes nothing
+  Walk(path, root, "", fields, sections);
+  return options;
+}
+
+std::string ToYaml(const RunOptions& options) {
+  RunOptions copy = options;
+  std::ostringstream out;
+  std::vector<std::string> open_parts;
+  for (const Binding& b : Bind(copy)) {
+    const std::vector<std::string> parts = Split(b.section);
+    std::size_t common = 0;
+    while (common < parts.size() && common < open_parts.size() && parts[common] == open_parts[common])
+      ++common;
+    for (std::size_t k = common; k < parts.size(); ++k)
+      out << std::string(2 * k, ' ') << parts[k] << ":\n";
+    open_parts = parts;
+    out << std::string(2 * parts.size(), ' ') << b.key << ": ";
+    std::visit(
+        [&](auto* field) {
+          using T = std::remove_pointer_t<decltype(field)>;
+          if constexpr (std::is_same_v<T, bool>) {
+            out << (*field ? "true" : "false");
+          } else if constexpr (std::is_same_v<T, double>) {
+            char buffer[32];
+            std::snprintf(buffer, sizeof buffer, "%.17g", *field);
+            out << buffer;
+          } else {
+            out << *field;
+          }
+        },
+        b.value);
+    out << "  # " << b.unit << "\n";
+  }
+  return out.str();
+}
+
+}  // namespace raslam::pipeline

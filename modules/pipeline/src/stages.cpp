@@ -1,0 +1,146 @@
+#include "raslam/pipeline/stages.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace raslam::pipeline {
+
+PreprocessStage::PreprocessStage(const PreprocessOptions& options)
+    : Stage("preprocess"), options_(options) {
+  if (!(options.min_range_meters >= 0.0))
+    throw std::invalid_argument("PreprocessOptions.min_range_meters must be >= 0");
+  if (!(options.max_range_meters > options.min_range_meters))
+    throw std::invalid_argument("PreprocessOptions.max_range_meters must be > min_range_meters");
+}
+
+void PreprocessStage::ProcessFrame(Frame& frame) {
+  const LaserScan& scan = frame.scan;
+  const double max_range = std::min(options_.max_range_meters, scan.no_return_range_meters);
+  const Eigen::Matrix2f rotation = frame.robot_from_laser.rotation().cast<float>();
+  const Eigen::Vector2f translation = frame.robot_from_laser.translation().cast<float>();
+  frame.points_robot.clear();
+  frame.points_robot.reserve(scan.ranges_meters.size());
+  for (std::size_t i = 0; i < scan.ranges_meters.size(); ++i) {
+    const double range = scan.ranges_meters[i];
+    if (!(range >= options_.min_range_meters && range < max_range)) continue;  // drops NaN too
+    const double angle = scan.angle_min_radians + static_cast<double>(i) * scan.angle_increment_radians;
+    const Eigen::Vector2f in_laser(static_cast<float>(range * std::cos(angle)),
+                                   static_cast<float>(range * std::sin(angle)));
+    frame.points_robot.push_back(rotation * in_laser + translation);
+  }
+}
+
+OdometryStage::OdometryStage(const registration::OdometryNoiseOptions& noise)
+    : Stage("odometry"), noise_(noise) {
+  registration::Validate(noise);
+}
+
+void OdometryStage::ProcessFrame(Frame& frame) {
+  frame.odometry_increment.reset();
+  if (!frame.odom_from_robot) return;
+  if (previous_odom_from_robot_) {
+    frame.odometry_increment =
+        registration::OdometryIncrement(*previous_odom_from_robot_, *frame.odom_from_robot, noise_);
+  }
+  previous_odom_from_robot_ = frame.odom_from_robot;
+}
+
+ScanMatchStage::ScanMatchStage(const ScanMatchOptions& options,
+                               std::shared_ptr<const registration::LocalSubmap> submap)
+    : Stage("scan_match"), options_(options), submap_(std::move(submap)), matcher_(options.icp) {
+  if (!submap_) throw std::invalid_argument("ScanMatchStage needs a submap");
+  if (!(options.prediction_translation_stddev_meters_per_second > 0.0))
+    throw std::invalid_argument(
+        "ScanMatchOptions.prediction_translation_stddev_meters_per_second must be > 0");
+  if (!(options.prediction_rotation_stddev_radians_per_second > 0.0))
+    throw std::invalid_argument(
+        "ScanMatchOptions.prediction_rotation_stddev_radians_per_second must be > 0");
+}
+
+void ScanMatchStage::CheckInputs(const Frame& frame) const {
+  if (frame.previous_map_from_robot && !frame.previous_map_from_robot->covariance.allFinite())
+    throw std::logic_error("scan_match: the previous pose belief is not finite");
+}
+
+PoseGaussian ScanMatchStage::Predict(const Frame& frame) const {
+  if (frame.odometry_increment) return *frame.odometry_increment;
+  // Constant velocity: the last increment, scaled to this frame's interval. Some logs stamp a
+  // scan late (Intel: 631 stamps up to 0.9 s behind the previous one); the file order stands and
+  // a negative interval counts as none.
+  const double interval = std::max(0.0, frame.time_seconds - frame.previous_time_seconds);
+  PoseGaussian prediction;
+  if (last_increment_ && last_interval_seconds_ > 0.0) {
+    const double ratio = std::min(interval / last_interval_seconds_, 3.0);
+    prediction.mean = Pose2::FromVector(last_increment_->vector() * ratio);
+  }
+  const double dt = std::max(interval, 0.05);
+  const double sigma_t = options_.prediction_translation_stddev_meters_per_second * dt;
+  const double sigma_r = options_.prediction_rotation_stddev_radians_per_second * dt;
+  prediction.covariance = Eigen::Vector3d(sigma_t * sigma_t, sigma_t * sigma_t, sigma_r * sigma_r)
+                              .asDiagonal();
+  return prediction;
+}
+
+void ScanMatchStage::ProcessFrame(Frame& frame) {
+  frame.match = MatchSummary{};
+  if (!frame.previous_map_from_robot) {
+    frame.motion_source = MotionSource::kNone;
+    frame.increment = PoseGaussian{};
+    frame.map_from_robot = PoseGaussian{};
+    return;
+  }
+  const PoseGaussian& prior = *frame.previous_map_from_robot;
+  const PoseGaussian prediction = Predict(frame);
+
+  frame.increment = prediction;
+  frame.motion_source = MotionSource::kPrediction;
+  if (!submap_->empty()) {
+    if (submap_->version() != matcher_target_version_) {
+      matcher_.setInputTarget(submap_->cloud());
+      matcher_target_version_ = submap_->version();
+    }
+    auto source = std::make_shared<registration::IcpScanMatcher::Cloud>();
+    source->points.reserve(frame.points_robot.size());
+    for (const Eigen::Vector2f& p : frame.points_robot) source->points.emplace_back(p.x(), p.y(), 0.0f);
+    source->width = static_cast<std::uint32_t>(source->points.size());
+    source->height = 1;
+
+    const registration::MatchResult result = matcher_.Match(source, prior.mean * prediction.mean);
+    frame.match.attempted = true;
+    frame.match.accepted = result.accepted;
+    frame.match.failure = result.failure;
+    frame.match.iterations = result.iterations;
+    frame.match.fitness_square_meters = result.fitness_square_meters;
+    frame.match.correspondences = result.correspondences;
+    if (result.accepted) {
+      // The match is the map pose; as an increment from the (fixed) prior its covariance is
+      // rotated into the previous robot frame.
+      PoseGaussian matched;
+      matched.mean = Between(prior.mean, result.target_from_source);
+      Eigen::Matrix3d rotate = Eigen::Matrix3d::Identity();
+      rotate.topLeftCorner<2, 2>() = prior.mean.rotation().transpose();
+      matched.covariance = rotate * result.covariance * rotate.transpose();
+      if (options_.fuse_odometry && frame.odometry_increment) {
+        frame.increment = registration::FuseIndependent(matched, *frame.odometry_increment);
+        frame.motion_source = MotionSource::kScanMatchFused;
+      } else {
+        frame.increment = matched;
+        frame.motion_source = MotionSource::kScanMatch;
+      }
+    }
+  }
+  frame.map_from_robot = Compose(prior, frame.increment);
+  last_increment_ = frame.increment.mean;
+  last_interval_seconds_ = std::max(0.0, frame.time_seconds - frame.previous_time_seconds);
+}
+
+SubmapUpdateStage::SubmapUpdateStage(std::shared_ptr<registration::LocalSubmap> submap)
+    : Stage("submap_update"), submap_(std::move(submap)) {
+  if (!submap_) throw std::invalid_argument("SubmapUpdateStage needs a submap");
+}
+
+void SubmapUpdateStage::ProcessFrame(Frame& frame) {
+  submap_->Offer(frame.points_robot, frame.map_from_robot.mean);
+}
+
+}  // namespace raslam::pipeline

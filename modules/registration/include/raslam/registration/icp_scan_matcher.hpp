@@ -1,0 +1,94 @@
+#pragma once
+
+#include <cstddef>
+#include <memory>
+#include <string>
+
+#include <Eigen/Core>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include "raslam/core/pose2.hpp"
+
+namespace raslam::registration {
+
+struct IcpOptions {
+  /// Correspondences farther apart than this are ignored by the fine alignment.
+  double max_correspondence_distance_meters = 0.3;
+  /// When > 0, a first alignment with this wider gate runs before the fine one, so that a poor
+  /// initial guess (no odometry) still converges. 0 disables it.
+  double coarse_correspondence_distance_meters = 1.0;
+  int max_iterations = 30;
+  /// ICP stops when the squared change of the transform falls below this (PCL's criterion).
+  double transformation_epsilon = 1e-8;
+  /// A source cloud with fewer points is not matched ("too few points").
+  std::size_t min_points = 20;
+  /// Acceptance: the fraction of source points with a target neighbour within
+  /// `inlier_distance_meters` after alignment.
+  double inlier_distance_meters = 0.15;
+  double min_inlier_fraction = 0.35;
+  /// Acceptance: mean squared point-to-point distance of the inliers.
+  double max_fitness_square_meters = 0.01;
+  /// After PCL's point-to-point ICP, this many Gauss-Newton steps on the point-to-line cost
+  /// (Censi 2008's PL-ICP metric), re-associating each step. Point-to-point alone is biased on
+  /// sparse 1-degree scans: points slide along walls. 0 disables the refinement.
+  int point_to_line_iterations = 10;
+  /// Residuals beyond this get Huber weights in the refinement (metres).
+  double point_to_line_huber_meters = 0.05;
+  /// The local line (normal) of a target point is fitted to the target points within this
+  /// radius, at most `normal_max_neighbors` of them. A radius rather than a neighbour count keeps
+  /// normals steady where the submap is dense (several scans of one wall).
+  double normal_radius_meters = 0.25;
+  int normal_max_neighbors = 30;
+  /// Floor of the per-axis standard deviation of the result, so the covariance is never
+  /// singular: metres for x, y and radians for theta.
+  double min_translation_stddev_meters = 0.002;
+  double min_rotation_stddev_radians = 0.001;
+};
+
+/// Outcome of one match. A failed match is an outcome, not an error: `accepted` is false and
+/// `failure` says why, and `target_from_source` holds the initial guess.
+struct MatchResult {
+  bool converged = false;
+  bool accepted = false;
+  std::string failure;
+  int iterations = 0;
+  std::size_t correspondences = 0;    ///< inliers used for fitness and covariance
+  double inlier_fraction = 0.0;
+  double fitness_square_meters = 0.0; ///< mean squared distance of the inliers
+  Pose2 target_from_source;
+  /// Covariance of target_from_source in (x, y, theta): σ² H⁻¹ of the point-to-line cost at the
+  /// solution, σ² the residual variance (Bengtsson & Baerveldt 2003), floored by the options.
+  /// A corridor yields a long ellipse along its axis.
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();
+};
+
+/// Planar ICP on pcl::IterativeClosestPoint restricted to SE(2) with
+/// pcl::registration::TransformationEstimation2D, refined by point-to-line Gauss-Newton steps. Follows PCL's shape: set a target once (its
+/// kd-tree is built once and kept), then align any number of sources against it.
+class IcpScanMatcher {
+ public:
+  using PointT = pcl::PointXYZ;
+  using Cloud = pcl::PointCloud<PointT>;
+  using Ptr = std::shared_ptr<IcpScanMatcher>;
+
+  /// Throws std::invalid_argument naming the offending option.
+  explicit IcpScanMatcher(const IcpOptions& options = {});
+  ~IcpScanMatcher();
+  IcpScanMatcher(const IcpScanMatcher&) = delete;
+  IcpScanMatcher& operator=(const IcpScanMatcher&) = delete;
+
+  /// The cloud to match against (z ignored, points at z = 0). Builds its kd-tree.
+  void setInputTarget(const Cloud::ConstPtr& target);
+  /// Aligns `source` to the target starting from `initial_guess` (target_from_source).
+  MatchResult Match(const Cloud::ConstPtr& source, const Pose2& initial_guess);
+
+  const IcpOptions& options() const { return options_; }
+
+ private:
+  class Impl;
+  const IcpOptions options_;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace raslam::registration

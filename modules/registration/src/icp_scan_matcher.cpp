@@ -1,0 +1,283 @@
+#include "raslam/registration/icp_scan_matcher.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <vector>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <pcl/console/print.h>
+#include <pcl/registration/icp.h>
+#include <pcl/registration/transformation_estimation_2D.h>
+#include <pcl/search/kdtree.h>
+
+#include "planar_kdtree.hpp"
+
+namespace raslam::registration {
+namespace {
+
+using PointT = IcpScanMatcher::PointT;
+using Cloud = IcpScanMatcher::Cloud;
+
+// Exposes the iteration count, which PCL keeps protected.
+class PlanarIcp : public pcl::IterativeClosestPoint<PointT, PointT, float> {
+ public:
+  int iterations() const { return nr_iterations_; }
+};
+
+Eigen::Matrix4f ToMatrix4(const Pose2& pose) {
+  Eigen::Matrix4f m = Eigen::Matrix4f::Identity();
+  const float c = static_cast<float>(std::cos(pose.theta()));
+  const float s = static_cast<float>(std::sin(pose.theta()));
+  m(0, 0) = c;
+  m(0, 1) = -s;
+  m(1, 0) = s;
+  m(1, 1) = c;
+  m(0, 3) = static_cast<float>(pose.x());
+  m(1, 3) = static_cast<float>(pose.y());
+  return m;
+}
+
+Pose2 FromMatrix4(const Eigen::Matrix4f& m) {
+  return {m(0, 3), m(1, 3), std::atan2(static_cast<double>(m(1, 0)), static_cast<double>(m(0, 0)))};
+}
+
+void Require(bool ok, const char* field, const char* condition) {
+  if (!ok) throw std::invalid_argument(std::string("IcpOptions.") + field + " must be " + condition);
+}
+
+// Normal state of a target point: computed lazily, at most once per target.
+enum class NormalState : std::uint8_t { kUnknown, kValid, kInvalid };
+
+}  // namespace
+
+class IcpScanMatcher::Impl {
+ public:
+  explicit Impl(const IcpOptions& options) : options_(options) {
+    icp_.setTransformationEstimation(
+        std::make_shared<pcl::registration::TransformationEstimation2D<PointT, PointT, float>>());
+    icp_.setMaximumIterations(options.max_iterations);
+    icp_.setTransformationEpsilon(options.transformation_epsilon);
+    icp_.setEuclideanFitnessEpsilon(0.0);
+  }
+
+  void SetTarget(const Cloud::ConstPtr& target) {
+    target_ = target;
+    tree_ = std::make_shared<internal::PlanarKdTree>();
+    tree_->setInputCloud(target_);
+    icp_.setInputTarget(target_);
+    icp_.setSearchMethodTarget(tree_, /*force_no_recompute=*/true);
+    normals_.assign(target_->size(), Eigen::Vector2d::Zero());
+    normal_state_.assign(target_->size(), NormalState::kUnknown);
+  }
+
+  MatchResult Match(const Cloud::ConstPtr& source, const Pose2& guess) {
+    MatchResult result;
+    result.target_from_source = guess;
+    if (!target_ || target_->size() < options_.min_points) {
+      result.failure = "target has too few points";
+      return result;
+    }
+    if (source->size() < options_.min_points) {
+      result.failure = "too few points";
+      return result;
+    }
+    icp_.setInputSource(source);
+    Cloud aligned;
+    Eigen::Matrix4f transform = ToMatrix4(guess);
+    if (options_.coarse_correspondence_distance_meters > 0.0) {
+      icp_.setMaxCorrespondenceDistance(options_.coarse_correspondence_distance_meters);
+      icp_.align(aligned, transform);
+      result.iterations += icp_.iterations();
+      if (icp_.hasConverged()) transform = icp_.getFinalTransformation();
+    }
+    icp_.setMaxCorrespondenceDistance(options_.max_correspondence_distance_meters);
+    icp_.align(aligned, transform);
+    result.iterations += icp_.iterations();
+    result.converged = icp_.hasConverged();
+    if (!result.converged) {
+      result.failure = "did not converge";
+      return result;
+    }
+    Pose2 solution = FromMatrix4(icp_.getFinalTransformation());
+    if (options_.point_to_line_iterations > 0) solution = RefinePointToLine(*source, solution, &result);
+    Evaluate(*source, solution, &result);
+    if (result.inlier_fraction < options_.min_inlier_fraction) {
+      result.failure = "too few inliers";
+      return result;
+    }
+    if (result.fitness_square_meters > options_.max_fitness_square_meters) {
+      result.failure = "poor fitness";
+      return result;
+    }
+    result.accepted = true;
+    result.target_from_source = solution;
+    return result;
+  }
+
+ private:
+  // Gauss-Newton on  Σ ρ(nᵢᵀ (R pᵢ + t − qᵢ))  over (x, y, θ), ρ Huber, nᵢ the target line's
+  // normal at the nearest target point qᵢ, associations renewed every step.
+  Pose2 RefinePointToLine(const Cloud& source, Pose2 pose, MatchResult* result) {
+    const double gate = options_.max_correspondence_distance_meters;
+    const double huber = options_.point_to_line_huber_meters;
+    std::vector<int> index(1);
+    std::vector<float> sq_distance(1);
+    for (int step = 0; step < options_.point_to_line_iterations; ++step) {
+      const double c = std::cos(pose.theta()), s = std::sin(pose.theta());
+      Eigen::Matrix3d hessian = Eigen::Matrix3d::Zero();
+      Eigen::Vector3d gradient = Eigen::Vector3d::Zero();
+      std::size_t used = 0;
+      for (const PointT& p : source.points) {
+        PointT q;
+        q.x = static_cast<float>(c * p.x - s * p.y + pose.x());
+        q.y = static_cast<float>(s * p.x + c * p.y + pose.y());
+        q.z = 0.0f;
+        if (tree_->nearestKSearch(q, 1, index, sq_distance) < 1 || sq_distance[0] > gate * gate) continue;
+        const Eigen::Vector2d* normal = Normal(index[0]);
+        if (normal == nullptr) continue;
+        const PointT& t = target_->points[index[0]];
+        const double residual = normal->x() * (q.x - t.x) + normal->y() * (q.y - t.y);
+        const Eigen::Vector3d jacobian(normal->x(), normal->y(),
+                                       normal->x() * (-s * p.x - c * p.y) +
+                                           normal->y() * (c * p.x - s * p.y));
+        const double weight = std::abs(residual) <= huber ? 1.0 : huber / std::abs(residual);
+        hessian += weight * jacobian * jacobian.transpose();
+        gradient += weight * residual * jacobian;
+        ++used;
+      }
+      if (used < options_.min_points) break;
+      // Levenberg-style damping keeps a step along a corridor's unconstrained axis small.
+      hessian.diagonal() += Eigen::Vector3d::Constant(1e-6 * hessian.trace());
+      const Eigen::Vector3d delta = -hessian.ldlt().solve(gradient);
+      pose = Pose2::FromVector(pose.vector() + delta);
+      ++result->iterations;
+      if (delta.head<2>().norm() < 1e-5 && std::abs(delta.z()) < 1e-6) break;
+    }
+    return pose;
+  }
+
+  // Inliers, fitness and the covariance of the solution from the Hessian of the point-to-line
+  // cost  Σ (nᵢᵀ (R pᵢ + t − qᵢ))²  (Bengtsson & Baerveldt 2003; Censi 2007 for the caveats).
+  void Evaluate(const Cloud& source, const Pose2& solution, MatchResult* result) {
+    const double c = std::cos(solution.theta()), s = std::sin(solution.theta());
+    const double inlier_sq = options_.inlier_distance_meters * options_.inlier_distance_meters;
+    Eigen::Matrix3d hessian = Eigen::Matrix3d::Zero();
+    double sum_sq_distance = 0.0, sum_sq_residual = 0.0;
+    std::size_t inliers = 0, line_inliers = 0;
+    std::vector<int> index(1);
+    std::vector<float> sq_distance(1);
+    for (const PointT& p : source.points) {
+      PointT q;
+      q.x = static_cast<float>(c * p.x - s * p.y + solution.x());
+      q.y = static_cast<float>(s * p.x + c * p.y + solution.y());
+      q.z = 0.0f;
+      if (tree_->nearestKSearch(q, 1, index, sq_distance) < 1 || sq_distance[0] > inlier_sq) continue;
+      ++inliers;
+      sum_sq_distance += sq_distance[0];
+      const Eigen::Vector2d* normal = Normal(index[0]);
+      if (normal == nullptr) continue;
+      const PointT& t = target_->points[index[0]];
+      const Eigen::Vector3d jacobian(normal->x(), normal->y(),
+                                     normal->x() * (-s * p.x - c * p.y) +
+                                         normal->y() * (c * p.x - s * p.y));
+      const double residual = normal->x() * (q.x - t.x) + normal->y() * (q.y - t.y);
+      hessian += jacobian * jacobian.transpose();
+      sum_sq_residual += residual * residual;
+      ++line_inliers;
+    }
+    result->correspondences = inliers;
+    result->inlier_fraction = static_cast<double>(inliers) / static_cast<double>(source.size());
+    result->fitness_square_meters = inliers > 0 ? sum_sq_distance / static_cast<double>(inliers) : 0.0;
+
+    const Eigen::Vector3d floor(options_.min_translation_stddev_meters,
+                                options_.min_translation_stddev_meters,
+                                options_.min_rotation_stddev_radians);
+    Eigen::Matrix3d covariance = floor.cwiseAbs2().asDiagonal();
+    if (line_inliers > 3) {
+      const double variance = sum_sq_residual / static_cast<double>(line_inliers - 3);
+      // Eigen-decompose so that a direction the scan does not constrain (a corridor's axis) gets
+      // a large but finite variance, at most 1 (m² or rad²), instead of an infinite one.
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(hessian);
+      const Eigen::Vector3d inverse_eigenvalues =
+          eigen.eigenvalues().cwiseMax(variance).cwiseInverse();
+      covariance += variance * eigen.eigenvectors() * inverse_eigenvalues.asDiagonal() *
+                    eigen.eigenvectors().transpose();
+    } else {
+      covariance = Eigen::Vector3d(1.0, 1.0, 0.1).asDiagonal();  // nothing constrains the pose
+    }
+    result->covariance = covariance;
+  }
+
+  // Unit normal of the line through a target point and its neighbours, or nullptr where the
+  // neighbourhood is not line-like (a corner, a lone point).
+  const Eigen::Vector2d* Normal(int i) {
+    if (normal_state_[i] == NormalState::kUnknown) {
+      std::vector<int> neighbors;
+      std::vector<float> sq_distances;
+      normal_state_[i] = NormalState::kInvalid;
+      const int found = tree_->radiusSearch(target_->points[i], options_.normal_radius_meters,
+                                            neighbors, sq_distances,
+                                            static_cast<unsigned int>(options_.normal_max_neighbors));
+      if (found >= 4) {
+        Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+        for (int k = 0; k < found; ++k)
+          mean += Eigen::Vector2d(target_->points[neighbors[k]].x, target_->points[neighbors[k]].y);
+        mean /= found;
+        Eigen::Matrix2d scatter = Eigen::Matrix2d::Zero();
+        for (int k = 0; k < found; ++k) {
+          const Eigen::Vector2d d =
+              Eigen::Vector2d(target_->points[neighbors[k]].x, target_->points[neighbors[k]].y) - mean;
+          scatter += d * d.transpose();
+        }
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eigen(scatter);
+        // Line-like: the spread across the line is small against the spread along it.
+        if (eigen.eigenvalues()(0) < 0.1 * eigen.eigenvalues()(1)) {
+          normals_[i] = eigen.eigenvectors().col(0);
+          normal_state_[i] = NormalState::kValid;
+        }
+      }
+    }
+    return normal_state_[i] == NormalState::kValid ? &normals_[i] : nullptr;
+  }
+
+  const IcpOptions options_;
+  PlanarIcp icp_;
+  Cloud::ConstPtr target_;
+  internal::PlanarKdTree::Ptr tree_;
+  std::vector<Eigen::Vector2d> normals_;
+  std::vector<NormalState> normal_state_;
+};
+
+IcpScanMatcher::IcpScanMatcher(const IcpOptions& options) : options_(options) {
+  Require(options.max_correspondence_distance_meters > 0.0, "max_correspondence_distance_meters",
+          "> 0");
+  Require(options.coarse_correspondence_distance_meters >= 0.0,
+          "coarse_correspondence_distance_meters", ">= 0");
+  Require(options.max_iterations > 0, "max_iterations", "> 0");
+  Require(options.transformation_epsilon >= 0.0, "transformation_epsilon", ">= 0");
+  Require(options.min_points >= 3, "min_points", ">= 3");
+  Require(options.inlier_distance_meters > 0.0, "inlier_distance_meters", "> 0");
+  Require(options.min_inlier_fraction >= 0.0 && options.min_inlier_fraction <= 1.0,
+          "min_inlier_fraction", "in [0, 1]");
+  Require(options.max_fitness_square_meters > 0.0, "max_fitness_square_meters", "> 0");
+  Require(options.point_to_line_iterations >= 0, "point_to_line_iterations", ">= 0");
+  Require(options.point_to_line_huber_meters > 0.0, "point_to_line_huber_meters", "> 0");
+  Require(options.normal_radius_meters > 0.0, "normal_radius_meters", "> 0");
+  Require(options.normal_max_neighbors >= 4, "normal_max_neighbors", ">= 4");
+  Require(options.min_translation_stddev_meters > 0.0, "min_translation_stddev_meters", "> 0");
+  Require(options.min_rotation_stddev_radians > 0.0, "min_rotation_stddev_radians", "> 0");
+  // PCL reports "not enough correspondences" on the console; the result struct says it instead.
+  pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
+  impl_ = std::make_unique<Impl>(options_);
+}
+
+IcpScanMatcher::~IcpScanMatcher() = default;
+
+void IcpScanMatcher::setInputTarget(const Cloud::ConstPtr& target) { impl_->SetTarget(target); }
+
+MatchResult IcpScanMatcher::Match(const Cloud::ConstPtr& source, const Pose2& initial_guess) {
+  return impl_->Match(source, initial_guess);
+}
+
+}  // namespace raslam::registration

@@ -1,0 +1,52 @@
+#include "raslam/registration/local_submap.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace raslam::registration {
+
+LocalSubmap::LocalSubmap(const LocalSubmapOptions& options)
+    : options_(options), cloud_(new Cloud) {
+  if (options.max_scans < 1) throw std::invalid_argument("LocalSubmapOptions.max_scans must be >= 1");
+  if (options.min_translation_meters < 0.0)
+    throw std::invalid_argument("LocalSubmapOptions.min_translation_meters must be >= 0");
+  if (options.min_rotation_radians < 0.0)
+    throw std::invalid_argument("LocalSubmapOptions.min_rotation_radians must be >= 0");
+}
+
+bool LocalSubmap::Offer(const Points& points_robot, const Pose2& map_from_robot) {
+  if (!scans_.empty()) {
+    const Pose2 moved = Between(scans_.back().map_from_robot, map_from_robot);
+    if (moved.translation().norm() < options_.min_translation_meters &&
+        std::abs(moved.theta()) < options_.min_rotation_radians) {
+      return false;
+    }
+  }
+  scans_.push_back({map_from_robot, points_robot});
+  if (scans_.size() > options_.max_scans) scans_.pop_front();
+  Rebuild();
+  return true;
+}
+
+void LocalSubmap::Rebuild() {
+  // A fresh cloud, so a matcher still holding the previous one keeps a consistent target.
+  auto cloud = std::make_shared<Cloud>();
+  std::size_t total = 0;
+  for (const Scan& scan : scans_) total += scan.points_robot.size();
+  cloud->points.reserve(total);
+  for (const Scan& scan : scans_) {
+    const Eigen::Matrix2f rotation = scan.map_from_robot.rotation().cast<float>();
+    const Eigen::Vector2f translation = scan.map_from_robot.translation().cast<float>();
+    for (const Eigen::Vector2f& p : scan.points_robot) {
+      const Eigen::Vector2f q = rotation * p + translation;
+      cloud->points.emplace_back(q.x(), q.y(), 0.0f);
+    }
+  }
+  cloud->width = static_cast<std::uint32_t>(cloud->points.size());
+  cloud->height = 1;
+  cloud->is_dense = true;
+  cloud_ = cloud;
+  ++version_;
+}
+
+}  // namespace raslam::registration

@@ -1,0 +1,139 @@
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "raslam/core/errors.hpp"
+#include "raslam/eval/relation_metric.hpp"
+#include "raslam/io/carmen_reader.hpp"
+#include "raslam/io/trajectory_io.hpp"
+#include "raslam/pipeline/config.hpp"
+#include "raslam/pipeline/runner.hpp"
+#include "raslam/sim/simulator.hpp"
+#include "test_support.hpp"
+
+namespace raslam::pipeline {
+namespace {
+
+std::string WriteText(const std::string& name, const std::string& text) {
+  const std::string path = testing::MakeTempDir() + "/" + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+// Dead reckoning: the odometry poses of the frames, as a trajectory to score.
+struct SimulatedRun {
+  RunSummary summary;
+  Trajectory truth;
+  Trajectory odometry;
+};
+
+SimulatedRun RunDemo(bool with_odometry, const RunOptions& options = {}) {
+  sim::SimulatorOptions sim_options;
+  sim_options.with_odometry = with_odometry;
+  sim::Simulator simulator(sim::MakeDemoWorld(), sim::MakeDemoPath(), sim_options);
+  SimulatedRun run;
+  run.summary = pipeline::Run(simulator, options, [&](const Frame& frame, const RunSummary&) {
+    if (frame.odom_from_robot) run.odometry.push_back({frame.timestamp, frame.time_seconds, *frame.odom_from_robot});
+  });
+  run.truth = simulator.ground_truth();
+  return run;
+}
+
+TEST(IcpMode, OnTheSimulatorBeatsOdometryAndStaysAccurate) {
+  const SimulatedRun run = RunDemo(true);
+  const auto relations = sim::RelationsFromTruth(run.truth);
+  const auto icp = eval::EvaluateRelations(relations, run.summary.laser_trajectory);
+  const auto odometry = eval::EvaluateRelations(relations, run.odometry);
+  ASSERT_EQ(icp.relations_missing, 0u);
+  ASSERT_GT(icp.relations_used, 100u);
+  EXPECT_LT(icp.translation_meters.mean, 0.5 * odometry.translation_meters.mean)
+      << "icp " << icp.translation_meters.mean << " m, odometry " << odometry.translation_meters.mean << " m";
+  EXPECT_LT(icp.translation_meters.mean, 0.03);
+  EXPECT_EQ(run.summary.failed_matches, 0u);
+}
+
+TEST(IcpMode, OnTheSimulatorWorksWithoutOdometry) {
+  const SimulatedRun run = RunDemo(false);
+  EXPECT_TRUE(run.odometry.empty());
+  const auto icp = eval::EvaluateRelations(sim::RelationsFromTruth(run.truth), run.summary.laser_trajectory);
+  EXPECT_LT(icp.translation_meters.mean, 0.05);
+}
+
+TEST(IcpMode, SameInputSameTrajectory) {
+  const SimulatedRun a = RunDemo(true), b = RunDemo(true);
+  ASSERT_EQ(a.summary.laser_trajectory.size(), b.summary.laser_trajectory.size());
+  for (std::size_t i = 0; i < a.summary.laser_trajectory.size(); ++i) {
+    ASSERT_EQ(a.summary.laser_trajectory[i].pose.x(), b.summary.laser_trajectory[i].pose.x()) << i;
+    ASSERT_EQ(a.summary.laser_trajectory[i].pose.theta(), b.summary.laser_trajectory[i].pose.theta()) << i;
+  }
+}
+
+TEST(Config, DefaultsRoundTripThroughYaml) {
+  RunOptions changed;
+  changed.scan_match.icp.max_iterations = 17;
+  changed.submap.max_scans = 3;
+  changed.scan_match.fuse_odometry = false;
+  changed.preprocess.max_range_meters = 12.5;
+  const std::string path = WriteText("options.yaml", ToYaml(changed));
+  const RunOptions read = LoadRunOptions(path);
+  EXPECT_EQ(read.scan_match.icp.max_iterations, 17);
+  EXPECT_EQ(read.submap.max_scans, 3u);
+  EXPECT_FALSE(read.scan_match.fuse_odometry);
+  EXPECT_EQ(read.preprocess.max_range_meters, 12.5);
+  EXPECT_EQ(ToYaml(read), ToYaml(changed));
+}
+
+TEST(Config, UnknownKeyIsAnErrorNamingKeyAndLine) {
+  const std::string path = WriteText("bad.yaml", "scan_match:\n  icp:\n    max_iterashuns: 3\n");
+  try {
+    LoadRunOptions(path);
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.line(), 3u);
+    EXPECT_NE(e.message().find("scan_match.icp.max_iterashuns"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Config, WrongTypeIsAnErrorNamingKey) {
+  const std::string path = WriteText("bad.yaml", "submap:\n  max_scans: many\n");
+  try {
+    LoadRunOptions(path);
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.line(), 2u);
+    EXPECT_NE(e.message().find("submap.max_scans"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Config, OutOfRangeValueIsRejectedByTheComponentNamingTheField) {
+  const std::string path = WriteText("bad.yaml", "scan_match:\n  icp:\n    min_inlier_fraction: 2.0\n");
+  const RunOptions options = LoadRunOptions(path);
+  try {
+    MakePipeline(options);
+    FAIL() << "expected std::invalid_argument";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("min_inlier_fraction"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Mode, ParsesKnownAndRejectsUnknown) {
+  EXPECT_EQ(ParseMode("icp"), Mode::kIcp);
+  EXPECT_THROW(ParseMode("gmapping"), std::invalid_argument);
+}
+
+// The published figure for scan matching alone on ACES is 0.173 m (Kümmerle et al. 2009);
+// issue 2 asks for better. The bound here leaves margin over the measured value (BENCHMARKS.md).
+TEST(AcesEndToEnd, IcpWithOdometryBeatsPublishedScanMatching) {
+  std::string log, relations_path;
+  RASLAM_REQUIRE_DATA("aces/aces.clf.gz", log);
+  RASLAM_REQUIRE_DATA("aces/aces.relations", relations_path);
+  io::CarmenReader reader(log);
+  const RunSummary summary = pipeline::Run(reader, RunOptions{});
+  EXPECT_EQ(summary.frames, 7374u);
+  const auto errors = eval::EvaluateRelations(io::ReadRelations(relations_path), summary.laser_trajectory);
+  EXPECT_EQ(errors.relations_used, 1279u);
+  EXPECT_LT(errors.translation_meters.mean, 0.173);
+}
+
+}  // namespace
+}  // namespace raslam::pipeline

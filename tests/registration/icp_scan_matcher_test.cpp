@@ -1,0 +1,188 @@
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <random>
+
+#include <Eigen/Eigenvalues>
+
+#include "raslam/io/pcd_scan.hpp"
+#include "raslam/registration/icp_scan_matcher.hpp"
+#include "raslam/registration/local_submap.hpp"
+#include "raslam/registration/motion.hpp"
+#include "test_support.hpp"
+
+namespace raslam::registration {
+namespace {
+
+using testing::PosesNear;
+using Cloud = IcpScanMatcher::Cloud;
+
+Cloud::Ptr ToCloud(const io::Points2f& points) {
+  auto cloud = std::make_shared<Cloud>();
+  for (const auto& p : points) cloud->points.emplace_back(p.x(), p.y(), 0.0f);
+  cloud->width = static_cast<std::uint32_t>(cloud->points.size());
+  cloud->height = 1;
+  return cloud;
+}
+
+Pose2 ReadMotion(const std::string& path) {
+  std::ifstream in(path);
+  double x, y, theta;
+  in >> x >> y >> theta;
+  EXPECT_TRUE(in) << "cannot read " << path;
+  return {x, y, theta};
+}
+
+// Two scans of the simulated building stored as PCD files, with the true motion between them.
+class IcpOnPcdFixtures : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const std::string dir = testing::FixtureDir() + "/registration";
+    first_ = ToCloud(io::ReadPcdScan(dir + "/scan_first.pcd"));
+    second_ = ToCloud(io::ReadPcdScan(dir + "/scan_second.pcd"));
+    truth_ = ReadMotion(dir + "/first_from_second.txt");
+  }
+  Cloud::Ptr first_, second_;
+  Pose2 truth_;
+};
+
+TEST_F(IcpOnPcdFixtures, RecoversKnownMotionFromIdentityGuess) {
+  IcpScanMatcher matcher;
+  matcher.setInputTarget(first_);
+  const MatchResult result = matcher.Match(second_, Pose2());
+  ASSERT_TRUE(result.accepted) << result.failure;
+  EXPECT_TRUE(PosesNear(truth_, result.target_from_source, 0.02, 0.005));
+  EXPECT_GT(result.inlier_fraction, 0.8);
+  EXPECT_GT(result.iterations, 0);
+}
+
+TEST_F(IcpOnPcdFixtures, RecoversKnownMotionFromPerturbedGuess) {
+  IcpScanMatcher matcher;
+  matcher.setInputTarget(first_);
+  const Pose2 guess = truth_ * Pose2(0.15, -0.1, 0.05);
+  const MatchResult result = matcher.Match(second_, guess);
+  ASSERT_TRUE(result.accepted) << result.failure;
+  EXPECT_TRUE(PosesNear(truth_, result.target_from_source, 0.02, 0.005));
+}
+
+TEST_F(IcpOnPcdFixtures, CovarianceIsSmallAndPositiveDefinite) {
+  IcpScanMatcher matcher;
+  matcher.setInputTarget(first_);
+  const MatchResult result = matcher.Match(second_, Pose2());
+  ASSERT_TRUE(result.accepted);
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(result.covariance);
+  EXPECT_GT(eigen.eigenvalues().minCoeff(), 0.0);
+  EXPECT_LT(std::sqrt(result.covariance(0, 0)), 0.05);
+  EXPECT_LT(std::sqrt(result.covariance(2, 2)), 0.02);
+}
+
+TEST(IcpScanMatcher, TooFewPointsFallsBackToTheGuess) {
+  IcpScanMatcher matcher;
+  auto target = std::make_shared<Cloud>();
+  for (int i = 0; i < 100; ++i) target->points.emplace_back(0.05f * i, 1.0f, 0.0f);
+  matcher.setInputTarget(target);
+  auto source = std::make_shared<Cloud>();
+  for (int i = 0; i < 5; ++i) source->points.emplace_back(0.05f * i, 1.0f, 0.0f);
+  const Pose2 guess(0.1, 0.2, 0.3);
+  const MatchResult result = matcher.Match(source, guess);
+  EXPECT_FALSE(result.accepted);
+  EXPECT_EQ(result.failure, "too few points");
+  EXPECT_TRUE(PosesNear(guess, result.target_from_source, 0.0, 0.0));
+}
+
+TEST(IcpScanMatcher, DisjointScansAreRejected) {
+  IcpScanMatcher matcher;
+  auto target = std::make_shared<Cloud>();
+  for (int i = 0; i < 100; ++i) target->points.emplace_back(0.05f * i, 1.0f, 0.0f);
+  matcher.setInputTarget(target);
+  auto source = std::make_shared<Cloud>();
+  for (int i = 0; i < 100; ++i) source->points.emplace_back(20.0f, 0.05f * i, 0.0f);
+  const MatchResult result = matcher.Match(source, Pose2());
+  EXPECT_FALSE(result.accepted);
+  EXPECT_FALSE(result.failure.empty());
+}
+
+// Two long parallel walls: the scan fixes the cross-corridor position and the heading, not the
+// position along the corridor, so the covariance is a long ellipse along x.
+TEST(IcpScanMatcher, CorridorGivesLongEllipseAlongItsAxis) {
+  std::mt19937 rng(1);
+  std::normal_distribution<float> noise(0.0f, 0.002f);
+  auto target = std::make_shared<Cloud>(), source = std::make_shared<Cloud>();
+  for (int i = -200; i <= 200; ++i) {
+    const float x = 0.05f * i;
+    target->points.emplace_back(x, 1.2f + noise(rng), 0.0f);
+    target->points.emplace_back(x, -1.2f + noise(rng), 0.0f);
+    source->points.emplace_back(x + 0.025f, 1.2f + noise(rng), 0.0f);
+    source->points.emplace_back(x + 0.025f, -1.2f + noise(rng), 0.0f);
+  }
+  target->width = static_cast<std::uint32_t>(target->size());
+  target->height = 1;
+  source->width = static_cast<std::uint32_t>(source->size());
+  source->height = 1;
+  IcpScanMatcher matcher;
+  matcher.setInputTarget(target);
+  const MatchResult result = matcher.Match(source, Pose2());
+  ASSERT_TRUE(result.accepted) << result.failure;
+  EXPECT_NEAR(result.target_from_source.y(), 0.0, 0.01);
+  EXPECT_GT(result.covariance(0, 0), 10.0 * result.covariance(1, 1))
+      << "covariance\n" << result.covariance << "\nat " << ::testing::PrintToString(result.target_from_source);
+}
+
+TEST(IcpScanMatcher, InvalidOptionIsNamed) {
+  IcpOptions options;
+  options.max_iterations = 0;
+  try {
+    IcpScanMatcher matcher(options);
+    FAIL() << "expected std::invalid_argument";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("max_iterations"), std::string::npos) << e.what();
+  }
+}
+
+TEST(LocalSubmap, KeepsOnlyScansThatMovedEnoughAndDropsTheOldest) {
+  LocalSubmapOptions options;
+  options.max_scans = 2;
+  options.min_translation_meters = 0.5;
+  LocalSubmap submap(options);
+  const LocalSubmap::Points points = {Eigen::Vector2f(1.0f, 0.0f)};
+  EXPECT_TRUE(submap.Offer(points, Pose2(0.0, 0.0, 0.0)));
+  EXPECT_FALSE(submap.Offer(points, Pose2(0.1, 0.0, 0.0)));
+  EXPECT_TRUE(submap.Offer(points, Pose2(1.0, 0.0, 0.0)));
+  EXPECT_TRUE(submap.Offer(points, Pose2(2.0, 0.0, M_PI / 2.0)));
+  ASSERT_EQ(submap.cloud()->size(), 2u);
+  // The points are in the map frame: (1,0) seen from x=1 and from x=2 turned left.
+  EXPECT_NEAR(submap.cloud()->points[0].x, 2.0f, 1e-6f);
+  EXPECT_NEAR(submap.cloud()->points[1].x, 2.0f, 1e-6f);
+  EXPECT_NEAR(submap.cloud()->points[1].y, 1.0f, 1e-6f);
+  EXPECT_EQ(submap.version(), 3u);
+}
+
+TEST(Motion, OdometryIncrementIsTheRelativePoseWithGrowingNoise) {
+  OdometryNoiseOptions noise;
+  const Pose2 a(1.0, 2.0, 0.5), b = a * Pose2(0.4, 0.0, 0.1);
+  const PoseGaussian short_step = OdometryIncrement(a, b, noise);
+  const PoseGaussian long_step = OdometryIncrement(a, a * Pose2(2.0, 0.0, 0.1), noise);
+  EXPECT_TRUE(PosesNear(Pose2(0.4, 0.0, 0.1), short_step.mean, 1e-12, 1e-12));
+  EXPECT_GT(long_step.covariance(0, 0), short_step.covariance(0, 0));
+  // 0.1 m/m * 0.4 m + 0.02 m/rad * 0.1 rad = 0.042 m
+  EXPECT_NEAR(std::sqrt(short_step.covariance(0, 0)), 0.042, 1e-12);
+}
+
+TEST(Motion, FusionOfEqualUncertaintiesAveragesAndHalvesTheCovariance) {
+  PoseGaussian a{Pose2(1.0, 0.0, 0.1), Eigen::Matrix3d::Identity() * 0.04};
+  PoseGaussian b{Pose2(1.2, 0.2, 0.3), Eigen::Matrix3d::Identity() * 0.04};
+  const PoseGaussian fused = FuseIndependent(a, b);
+  EXPECT_TRUE(PosesNear(Pose2(1.1, 0.1, 0.2), fused.mean, 1e-12, 1e-12));
+  EXPECT_TRUE(fused.covariance.isApprox(Eigen::Matrix3d::Identity() * 0.02, 1e-12));
+}
+
+TEST(Motion, FusionFollowsTheConfidentEstimateAcrossTheAngleWrap) {
+  PoseGaussian a{Pose2(0.0, 0.0, M_PI - 0.01), Eigen::Matrix3d::Identity() * 1e-4};
+  PoseGaussian b{Pose2(0.0, 0.0, -M_PI + 0.01), Eigen::Matrix3d::Identity() * 1.0};
+  const PoseGaussian fused = FuseIndependent(a, b);
+  // The two headings are 0.02 rad apart across ±π; the fused one stays near a's.
+  EXPECT_NEAR(NormalizeAngle(fused.mean.theta() - (M_PI - 0.01)), 0.0, 1e-3);
+}
+
+}  // namespace
+}  // namespace raslam::registration

@@ -1,0 +1,150 @@
+// Runs the built `raslam` executable as a user would and checks exit codes, messages and outputs.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "test_support.hpp"
+
+namespace raslam {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Outcome {
+  int status = -1;
+  std::string out;  ///< stdout
+  std::string err;  ///< stderr
+};
+
+Outcome RunTool(const std::string& arguments) {
+  const std::string dir = testing::MakeTempDir();
+  const std::string command = "'" + testing::BinDir() + "/raslam' " + arguments + " >'" + dir +
+                              "/out' 2>'" + dir + "/err' </dev/null";
+  const int raw = std::system(command.c_str());
+  Outcome outcome;
+  outcome.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  std::stringstream out, err;
+  out << std::ifstream(dir + "/out").rdbuf();
+  err << std::ifstream(dir + "/err").rdbuf();
+  outcome.out = out.str();
+  outcome.err = err.str();
+  return outcome;
+}
+
+std::string Write(const std::string& dir, const std::string& name, const std::string& text) {
+  const std::string path = dir + "/" + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+std::string Flaser(double t, double x) {
+  std::ostringstream line;
+  line << "FLASER 180";
+  for (int i = 0; i < 180; ++i) line << ' ' << (2.0 + 0.01 * i);
+  line << ' ' << x << " 0 0 " << x << " 0 0 " << t << " nohost " << t << "\n";
+  return line.str();
+}
+
+bool IsEmptyDirectory(const std::string& dir) {
+  return fs::is_directory(dir) && fs::directory_iterator(dir) == fs::directory_iterator();
+}
+
+TEST(Cli, NoArgumentsIsAUsageError) {
+  const Outcome o = RunTool("");
+  EXPECT_EQ(o.status, 2);
+  EXPECT_NE(o.err.find("usage"), std::string::npos) << o.err;
+}
+
+TEST(Cli, UnknownModeIsAUsageError) {
+  const std::string dir = testing::MakeTempDir();
+  const std::string log = Write(dir, "log.clf", Flaser(1.0, 0.0));
+  EXPECT_EQ(RunTool("run " + log + " --out " + dir + "/out --mode teleport").status, 2);
+}
+
+TEST(Cli, MalformedLogGivesOneLineWithFileAndLineAndLeavesOutputEmpty) {
+  const std::string dir = testing::MakeTempDir();
+  std::string text = "# a comment\n" + Flaser(1.0, 0.0) + Flaser(1.2, 0.01);
+  text += "FLASER 180 1.0 2.0 nonsense\n";
+  const std::string log = Write(dir, "bad.clf", text);
+  const std::string out = dir + "/out";
+  const Outcome o = RunTool("run " + log + " --out " + out + " --quiet");
+  EXPECT_EQ(o.status, 1);
+  EXPECT_EQ(o.err.rfind("raslam: error: " + log + ":4: ", 0), 0u) << o.err;
+  EXPECT_EQ(std::count(o.err.begin(), o.err.end(), '\n'), 1) << o.err;
+  EXPECT_TRUE(!fs::exists(out) || IsEmptyDirectory(out)) << "output left in " << out;
+}
+
+TEST(Cli, UnreadableLogIsAnError) {
+  const Outcome o = RunTool("run /nonexistent/log.clf --out " + testing::MakeTempDir() + "/out");
+  EXPECT_EQ(o.status, 1);
+  EXPECT_EQ(o.err.rfind("raslam: error: /nonexistent/log.clf", 0), 0u) << o.err;
+}
+
+TEST(Cli, RunWritesTrajectoryWithExactTimestampsAndReport) {
+  const std::string dir = testing::MakeTempDir();
+  std::string text;
+  for (int k = 0; k < 20; ++k) text += Flaser(10.5 + 0.25 * k, 0.0);
+  const std::string log = Write(dir, "still.clf", text);
+  const std::string out = dir + "/out";
+  const Outcome o = RunTool("run " + log + " --out " + out + " --quiet");
+  ASSERT_EQ(o.status, 0) << o.err;
+  std::ifstream trajectory(out + "/trajectory.tum");
+  std::string first_stamp;
+  trajectory >> first_stamp;
+  EXPECT_EQ(first_stamp, "10.5");
+  std::stringstream report;
+  report << std::ifstream(out + "/report.json").rdbuf();
+  EXPECT_NE(report.str().find("\"scans\": 20"), std::string::npos) << report.str();
+  EXPECT_NE(report.str().find("\"real_time_factor\""), std::string::npos);
+  // Only the two outputs: no temporary file left behind.
+  std::size_t files = 0;
+  for (const auto& entry : fs::directory_iterator(out)) {
+    ++files;
+    EXPECT_TRUE(entry.path().filename() == "trajectory.tum" || entry.path().filename() == "report.json")
+        << entry.path();
+  }
+  EXPECT_EQ(files, 2u);
+}
+
+TEST(Cli, DemoRunsWithoutDataAndReportsItsError) {
+  const std::string out = testing::MakeTempDir() + "/demo";
+  const Outcome o = RunTool("demo --out " + out);
+  ASSERT_EQ(o.status, 0) << o.err;
+  EXPECT_NE(o.out.find("translation"), std::string::npos) << o.out;
+  EXPECT_TRUE(fs::exists(out + "/trajectory.tum"));
+  EXPECT_TRUE(fs::exists(out + "/ground_truth.tum"));
+}
+
+TEST(Cli, EvalScoresAcesTrajectoryAgainstRelations) {
+  std::string log, relations;
+  RASLAM_REQUIRE_DATA("aces/aces.clf.gz", log);
+  RASLAM_REQUIRE_DATA("aces/aces.relations", relations);
+  const std::string out = testing::MakeTempDir() + "/aces";
+  const Outcome run = RunTool("run " + log + " --out " + out + " --quiet");
+  ASSERT_EQ(run.status, 0) << run.err;
+  const Outcome eval = RunTool("eval " + relations + " " + out + "/trajectory.tum --json");
+  ASSERT_EQ(eval.status, 0) << eval.err;
+  EXPECT_NE(eval.out.find("\"relations_used\": 1279"), std::string::npos) << eval.out;
+}
+
+TEST(Cli, ConfigDefaultsRoundTripsThroughConfigFlag) {
+  const std::string dir = testing::MakeTempDir();
+  const Outcome defaults = RunTool("config --defaults");
+  ASSERT_EQ(defaults.status, 0);
+  const std::string config = Write(dir, "defaults.yaml", defaults.out);
+  const std::string log = Write(dir, "log.clf", Flaser(1.0, 0.0) + Flaser(1.2, 0.0));
+  EXPECT_EQ(RunTool("run " + log + " --out " + dir + "/out --quiet --config " + config).status, 0);
+  const std::string bad = Write(dir, "bad.yaml", "submap:\n  nonsense: 1\n");
+  const Outcome rejected = RunTool("run " + log + " --out " + dir + "/out2 --config " + bad);
+  EXPECT_EQ(rejected.status, 1);
+  EXPECT_NE(rejected.err.find(bad + ":2: unknown option 'submap.nonsense'"), std::string::npos) << rejected.err;
+}
+
+}  // namespace
+}  // namespace raslam

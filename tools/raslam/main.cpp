@@ -1,0 +1,301 @@
+// raslam — the command-line tool: run SLAM on a log, evaluate a trajectory, run the demo.
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <iostream>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "json_writer.hpp"
+#include "raslam/core/errors.hpp"
+#include "raslam/eval/relation_metric.hpp"
+#include "raslam/io/atomic_file.hpp"
+#include "raslam/io/carmen_reader.hpp"
+#include "raslam/io/trajectory_io.hpp"
+#include "raslam/pipeline/config.hpp"
+#include "raslam/pipeline/runner.hpp"
+#include "raslam/sim/simulator.hpp"
+#include "staged_outputs.hpp"
+
+namespace raslam::tool {
+namespace {
+
+constexpr const char* kUsage =
+    "usage:\n"
+    "  raslam run LOG --out DIR [--mode icp] [--no-odometry] [--config FILE] [--quiet]\n"
+    "  raslam eval RELATIONS TRAJECTORY [--json]\n"
+    "  raslam demo [--out DIR] [--no-odometry]\n"
+    "  raslam config --defaults\n";
+
+/// A command line the tool cannot make sense of (exit status 2).
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+/// Command-line arguments after the command: positionals and --flags (with or without a value).
+class Args {
+ public:
+  Args(int argc, char** argv, int first, const std::vector<std::string>& valued,
+       const std::vector<std::string>& switches) {
+    for (int i = first; i < argc; ++i) {
+      const std::string arg = argv[i];
+      if (arg.rfind("--", 0) != 0) {
+        positionals_.push_back(arg);
+      } else if (std::find(valued.begin(), valued.end(), arg) != valued.end()) {
+        if (i + 1 >= argc) throw UsageError(arg + " needs a value");
+        values_.emplace_back(arg, argv[++i]);
+      } else if (std::find(switches.begin(), switches.end(), arg) != switches.end()) {
+        values_.emplace_back(arg, "");
+      } else {
+        throw UsageError("unknown option " + arg);
+      }
+    }
+  }
+  const std::vector<std::string>& positionals() const { return positionals_; }
+  std::optional<std::string> Value(const std::string& flag) const {
+    for (const auto& [name, value] : values_)
+      if (name == flag) return value;
+    return std::nullopt;
+  }
+  bool Has(const std::string& flag) const { return Value(flag).has_value(); }
+
+ private:
+  std::vector<std::string> positionals_;
+  std::vector<std::pair<std::string, std::string>> values_;
+};
+
+/// Shows scans, log time and the real-time factor on stderr while a run goes, if it is a terminal.
+class ProgressLine {
+ public:
+  explicit ProgressLine(bool enabled) : enabled_(enabled && isatty(STDERR_FILENO) == 1) {}
+  void Update(const pipeline::RunSummary& summary) {
+    if (!enabled_ || summary.frames % 50 != 0) return;
+    const double factor = summary.wall_seconds > 0 ? summary.log_duration_seconds / summary.wall_seconds : 0.0;
+    std::fprintf(stderr, "\r  %zu scans  %.1f s of log  %.1f s wall  %.0fx real time   ", summary.frames,
+                 summary.log_duration_seconds, summary.wall_seconds, factor);
+    shown_ = true;
+  }
+  ~ProgressLine() {
+    if (shown_) std::fputc('\n', stderr);
+  }
+
+ private:
+  bool enabled_;
+  bool shown_ = false;
+};
+
+/// Peak resident set size of this process so far, in MiB.
+double PeakRssMebibytes() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<double>(usage.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB on Linux
+}
+
+double RealTimeFactor(const pipeline::RunSummary& summary) {
+  return summary.wall_seconds > 0.0 ? summary.log_duration_seconds / summary.wall_seconds : 0.0;
+}
+
+void WriteSummaryJson(JsonWriter& json, const pipeline::RunSummary& summary) {
+  json.Field("scans", summary.frames)
+      .Field("scans_with_odometry", summary.frames_with_odometry)
+      .Field("failed_matches", summary.failed_matches)
+      .Field("log_duration_seconds", summary.log_duration_seconds)
+      .Field("wall_seconds", summary.wall_seconds)
+      .Field("real_time_factor", RealTimeFactor(summary))
+      .Field("peak_rss_mebibytes", PeakRssMebibytes());
+  json.BeginArray("stages");
+  for (const StageTiming& t : summary.timings) {
+    json.BeginObject().Field("name", t.name).Field("calls", t.calls).Field("seconds", t.total_seconds);
+    json.EndObject();
+  }
+  json.EndArray();
+}
+
+void WriteErrorsJson(JsonWriter& json, const char* key, const eval::RelationErrors& e) {
+  json.BeginObject(key)
+      .Field("relations_used", e.relations_used)
+      .Field("relations_missing", e.relations_missing)
+      .Field("translation_mean_meters", e.translation_meters.mean)
+      .Field("translation_stddev_meters", e.translation_meters.stddev)
+      .Field("translation_squared_mean_square_meters", e.translation_squared_square_meters.mean)
+      .Field("translation_squared_stddev_square_meters", e.translation_squared_square_meters.stddev)
+      .Field("rotation_mean_radians", e.rotation_radians.mean)
+      .Field("rotation_stddev_radians", e.rotation_radians.stddev)
+      .Field("rotation_squared_mean_square_radians", e.rotation_squared_square_radians.mean)
+      .Field("rotation_squared_stddev_square_radians", e.rotation_squared_square_radians.stddev)
+      .EndObject();
+}
+
+void PrintErrors(const eval::RelationErrors& e) {
+  std::printf("relations used %zu, missing %zu\n", e.relations_used, e.relations_missing);
+  std::printf("translation  abs %.4f ± %.4f m     squared %.5f ± %.5f m²\n", e.translation_meters.mean,
+              e.translation_meters.stddev, e.translation_squared_square_meters.mean,
+              e.translation_squared_square_meters.stddev);
+  std::printf("rotation     abs %.4f ± %.4f rad (%.3f ± %.3f deg)     squared %.6f ± %.6f rad²\n",
+              e.rotation_radians.mean, e.rotation_radians.stddev, e.rotation_radians.mean * 180.0 / M_PI,
+              e.rotation_radians.stddev * 180.0 / M_PI, e.rotation_squared_square_radians.mean,
+              e.rotation_squared_square_radians.stddev);
+}
+
+pipeline::RunOptions OptionsFrom(const Args& args) {
+  pipeline::RunOptions options;
+  if (const auto config = args.Value("--config")) options = pipeline::LoadRunOptions(*config);
+  if (const auto mode = args.Value("--mode")) {
+    try {
+      options.mode = pipeline::ParseMode(*mode);
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(e.what());
+    }
+  }
+  return options;
+}
+
+std::string ReportJson(const std::string& input, const pipeline::RunOptions& options, bool use_odometry,
+                       const pipeline::RunSummary& summary, const io::CarmenStats* stats,
+                       const eval::RelationErrors* errors) {
+  JsonWriter json;
+  json.BeginObject().Field("input", input).Field("mode", pipeline::ToString(options.mode))
+      .Field("odometry", use_odometry);
+  WriteSummaryJson(json, summary);
+  if (stats != nullptr) {
+    json.BeginObject("input_lines")
+        .Field("lines", stats->lines)
+        .Field("laser_scans", stats->frames)
+        .Field("other_laser_scans", stats->other_laser_scans)
+        .Field("odometry_messages", stats->odometry_messages)
+        .Field("params", stats->params)
+        .Field("comments", stats->comments)
+        .Field("skipped_unknown", stats->skipped_unknown);
+    json.BeginObject("unknown_types");
+    for (const auto& [type, count] : stats->unknown_types) json.Field(type.c_str(), count);
+    json.EndObject().EndObject();
+  }
+  if (errors != nullptr) WriteErrorsJson(json, "relation_errors", *errors);
+  json.EndObject();
+  return json.str();
+}
+
+int Run(const Args& args) {
+  if (args.positionals().size() != 1) throw UsageError("run needs exactly one LOG");
+  const auto out = args.Value("--out");
+  if (!out) throw UsageError("run needs --out DIR");
+  const std::string log = args.positionals()[0];
+  const pipeline::RunOptions options = OptionsFrom(args);
+  const bool use_odometry = !args.Has("--no-odometry");
+
+  io::CarmenReaderOptions reader_options;
+  reader_options.use_odometry = use_odometry;
+  io::CarmenReader reader(log, reader_options);
+  StagedOutputs outputs(*out);
+
+  pipeline::RunSummary summary;
+  {
+    ProgressLine progress(!args.Has("--quiet"));
+    summary = pipeline::Run(reader, options,
+                            [&](const Frame&, const pipeline::RunSummary& s) { progress.Update(s); });
+  }
+  outputs.Stage("trajectory.tum", [&](const std::string& path) { io::WriteTum(path, summary.laser_trajectory); });
+  const std::string report = ReportJson(log, options, use_odometry, summary, &reader.stats(), nullptr);
+  outputs.Stage("report.json", [&](const std::string& path) { io::WriteFileAtomically(path, report); });
+  outputs.Commit();
+
+  std::printf("%zu scans (%zu without a match), %.1f s of log in %.2f s: %.0fx real time\n", summary.frames,
+              summary.failed_matches, summary.log_duration_seconds, summary.wall_seconds,
+              RealTimeFactor(summary));
+  std::printf("wrote %s/trajectory.tum and %s/report.json\n", out->c_str(), out->c_str());
+  return 0;
+}
+
+int Eval(const Args& args) {
+  if (args.positionals().size() != 2) throw UsageError("eval needs RELATIONS and TRAJECTORY");
+  const auto relations = io::ReadRelations(args.positionals()[0]);
+  const auto trajectory = io::ReadTum(args.positionals()[1]);
+  const eval::RelationErrors errors = eval::EvaluateRelations(relations, trajectory);
+  if (args.Has("--json")) {
+    JsonWriter json;
+    json.BeginObject();
+    WriteErrorsJson(json, "relation_errors", errors);
+    json.EndObject();
+    std::fputs(json.str().c_str(), stdout);
+  } else {
+    PrintErrors(errors);
+  }
+  if (errors.relations_used == 0) {
+    std::fprintf(stderr, "raslam: error: no relation matched a trajectory timestamp\n");
+    return 1;
+  }
+  return 0;
+}
+
+int Demo(const Args& args) {
+  if (!args.positionals().empty()) throw UsageError("demo takes no positional argument");
+  const std::string out = args.Value("--out").value_or("raslam_demo");
+  const bool use_odometry = !args.Has("--no-odometry");
+  const pipeline::RunOptions options = OptionsFrom(args);
+
+  sim::SimulatorOptions sim_options;
+  sim_options.with_odometry = use_odometry;
+  sim::Simulator simulator(sim::MakeDemoWorld(), sim::MakeDemoPath(), sim_options);
+  StagedOutputs outputs(out);
+  const pipeline::RunSummary summary = pipeline::Run(simulator, options);
+  const auto relations = sim::RelationsFromTruth(simulator.ground_truth());
+  const eval::RelationErrors errors = eval::EvaluateRelations(relations, summary.laser_trajectory);
+
+  outputs.Stage("trajectory.tum", [&](const std::string& path) { io::WriteTum(path, summary.laser_trajectory); });
+  outputs.Stage("ground_truth.tum", [&](const std::string& path) { io::WriteTum(path, simulator.ground_truth()); });
+  const std::string report = ReportJson("simulated demo world", options, use_odometry, summary, nullptr, &errors);
+  outputs.Stage("report.json", [&](const std::string& path) { io::WriteFileAtomically(path, report); });
+  outputs.Commit();
+
+  std::printf("raslam demo: a simulated building (walls, pillars, noisy laser%s), mode %s\n",
+              use_odometry ? " and odometry" : ", no odometry", pipeline::ToString(options.mode).c_str());
+  std::printf("%zu scans (%zu without a match), %.1f s of simulated time in %.2f s: %.0fx real time\n",
+              summary.frames, summary.failed_matches, summary.log_duration_seconds, summary.wall_seconds,
+              RealTimeFactor(summary));
+  std::printf("relation error against the exact ground truth:\n");
+  PrintErrors(errors);
+  std::printf("outputs: %s/trajectory.tum, %s/ground_truth.tum, %s/report.json\n", out.c_str(), out.c_str(),
+              out.c_str());
+  return 0;
+}
+
+int Config(const Args& args) {
+  if (!args.Has("--defaults")) throw UsageError("config needs --defaults");
+  std::fputs(pipeline::ToYaml(pipeline::RunOptions{}).c_str(), stdout);
+  return 0;
+}
+
+int Dispatch(int argc, char** argv) {
+  if (argc < 2) throw UsageError("no command given");
+  const std::string command = argv[1];
+  if (command == "run")
+    return Run(Args(argc, argv, 2, {"--out", "--mode", "--config"}, {"--no-odometry", "--quiet"}));
+  if (command == "eval") return Eval(Args(argc, argv, 2, {}, {"--json"}));
+  if (command == "demo") return Demo(Args(argc, argv, 2, {"--out", "--mode", "--config"}, {"--no-odometry"}));
+  if (command == "config") return Config(Args(argc, argv, 2, {}, {"--defaults"}));
+  if (command == "--help" || command == "-h" || command == "help") {
+    std::fputs(kUsage, stdout);
+    return 0;
+  }
+  throw UsageError("unknown command '" + command + "'");
+}
+
+}  // namespace
+}  // namespace raslam::tool
+
+int main(int argc, char** argv) {
+  try {
+    return raslam::tool::Dispatch(argc, argv);
+  } catch (const raslam::tool::UsageError& e) {
+    std::fprintf(stderr, "raslam: usage error: %s\n%s", e.what(), raslam::tool::kUsage);
+    return 2;
+  } catch (const std::exception& e) {
+    // InputError and OutputError read "FILE:LINE: what happened"; option errors name the field.
+    std::fprintf(stderr, "raslam: error: %s\n", e.what());
+    return 1;
+  }
+}
