@@ -13,7 +13,6 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 
 option(RASLAM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(RASLAM_BUILD_EXAMPLES "Build the example walkthroughs" ON)
-option(RASLAM_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks" OFF)
 
 include(GNUInstallDirs)
 include(cmake/RaslamModule.cmake)
@@ -36,11 +35,8 @@ add_library(raslam::raslam ALIAS raslam)
 target_include_directories(raslam INTERFACE
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-foreach(module core io sim registration eval pipeline)
-  if(TARGET raslam::${module})  # TEMPORARY while modules are being written in parallel
-    target_link_libraries(raslam INTERFACE raslam::${module})
-  endif()
-endforeach()
+target_link_libraries(raslam INTERFACE
+  raslam::core raslam::io raslam::sim raslam::registration raslam::eval raslam::pipeline)
 install(TARGETS raslam EXPORT raslamTargets)
 install(DIRECTORY include/raslam DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
@@ -53,10 +49,6 @@ endif()
 if(RASLAM_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
-endif()
-
-if(RASLAM_BUILD_BENCHMARKS)
-  add_subdirectory(bench)
 endif()
 
 # Package config so another project can find_package(raslam) and link raslam::raslam.

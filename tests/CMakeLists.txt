@@ -29,3 +29,9 @@ add_subdirectory(eval)
 add_subdirectory(registration)
 add_subdirectory(pipeline)
 add_subdirectory(tools)
+
+# Installs this build tree into a temporary prefix, then builds and runs tests/install/consumer
+# against it: find_package(raslam) + raslam::raslam from outside the tree.
+add_test(NAME install_consumer
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/run_consumer_test.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(install_consumer PROPERTIES LABELS install TIMEOUT 900)

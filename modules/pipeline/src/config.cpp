@@ -54,6 +54,7 @@ std::vector<Binding> Bind(RunOptions& o) {
       {"scan_match.icp", "point_to_line_huber_meters", &i.point_to_line_huber_meters, "m"},
       {"scan_match.icp", "normal_radius_meters", &i.normal_radius_meters, "m"},
       {"scan_match.icp", "normal_max_neighbors", &i.normal_max_neighbors, "count"},
+      {"scan_match.icp", "covariance_scale", &i.covariance_scale, "factor"},
       {"scan_match.icp", "min_translation_stddev_meters", &i.min_translation_stddev_meters, "m"},
       {"scan_match.icp", "min_rotation_stddev_radians", &i.min_rotation_stddev_radians, "rad"},
       {"submap", "max_scans", &m.max_scans, "count"},

@@ -1,5 +1,6 @@
 #include "raslam/registration/icp_scan_matcher.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <vector>
@@ -11,7 +12,7 @@
 #include <pcl/registration/transformation_estimation_2D.h>
 #include <pcl/search/kdtree.h>
 
-#include "planar_kdtree.hpp"
+#include "planar_grid_search.hpp"
 
 namespace raslam::registration {
 namespace {
@@ -46,6 +47,9 @@ void Require(bool ok, const char* field, const char* condition) {
   if (!ok) throw std::invalid_argument(std::string("IcpOptions.") + field + " must be " + condition);
 }
 
+// Cell of the nearest-neighbour grid over the target: near the typical correspondence distance.
+constexpr double kGridCellMeters = 0.2;
+
 // Normal state of a target point: computed lazily, at most once per target.
 enum class NormalState : std::uint8_t { kUnknown, kValid, kInvalid };
 
@@ -63,7 +67,10 @@ class IcpScanMatcher::Impl {
 
   void SetTarget(const Cloud::ConstPtr& target) {
     target_ = target;
-    tree_ = std::make_shared<internal::PlanarKdTree>();
+    tree_ = std::make_shared<internal::PlanarGridSearch>(
+        kGridCellMeters, std::max({options_.coarse_correspondence_distance_meters,
+                                   options_.max_correspondence_distance_meters,
+                                   options_.inlier_distance_meters, options_.normal_radius_meters}));
     tree_->setInputCloud(target_);
     icp_.setInputTarget(target_);
     icp_.setSearchMethodTarget(tree_, /*force_no_recompute=*/true);
@@ -201,7 +208,7 @@ class IcpScanMatcher::Impl {
       Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(hessian);
       const Eigen::Vector3d inverse_eigenvalues =
           eigen.eigenvalues().cwiseMax(variance).cwiseInverse();
-      covariance += variance * eigen.eigenvectors() * inverse_eigenvalues.asDiagonal() *
+      covariance += options_.covariance_scale * variance * eigen.eigenvectors() * inverse_eigenvalues.asDiagonal() *
                     eigen.eigenvectors().transpose();
     } else {
       covariance = Eigen::Vector3d(1.0, 1.0, 0.1).asDiagonal();  // nothing constrains the pose
@@ -244,7 +251,7 @@ class IcpScanMatcher::Impl {
   const IcpOptions options_;
   PlanarIcp icp_;
   Cloud::ConstPtr target_;
-  internal::PlanarKdTree::Ptr tree_;
+  internal::PlanarGridSearch::Ptr tree_;
   std::vector<Eigen::Vector2d> normals_;
   std::vector<NormalState> normal_state_;
 };
@@ -265,6 +272,7 @@ IcpScanMatcher::IcpScanMatcher(const IcpOptions& options) : options_(options) {
   Require(options.point_to_line_huber_meters > 0.0, "point_to_line_huber_meters", "> 0");
   Require(options.normal_radius_meters > 0.0, "normal_radius_meters", "> 0");
   Require(options.normal_max_neighbors >= 4, "normal_max_neighbors", ">= 4");
+  Require(options.covariance_scale > 0.0, "covariance_scale", "> 0");
   Require(options.min_translation_stddev_meters > 0.0, "min_translation_stddev_meters", "> 0");
   Require(options.min_rotation_stddev_radians > 0.0, "min_rotation_stddev_radians", "> 0");
   // PCL reports "not enough correspondences" on the console; the result struct says it instead.

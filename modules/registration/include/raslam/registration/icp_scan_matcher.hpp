@@ -40,6 +40,9 @@ struct IcpOptions {
   /// normals steady where the submap is dense (several scans of one wall).
   double normal_radius_meters = 0.25;
   int normal_max_neighbors = 30;
+  /// The Hessian covariance σ² H⁻¹ is multiplied by this. The Hessian method is known to be
+  /// overconfident (Censi 2007: it ignores the error of the correspondences themselves).
+  double covariance_scale = 10.0;
   /// Floor of the per-axis standard deviation of the result, so the covariance is never
   /// singular: metres for x, y and radians for theta.
   double min_translation_stddev_meters = 0.002;

@@ -14,11 +14,11 @@ namespace raslam::registration {
 
 struct LocalSubmapOptions {
   /// Scans kept in the submap; the oldest drops out.
-  std::size_t max_scans = 8;
+  std::size_t max_scans = 10;
   /// A scan joins the submap only after the robot moved this far, or turned this much, since the
   /// last scan that joined (the first scan always joins).
-  double min_translation_meters = 0.15;
-  double min_rotation_radians = 0.1;
+  double min_translation_meters = 1.0;
+  double min_rotation_radians = 0.5;
 };
 
 /// The target of scan matching: the last few scans that moved the robot enough, in the map frame.

@@ -1,0 +1,162 @@
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <vector>
+
+#include <pcl/point_types.h>
+#include <pcl/search/kdtree.h>
+
+namespace raslam::registration::internal {
+
+/// Nearest-neighbour search over a planar cloud on a uniform grid, behind PCL's search::KdTree
+/// interface so that PCL's ICP and correspondence estimation use it unchanged.
+///
+/// Why not PCL's KdTreeFLANN: it sends every single-point query through flann's batch search,
+/// which opens an OpenMP parallel region per call; for ICP on 2D scans that overhead (futex calls)
+/// took most of the run time. A grid fits the job better: every query of scan matching is gated
+/// by a known distance. Queries search outward ring by ring and stop as soon as no unseen cell can
+/// hold a closer point, so results are exact within `max_radius_meters`. Beyond it a k-nearest
+/// query reports one sentinel neighbour (index 0, squared distance +inf), which every distance
+/// gate rejects; PCL's correspondence estimation reads the first result without checking the count.
+/// z is ignored. Not thread-safe (scratch buffers).
+class PlanarGridSearch : public pcl::search::KdTree<pcl::PointXYZ> {
+ public:
+  using Ptr = std::shared_ptr<PlanarGridSearch>;
+
+  PlanarGridSearch(double cell_meters, double max_radius_meters)
+      : pcl::search::KdTree<pcl::PointXYZ>(/*sorted=*/true),
+        cell_(cell_meters),
+        max_rings_(static_cast<int>(std::ceil(max_radius_meters / cell_meters))) {}
+
+  void setInputCloud(const PointCloudConstPtr& cloud,
+                     const pcl::IndicesConstPtr& indices = pcl::IndicesConstPtr()) override {
+    input_ = cloud;
+    indices_ = indices;
+    std::vector<int> members;
+    if (indices) {
+      members.assign(indices->begin(), indices->end());
+    } else {
+      members.resize(cloud->size());
+      for (std::size_t i = 0; i < members.size(); ++i) members[i] = static_cast<int>(i);
+    }
+    cell_start_.clear();
+    points_.clear();
+    if (members.empty()) return;
+    float min_x = std::numeric_limits<float>::max(), min_y = min_x;
+    float max_x = std::numeric_limits<float>::lowest(), max_y = max_x;
+    for (const int i : members) {
+      min_x = std::min(min_x, (*cloud)[i].x);
+      max_x = std::max(max_x, (*cloud)[i].x);
+      min_y = std::min(min_y, (*cloud)[i].y);
+      max_y = std::max(max_y, (*cloud)[i].y);
+    }
+    origin_x_ = min_x;
+    origin_y_ = min_y;
+    columns_ = static_cast<int>((max_x - min_x) / cell_) + 1;
+    rows_ = static_cast<int>((max_y - min_y) / cell_) + 1;
+    // Counting sort of the points by cell: cell c holds points_[cell_start_[c] .. cell_start_[c+1]).
+    cell_start_.assign(static_cast<std::size_t>(columns_) * rows_ + 1, 0);
+    std::vector<int> cell_of(members.size());
+    for (std::size_t m = 0; m < members.size(); ++m) {
+      cell_of[m] = Cell((*cloud)[members[m]].x, (*cloud)[members[m]].y);
+      ++cell_start_[cell_of[m] + 1];
+    }
+    for (std::size_t c = 1; c < cell_start_.size(); ++c) cell_start_[c] += cell_start_[c - 1];
+    points_.resize(members.size());
+    std::vector<int> fill(cell_start_.begin(), cell_start_.end() - 1);
+    for (std::size_t m = 0; m < members.size(); ++m) {
+      const pcl::PointXYZ& p = (*cloud)[members[m]];
+      points_[fill[cell_of[m]]++] = {p.x, p.y, members[m]};
+    }
+  }
+
+  int nearestKSearch(const pcl::PointXYZ& query, int k, pcl::Indices& k_indices,
+                     std::vector<float>& k_sqr_distances) const override {
+    best_.clear();
+    if (k > 0 && !points_.empty()) {
+      Search(query, [&](const Entry& e, float d2) {
+        if (static_cast<int>(best_.size()) == k && d2 >= best_.back().first) return;
+        const auto at = std::upper_bound(best_.begin(), best_.end(), std::make_pair(d2, e.index));
+        best_.insert(at, {d2, e.index});
+        if (static_cast<int>(best_.size()) > k) best_.pop_back();
+      }, [&]() { return static_cast<int>(best_.size()) == k ? best_.back().first : kInfinity; });
+    }
+    if (best_.empty() && k > 0) best_.emplace_back(kInfinity, 0);  // the sentinel, see above
+    Copy(k_indices, k_sqr_distances);
+    return static_cast<int>(k_indices.size());
+  }
+
+  int radiusSearch(const pcl::PointXYZ& query, double radius, pcl::Indices& k_indices,
+                   std::vector<float>& k_sqr_distances, unsigned int max_nn = 0) const override {
+    best_.clear();
+    const float r2 = static_cast<float>(radius * radius);
+    if (!points_.empty()) {
+      Search(query, [&](const Entry& e, float d2) {
+        if (d2 <= r2) best_.emplace_back(d2, e.index);
+      }, [&]() { return r2; });
+    }
+    std::sort(best_.begin(), best_.end());
+    if (max_nn > 0 && best_.size() > max_nn) best_.resize(max_nn);
+    Copy(k_indices, k_sqr_distances);
+    return static_cast<int>(k_indices.size());
+  }
+
+ private:
+  struct Entry {
+    float x, y;
+    int index;  ///< index in the input cloud
+  };
+  static constexpr float kInfinity = std::numeric_limits<float>::infinity();
+
+  int Column(float x) const { return static_cast<int>(std::floor((x - origin_x_) / cell_)); }
+  int Row(float y) const { return static_cast<int>(std::floor((y - origin_y_) / cell_)); }
+  int Cell(float x, float y) const {
+    return std::clamp(Row(y), 0, rows_ - 1) * columns_ + std::clamp(Column(x), 0, columns_ - 1);
+  }
+
+  // Visits the points of ring 0, 1, 2, ... around the query's cell; after ring r every unseen
+  // point is farther than r cells, so the search stops once bound() (the squared distance that
+  // still matters) is no more than (r * cell)².
+  template <typename Visit, typename Bound>
+  void Search(const pcl::PointXYZ& q, Visit visit, Bound bound) const {
+    const int column = Column(q.x), row = Row(q.y);
+    for (int ring = 0; ring <= max_rings_; ++ring) {
+      for (int r = row - ring; r <= row + ring; ++r) {
+        if (r < 0 || r >= rows_) continue;
+        const bool edge_row = (r == row - ring || r == row + ring);
+        for (int c = column - ring; c <= column + ring; c += (edge_row || ring == 0) ? 1 : 2 * ring) {
+          if (c < 0 || c >= columns_) continue;
+          const int cell = r * columns_ + c;
+          for (int i = cell_start_[cell]; i < cell_start_[cell + 1]; ++i) {
+            const float dx = points_[i].x - q.x, dy = points_[i].y - q.y;
+            visit(points_[i], dx * dx + dy * dy);
+          }
+        }
+      }
+      const float reach = static_cast<float>(ring) * static_cast<float>(cell_);
+      if (bound() <= reach * reach) return;
+    }
+  }
+
+  void Copy(pcl::Indices& indices, std::vector<float>& sq_distances) const {
+    indices.resize(best_.size());
+    sq_distances.resize(best_.size());
+    for (std::size_t j = 0; j < best_.size(); ++j) {
+      sq_distances[j] = best_[j].first;
+      indices[j] = best_[j].second;
+    }
+  }
+
+  const double cell_;
+  const int max_rings_;
+  float origin_x_ = 0.0f, origin_y_ = 0.0f;
+  int columns_ = 0, rows_ = 0;
+  std::vector<int> cell_start_;
+  std::vector<Entry> points_;
+  mutable std::vector<std::pair<float, int>> best_;
+};
+
+}  // namespace raslam::registration::internal
