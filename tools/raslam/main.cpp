@@ -169,7 +169,8 @@ std::string ReportJson(const std::string& input, const pipeline::RunOptions& opt
         .Field("odometry_messages", stats->odometry_messages)
         .Field("params", stats->params)
         .Field("comments", stats->comments)
-        .Field("skipped_unknown", stats->skipped_unknown);
+        .Field("skipped_unknown", stats->skipped_unknown)
+        .Field("time_regressions", stats->time_regressions);
     json.BeginObject("unknown_types");
     for (const auto& [type, count] : stats->unknown_types) json.Field(type.c_str(), count);
     json.EndObject().EndObject();

@@ -48,7 +48,7 @@ void Require(bool ok, const char* field, const char* condition) {
 }
 
 // Cell of the nearest-neighbour grid over the target: near the typical correspondence distance.
-constexpr double kGridCellMeters = 0.2;
+constexpr double kGridCellMeters = 0.1;
 
 // Normal state of a target point: computed lazily, at most once per target.
 enum class NormalState : std::uint8_t { kUnknown, kValid, kInvalid };
@@ -94,11 +94,13 @@ class IcpScanMatcher::Impl {
     Eigen::Matrix4f transform = ToMatrix4(guess);
     if (options_.coarse_correspondence_distance_meters > 0.0) {
       icp_.setMaxCorrespondenceDistance(options_.coarse_correspondence_distance_meters);
+      tree_->SetSearchRadius(options_.coarse_correspondence_distance_meters);
       icp_.align(aligned, transform);
       result.iterations += icp_.iterations();
       if (icp_.hasConverged()) transform = icp_.getFinalTransformation();
     }
     icp_.setMaxCorrespondenceDistance(options_.max_correspondence_distance_meters);
+    tree_->SetSearchRadius(options_.max_correspondence_distance_meters);
     icp_.align(aligned, transform);
     result.iterations += icp_.iterations();
     result.converged = icp_.hasConverged();
@@ -108,6 +110,7 @@ class IcpScanMatcher::Impl {
     }
     Pose2 solution = FromMatrix4(icp_.getFinalTransformation());
     if (options_.point_to_line_iterations > 0) solution = RefinePointToLine(*source, solution, &result);
+    tree_->SetSearchRadius(options_.inlier_distance_meters);
     Evaluate(*source, solution, &result);
     if (result.inlier_fraction < options_.min_inlier_fraction) {
       result.failure = "too few inliers";

@@ -18,7 +18,8 @@ namespace raslam::registration::internal {
 /// which opens an OpenMP parallel region per call; for ICP on 2D scans that overhead (futex calls)
 /// took most of the run time. A grid fits the job better: every query of scan matching is gated
 /// by a known distance. Queries search outward ring by ring and stop as soon as no unseen cell can
-/// hold a closer point, so results are exact within `max_radius_meters`. Beyond it a k-nearest
+/// hold a closer point, so results are exact within the search radius (SetSearchRadius; set it to
+/// the gate of the query at hand, far queries then stop early). Beyond it a k-nearest
 /// query reports one sentinel neighbour (index 0, squared distance +inf), which every distance
 /// gate rejects; PCL's correspondence estimation reads the first result without checking the count.
 /// z is ignored. Not thread-safe (scratch buffers).
@@ -26,10 +27,13 @@ class PlanarGridSearch : public pcl::search::KdTree<pcl::PointXYZ> {
  public:
   using Ptr = std::shared_ptr<PlanarGridSearch>;
 
-  PlanarGridSearch(double cell_meters, double max_radius_meters)
-      : pcl::search::KdTree<pcl::PointXYZ>(/*sorted=*/true),
-        cell_(cell_meters),
-        max_rings_(static_cast<int>(std::ceil(max_radius_meters / cell_meters))) {}
+  PlanarGridSearch(double cell_meters, double search_radius_meters)
+      : pcl::search::KdTree<pcl::PointXYZ>(/*sorted=*/true), cell_(cell_meters) {
+    SetSearchRadius(search_radius_meters);
+  }
+
+  /// k-nearest queries are exact within this radius (radius queries within their own radius).
+  void SetSearchRadius(double meters) { max_rings_ = static_cast<int>(std::ceil(meters / cell_)); }
 
   void setInputCloud(const PointCloudConstPtr& cloud,
                      const pcl::IndicesConstPtr& indices = pcl::IndicesConstPtr()) override {
@@ -94,12 +98,19 @@ class PlanarGridSearch : public pcl::search::KdTree<pcl::PointXYZ> {
     best_.clear();
     const float r2 = static_cast<float>(radius * radius);
     if (!points_.empty()) {
+      const int rings = max_rings_;
+      max_rings_ = std::max(rings, static_cast<int>(std::ceil(radius / cell_)));
       Search(query, [&](const Entry& e, float d2) {
         if (d2 <= r2) best_.emplace_back(d2, e.index);
       }, [&]() { return r2; });
+      max_rings_ = rings;
     }
-    std::sort(best_.begin(), best_.end());
-    if (max_nn > 0 && best_.size() > max_nn) best_.resize(max_nn);
+    if (max_nn > 0 && best_.size() > max_nn) {
+      std::partial_sort(best_.begin(), best_.begin() + max_nn, best_.end());
+      best_.resize(max_nn);
+    } else {
+      std::sort(best_.begin(), best_.end());
+    }
     Copy(k_indices, k_sqr_distances);
     return static_cast<int>(k_indices.size());
   }
@@ -151,7 +162,7 @@ class PlanarGridSearch : public pcl::search::KdTree<pcl::PointXYZ> {
   }
 
   const double cell_;
-  const int max_rings_;
+  mutable int max_rings_ = 0;  ///< mutable only so that radiusSearch can widen it for one call
   float origin_x_ = 0.0f, origin_y_ = 0.0f;
   int columns_ = 0, rows_ = 0;
   std::vector<int> cell_start_;
