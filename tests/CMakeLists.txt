@@ -9,7 +9,8 @@ target_include_directories(raslam_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR
 target_link_libraries(raslam_test_support PUBLIC raslam::core GTest::gtest)
 target_compile_definitions(raslam_test_support PRIVATE
   RASLAM_DEFAULT_DATA_DIR="${RASLAM_DEFAULT_DATA_DIR}"
-  RASLAM_TEST_FIXTURE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+  RASLAM_TEST_FIXTURE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  RASLAM_DEFAULT_BIN_DIR="${PROJECT_BINARY_DIR}/bin")
 
 # raslam_add_gtest(<name> SOURCES <sources...> LIBRARIES <libraries...>)
 function(raslam_add_gtest name)
@@ -18,8 +19,7 @@ function(raslam_add_gtest name)
   target_compile_options(${name} PRIVATE -Wall -Wextra)
   target_link_libraries(${name} PRIVATE raslam_test_support GTest::gtest_main ${ARG_LIBRARIES})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
-  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST
-    PROPERTIES ENVIRONMENT "RASLAM_BIN_DIR=${PROJECT_BINARY_DIR}/bin")
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST)
 endfunction()
 
 add_subdirectory(core)

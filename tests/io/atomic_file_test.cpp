@@ -22,14 +22,10 @@
 namespace raslam::io {
 namespace {
 
-using ::testing::HasSubstr;
+using ::raslam::testing::ReadText;
+using ::raslam::testing::WriteText;
 
-std::string ReadText(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using ::testing::HasSubstr;
 
 std::vector<std::string> Entries(const std::string& dir) {
   std::vector<std::string> names;

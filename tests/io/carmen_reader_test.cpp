@@ -22,16 +22,13 @@
 namespace raslam::io {
 namespace {
 
+using ::raslam::testing::ReadText;
+using ::raslam::testing::WriteText;
+
 using ::testing::HasSubstr;
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDegree = kPi / 180.0;
-
-std::string WriteText(const std::string& name, const std::string& text) {
-  const std::string path = testing::MakeTempDir() + "/" + name;
-  std::ofstream(path, std::ios::binary) << text;
-  return path;
-}
 
 std::string WriteGzip(const std::string& name, const std::string& text) {
   const std::string path = testing::MakeTempDir() + "/" + name;

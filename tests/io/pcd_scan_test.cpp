@@ -14,21 +14,11 @@
 namespace raslam::io {
 namespace {
 
+using ::raslam::testing::ReadText;
+using ::raslam::testing::WriteText;
+
 using ::testing::HasSubstr;
 using ::testing::StartsWith;
-
-std::string WriteText(const std::string& text) {
-  const std::string path = testing::MakeTempDir() + "/scan.pcd";
-  std::ofstream(path, std::ios::binary) << text;
-  return path;
-}
-
-std::string ReadText(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
 
 TEST(PcdScanTest, BinaryRoundTrip) {
   const std::string dir = testing::MakeTempDir();
@@ -53,7 +43,7 @@ TEST(PcdScanTest, EmptyScanRoundTrip) {
 }
 
 TEST(PcdScanTest, ReadsAnyPointTypeWithXyzAndDropsNonFinitePoints) {
-  const std::string path = WriteText(
+  const std::string path = WriteText("scan.pcd", 
       "# .PCD v0.7 - Point Cloud Data file format\n"
       "VERSION 0.7\n"
       "FIELDS intensity x y z\n"
@@ -83,16 +73,16 @@ TEST(PcdScanTest, ReadErrorsAreInputErrors) {
     EXPECT_THAT(error.message(), StartsWith("cannot open"));
   }
   // PCL 1.13 itself crashes on these two; the reader must reject them first.
-  EXPECT_THROW(ReadPcdScan(WriteText("this is not a point cloud\n")), InputError);
+  EXPECT_THROW(ReadPcdScan(WriteText("scan.pcd", "this is not a point cloud\n")), InputError);
   std::string garbage(3000, '\0');
   for (std::size_t i = 0; i < garbage.size(); ++i) garbage[i] = static_cast<char>((i * 7919) % 251);
-  EXPECT_THROW(ReadPcdScan(WriteText(garbage)), InputError);
+  EXPECT_THROW(ReadPcdScan(WriteText("scan.pcd", garbage)), InputError);
   // A binary PCD cut short.
   const std::string dir = testing::MakeTempDir();
   WritePcdScan(dir + "/whole.pcd", {{1.0f, 2.0f}, {3.0f, 4.0f}, {5.0f, 6.0f}});
   const std::string whole = ReadText(dir + "/whole.pcd");
-  EXPECT_THROW(ReadPcdScan(WriteText(whole.substr(0, whole.size() - 8))), InputError);
-  const std::string no_xyz = WriteText(
+  EXPECT_THROW(ReadPcdScan(WriteText("scan.pcd", whole.substr(0, whole.size() - 8))), InputError);
+  const std::string no_xyz = WriteText("scan.pcd", 
       "VERSION 0.7\nFIELDS a b\nSIZE 4 4\nTYPE F F\nCOUNT 1 1\nWIDTH 1\nHEIGHT 1\n"
       "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 1\nDATA ascii\n1 2\n");
   try {

@@ -15,27 +15,17 @@
 namespace raslam::io {
 namespace {
 
+using ::raslam::testing::ReadText;
+using ::raslam::testing::WriteText;
+
 using ::testing::HasSubstr;
 
 constexpr double kPi = 3.14159265358979323846;
 
-std::string WriteText(const std::string& text) {
-  const std::string path = testing::MakeTempDir() + "/file.txt";
-  std::ofstream(path, std::ios::binary) << text;
-  return path;
-}
-
-std::string ReadText(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
 template <typename Read>
 ::testing::AssertionResult FailsAt(Read read, const std::string& text, std::size_t line,
                                    const std::string& message) {
-  const std::string path = WriteText(text);
+  const std::string path = WriteText("file.txt", text);
   try {
     read(path);
   } catch (const InputError& error) {
@@ -82,7 +72,7 @@ TEST(TrajectoryIoTest, ReadTumTakesTheYawOfAnyQuaternion) {
   text.precision(12);
   text << "# timestamp x y z qx qy qz qw\n\n"
        << "10 1 2 0.5 0 0 " << 2 * std::sin(half) << ' ' << 2 * std::cos(half) << "\r\n";
-  const Trajectory read = ReadTum(WriteText(text.str()));
+  const Trajectory read = ReadTum(WriteText("file.txt", text.str()));
   ASSERT_EQ(read.size(), 1u);
   EXPECT_EQ(read[0].timestamp, "10");
   EXPECT_TRUE(testing::PosesNear(Pose2(1, 2, 2 * kPi / 3), read[0].pose, 1e-12, 1e-9));
@@ -112,7 +102,7 @@ TEST(TrajectoryIoTest, WriteTumRejectsWhatItCannotWrite) {
 }
 
 TEST(TrajectoryIoTest, ReadRelationsKeepsTimestampText) {
-  const auto relations = ReadRelations(WriteText(
+  const auto relations = ReadRelations(WriteText("file.txt", 
       "# t1 t2 x y z roll pitch yaw\n"
       "90.239599 90.719599 0.422330 -0.000750 0.000000 0.000000 0.000000 0.017260\n"
       "\n"

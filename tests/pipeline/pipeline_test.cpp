@@ -14,11 +14,8 @@
 namespace raslam::pipeline {
 namespace {
 
-std::string WriteText(const std::string& name, const std::string& text) {
-  const std::string path = testing::MakeTempDir() + "/" + name;
-  std::ofstream(path) << text;
-  return path;
-}
+using ::raslam::testing::ReadText;
+using ::raslam::testing::WriteText;
 
 // Dead reckoning: the odometry poses of the frames, as a trajectory to score.
 struct SimulatedRun {

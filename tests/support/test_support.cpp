@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <sstream>
 
 namespace raslam {
@@ -24,13 +25,26 @@ std::string FixtureDir() { return RASLAM_TEST_FIXTURE_DIR; }
 
 std::string BinDir() {
   const char* env = std::getenv("RASLAM_BIN_DIR");
-  return env != nullptr ? env : "bin";
+  return env != nullptr ? env : RASLAM_DEFAULT_BIN_DIR;
 }
 
 std::string MakeTempDir() {
   std::string pattern = (std::filesystem::temp_directory_path() / "raslam_test_XXXXXX").string();
   if (mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
   return pattern;
+}
+
+std::string WriteText(const std::string& name, const std::string& text) {
+  const std::string path = MakeTempDir() + "/" + name;
+  std::ofstream(path, std::ios::binary) << text;
+  return path;
+}
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
 }
 
 ::testing::AssertionResult PosesNear(const Pose2& expected, const Pose2& actual,

@@ -17,11 +17,18 @@ std::optional<std::string> DataDir();
 /// Directory of the small fixture files committed under tests/data.
 std::string FixtureDir();
 
-/// Directory of the built executables (build/bin).
+/// Directory of the built executables: $RASLAM_BIN_DIR, else the build tree's bin/.
 std::string BinDir();
 
 /// A fresh, empty temporary directory, unique per call.
 std::string MakeTempDir();
+
+/// Writes `text` byte for byte to a file called `name` in a fresh temporary directory; returns
+/// its path.
+std::string WriteText(const std::string& name, const std::string& text);
+
+/// The whole file as bytes ("" when it cannot be read).
+std::string ReadText(const std::string& path);
 
 /// Pose matcher: |Δx|, |Δy| <= tolerance_meters and |Δθ| <= tolerance_radians; prints both poses.
 ::testing::AssertionResult PosesNear(const Pose2& expected, const Pose2& actual,

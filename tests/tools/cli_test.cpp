@@ -37,12 +37,6 @@ Outcome RunTool(const std::string& arguments) {
   return outcome;
 }
 
-std::string Write(const std::string& dir, const std::string& name, const std::string& text) {
-  const std::string path = dir + "/" + name;
-  std::ofstream(path) << text;
-  return path;
-}
-
 std::string Flaser(double t, double x) {
   std::ostringstream line;
   line << "FLASER 180";
@@ -63,7 +57,7 @@ TEST(Cli, NoArgumentsIsAUsageError) {
 
 TEST(Cli, UnknownModeIsAUsageError) {
   const std::string dir = testing::MakeTempDir();
-  const std::string log = Write(dir, "log.clf", Flaser(1.0, 0.0));
+  const std::string log = testing::WriteText("log.clf", Flaser(1.0, 0.0));
   EXPECT_EQ(RunTool("run " + log + " --out " + dir + "/out --mode teleport").status, 2);
 }
 
@@ -71,7 +65,7 @@ TEST(Cli, MalformedLogGivesOneLineWithFileAndLineAndLeavesOutputEmpty) {
   const std::string dir = testing::MakeTempDir();
   std::string text = "# a comment\n" + Flaser(1.0, 0.0) + Flaser(1.2, 0.01);
   text += "FLASER 180 1.0 2.0 nonsense\n";
-  const std::string log = Write(dir, "bad.clf", text);
+  const std::string log = testing::WriteText("bad.clf", text);
   const std::string out = dir + "/out";
   const Outcome o = RunTool("run " + log + " --out " + out + " --quiet");
   EXPECT_EQ(o.status, 1);
@@ -90,7 +84,7 @@ TEST(Cli, RunWritesTrajectoryWithExactTimestampsAndReport) {
   const std::string dir = testing::MakeTempDir();
   std::string text;
   for (int k = 0; k < 20; ++k) text += Flaser(10.5 + 0.25 * k, 0.0);
-  const std::string log = Write(dir, "still.clf", text);
+  const std::string log = testing::WriteText("still.clf", text);
   const std::string out = dir + "/out";
   const Outcome o = RunTool("run " + log + " --out " + out + " --quiet");
   ASSERT_EQ(o.status, 0) << o.err;
@@ -137,10 +131,10 @@ TEST(Cli, ConfigDefaultsRoundTripsThroughConfigFlag) {
   const std::string dir = testing::MakeTempDir();
   const Outcome defaults = RunTool("config --defaults");
   ASSERT_EQ(defaults.status, 0);
-  const std::string config = Write(dir, "defaults.yaml", defaults.out);
-  const std::string log = Write(dir, "log.clf", Flaser(1.0, 0.0) + Flaser(1.2, 0.0));
+  const std::string config = testing::WriteText("defaults.yaml", defaults.out);
+  const std::string log = testing::WriteText("log.clf", Flaser(1.0, 0.0) + Flaser(1.2, 0.0));
   EXPECT_EQ(RunTool("run " + log + " --out " + dir + "/out --quiet --config " + config).status, 0);
-  const std::string bad = Write(dir, "bad.yaml", "submap:\n  nonsense: 1\n");
+  const std::string bad = testing::WriteText("bad.yaml", "submap:\n  nonsense: 1\n");
   const Outcome rejected = RunTool("run " + log + " --out " + dir + "/out2 --config " + bad);
   EXPECT_EQ(rejected.status, 1);
   EXPECT_NE(rejected.err.find(bad + ":2: unknown option 'submap.nonsense'"), std::string::npos) << rejected.err;

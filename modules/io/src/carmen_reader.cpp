@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "raslam/core/errors.hpp"
+#include "text_fields.hpp"
 
 namespace raslam::io {
 namespace {
@@ -27,7 +28,7 @@ constexpr long long kMaxReadings = 100000;
 constexpr std::size_t kChunkBytes = 4096;  // one gzgets call; longer lines take several
 constexpr unsigned kGzBufferBytes = 128 * 1024;
 
-bool IsSpace(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
+using internal::IsSpace;
 
 // Control bytes other than whitespace never occur in a text log.
 bool IsBinary(unsigned char c) {
@@ -248,18 +249,7 @@ class CarmenReader::Impl {
     std::string latest_text;
   };
 
-  void Tokenize(const std::string& line) {
-    tokens_.clear();
-    const char* p = line.data();
-    const char* const end = p + line.size();
-    while (p < end) {
-      while (p < end && IsSpace(*p)) ++p;
-      if (p == end) break;
-      const char* const begin = p;
-      while (p < end && !IsSpace(*p)) ++p;
-      tokens_.emplace_back(begin, static_cast<std::size_t>(p - begin));
-    }
-  }
+  void Tokenize(const std::string& line) { internal::SplitFields(line, &tokens_); }
 
   // Returns true when the line became `frame`.
   bool ParseLine(Frame& frame) {

@@ -16,6 +16,7 @@
 
 #include "raslam/core/errors.hpp"
 #include "raslam/io/atomic_file.hpp"
+#include "text_fields.hpp"
 
 namespace raslam::io {
 namespace {
@@ -23,7 +24,7 @@ namespace {
 // |z|, |roll|, |pitch| above this make a relation non-planar.
 constexpr double kPlanarTolerance = 1e-9;
 
-bool IsSpace(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
+using internal::IsSpace;
 
 // Reads a whitespace-separated text file of fixed-width records, skipping '#' and blank lines.
 class RecordReader {
@@ -42,16 +43,7 @@ class RecordReader {
   bool Next() {
     while (std::getline(stream_, line_)) {
       ++line_number_;
-      tokens_.clear();
-      const char* p = line_.data();
-      const char* const end = p + line_.size();
-      while (p < end) {
-        while (p < end && IsSpace(*p)) ++p;
-        if (p == end) break;
-        const char* const begin = p;
-        while (p < end && !IsSpace(*p)) ++p;
-        tokens_.emplace_back(begin, static_cast<std::size_t>(p - begin));
-      }
+      internal::SplitFields(line_, &tokens_);
       if (tokens_.empty() || tokens_[0][0] == '#') continue;
       if (tokens_.size() != fields_) {
         Fail("expected " + std::to_string(fields_) + " fields (" + format_ + "), found " +
