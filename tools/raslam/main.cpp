@@ -242,7 +242,10 @@ int Demo(const Args& args) {
   sim_options.with_odometry = use_odometry;
   sim::Simulator simulator(sim::MakeDemoWorld(), sim::MakeDemoPath(), sim_options);
   StagedOutputs outputs(out);
-  const pipeline::RunSummary summary = pipeline::Run(simulator, options);
+  Trajectory odometry;  // dead reckoning, to show what the matching adds
+  const pipeline::RunSummary summary = pipeline::Run(simulator, options, [&](const Frame& frame, const pipeline::RunSummary&) {
+    if (frame.odom_from_robot) odometry.push_back({frame.timestamp, frame.time_seconds, *frame.odom_from_robot});
+  });
   const auto relations = sim::RelationsFromTruth(simulator.ground_truth());
   const eval::RelationErrors errors = eval::EvaluateRelations(relations, summary.laser_trajectory);
 
@@ -259,6 +262,11 @@ int Demo(const Args& args) {
               RealTimeFactor(summary));
   std::printf("relation error against the exact ground truth:\n");
   PrintErrors(errors);
+  if (!odometry.empty()) {
+    const eval::RelationErrors dead_reckoning = eval::EvaluateRelations(relations, odometry);
+    std::printf("(odometry alone: translation %.4f m, rotation %.4f rad)\n",
+                dead_reckoning.translation_meters.mean, dead_reckoning.rotation_radians.mean);
+  }
   std::printf("outputs: %s/trajectory.tum, %s/ground_truth.tum, %s/report.json\n", out.c_str(), out.c_str(),
               out.c_str());
   return 0;
