@@ -26,6 +26,7 @@ add_subdirectory(modules/core)
 add_subdirectory(modules/io)
 add_subdirectory(modules/sim)
 add_subdirectory(modules/registration)
+add_subdirectory(modules/gpf)
 add_subdirectory(modules/eval)
 add_subdirectory(modules/pipeline)
 
@@ -36,7 +37,8 @@ target_include_directories(raslam INTERFACE
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(raslam INTERFACE
-  raslam::core raslam::io raslam::sim raslam::registration raslam::eval raslam::pipeline)
+  raslam::core raslam::io raslam::sim raslam::registration raslam::eval raslam::pipeline
+  raslam::gpf)
 install(TARGETS raslam EXPORT raslamTargets)
 install(DIRECTORY include/raslam DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 

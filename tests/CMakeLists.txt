@@ -27,6 +27,7 @@ add_subdirectory(io)
 add_subdirectory(sim)
 add_subdirectory(eval)
 add_subdirectory(registration)
+add_subdirectory(gpf)
 add_subdirectory(pipeline)
 add_subdirectory(tools)
 

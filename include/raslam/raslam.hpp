@@ -7,6 +7,8 @@
 #include "raslam/core/stage.hpp"
 #include "raslam/core/trajectory.hpp"
 #include "raslam/eval/relation_metric.hpp"
+#include "raslam/gpf/gaussian_particle_filter.hpp"
+#include "raslam/gpf/likelihood_term.hpp"
 #include "raslam/io/atomic_file.hpp"
 #include "raslam/io/carmen_reader.hpp"
 #include "raslam/io/pcd_scan.hpp"

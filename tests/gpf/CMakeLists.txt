@@ -1,0 +1,1 @@
+raslam_add_gtest(gpf_test SOURCES gpf_test.cpp LIBRARIES raslam::gpf)
