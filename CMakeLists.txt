@@ -21,11 +21,13 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(ZLIB REQUIRED)
 # PCL's config prints a lot and, asked for everything, drags VTK; ask for what we link.
 find_package(PCL 1.10 REQUIRED COMPONENTS common io search kdtree registration filters)
+find_package(octomap REQUIRED)
 
 add_subdirectory(modules/core)
 add_subdirectory(modules/io)
 add_subdirectory(modules/sim)
 add_subdirectory(modules/registration)
+add_subdirectory(modules/grid)
 add_subdirectory(modules/gpf)
 add_subdirectory(modules/eval)
 add_subdirectory(modules/pipeline)
@@ -38,6 +40,7 @@ target_include_directories(raslam INTERFACE
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(raslam INTERFACE
   raslam::core raslam::io raslam::sim raslam::registration raslam::eval raslam::pipeline
+  raslam::grid
   raslam::gpf)
 install(TARGETS raslam EXPORT raslamTargets)
 install(DIRECTORY include/raslam DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -9,6 +9,8 @@
 #include "raslam/eval/relation_metric.hpp"
 #include "raslam/gpf/gaussian_particle_filter.hpp"
 #include "raslam/gpf/likelihood_term.hpp"
+#include "raslam/grid/map_export.hpp"
+#include "raslam/grid/occupancy_grid.hpp"
 #include "raslam/io/atomic_file.hpp"
 #include "raslam/io/carmen_reader.hpp"
 #include "raslam/io/pcd_scan.hpp"
