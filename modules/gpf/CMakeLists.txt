@@ -1,3 +1,4 @@
 raslam_add_module(gpf
   SOURCES src/gaussian_particle_filter.cpp src/likelihood_term.cpp src/gaussian_density.cpp
-  PUBLIC_DEPS raslam::core)
+          src/grid_likelihood_term.cpp
+  PUBLIC_DEPS raslam::core raslam::grid)

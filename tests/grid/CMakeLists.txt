@@ -1,5 +1,5 @@
-raslam_add_gtest(grid_test SOURCES occupancy_grid_test.cpp map_export_test.cpp
-  LIBRARIES raslam::grid raslam::sim raslam::io ZLIB::ZLIB)
+raslam_add_gtest(grid_test SOURCES occupancy_grid_test.cpp map_export_test.cpp likelihood_field_matcher_test.cpp
+  LIBRARIES raslam::grid raslam::gpf raslam::sim raslam::io ZLIB::ZLIB)
 
 # Not a test: times InsertScan on the simulator and on the real ACES logs.
 add_executable(grid_insert_benchmark grid_insert_benchmark.cpp)

@@ -65,18 +65,39 @@ TEST(IcpMode, SameInputSameTrajectory) {
   }
 }
 
+// The grid modes on the simulator: they build a map and stay close to the truth. (Issue 3 asks
+// raslam to beat icp here; it does not yet, see BENCHMARKS.md, so the bound is loose.)
+TEST(GridModes, OnTheSimulatorBuildAMapAndStayBounded) {
+  for (const Mode mode : {Mode::kIcpGrid, Mode::kRaslam}) {
+    RunOptions options;
+    options.mode = mode;
+    const SimulatedRun run = RunDemo(true, options);
+    const auto errors = eval::EvaluateRelations(sim::RelationsFromTruth(run.truth), run.summary.laser_trajectory);
+    EXPECT_LT(errors.translation_meters.mean, 0.05) << ToString(mode);
+    ASSERT_TRUE(run.summary.grid) << ToString(mode);
+    // The first pose is the origin of the map; the robot starts in free space.
+    EXPECT_EQ(run.summary.grid->At(Eigen::Vector2d(0.0, 0.0)), grid::Occupancy::kFree) << ToString(mode);
+  }
+}
+
 TEST(Config, DefaultsRoundTripThroughYaml) {
   RunOptions changed;
   changed.scan_match.icp.max_iterations = 17;
   changed.submap.max_scans = 3;
   changed.scan_match.fuse_odometry = false;
   changed.preprocess.max_range_meters = 12.5;
+  changed.localization.filter.seed = 77;
+  changed.localization.grid_term.point_stride = 3;
+  changed.grid.resolution_meters = 0.1;
   const std::string path = WriteText("options.yaml", ToYaml(changed));
   const RunOptions read = LoadRunOptions(path);
   EXPECT_EQ(read.scan_match.icp.max_iterations, 17);
   EXPECT_EQ(read.submap.max_scans, 3u);
   EXPECT_FALSE(read.scan_match.fuse_odometry);
   EXPECT_EQ(read.preprocess.max_range_meters, 12.5);
+  EXPECT_EQ(read.localization.filter.seed, 77u);
+  EXPECT_EQ(read.localization.grid_term.point_stride, 3u);
+  EXPECT_EQ(read.grid.resolution_meters, 0.1);
   EXPECT_EQ(ToYaml(read), ToYaml(changed));
 }
 
@@ -115,6 +136,9 @@ TEST(Config, OutOfRangeValueIsRejectedByTheComponentNamingTheField) {
 
 TEST(Mode, ParsesKnownAndRejectsUnknown) {
   EXPECT_EQ(ParseMode("icp"), Mode::kIcp);
+  EXPECT_EQ(ParseMode("icp+grid"), Mode::kIcpGrid);
+  EXPECT_EQ(ParseMode("raslam"), Mode::kRaslam);
+  for (const Mode mode : {Mode::kIcp, Mode::kIcpGrid, Mode::kRaslam}) EXPECT_EQ(ParseMode(ToString(mode)), mode);
   EXPECT_THROW(ParseMode("gmapping"), std::invalid_argument);
 }
 

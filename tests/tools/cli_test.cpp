@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include "test_support.hpp"
@@ -96,14 +97,13 @@ TEST(Cli, RunWritesTrajectoryWithExactTimestampsAndReport) {
   report << std::ifstream(out + "/report.json").rdbuf();
   EXPECT_NE(report.str().find("\"scans\": 20"), std::string::npos) << report.str();
   EXPECT_NE(report.str().find("\"real_time_factor\""), std::string::npos);
-  // Only the two outputs: no temporary file left behind.
-  std::size_t files = 0;
-  for (const auto& entry : fs::directory_iterator(out)) {
-    ++files;
-    EXPECT_TRUE(entry.path().filename() == "trajectory.tum" || entry.path().filename() == "report.json")
-        << entry.path();
-  }
-  EXPECT_EQ(files, 2u);
+  // Exactly the outputs: no staging folder or temporary file left behind.
+  std::set<std::string> names;
+  for (const auto& entry : fs::directory_iterator(out)) names.insert(entry.path().filename().string());
+  EXPECT_EQ(names, (std::set<std::string>{"map.bt", "map.pgm", "map.png", "map.yaml", "report.json",
+                                          "trajectory.tum"}));
+  EXPECT_NE(testing::ReadText(out + "/map.yaml").find("image: map.pgm"), std::string::npos)
+      << testing::ReadText(out + "/map.yaml");
 }
 
 TEST(Cli, DemoRunsWithoutDataAndReportsItsError) {

@@ -13,6 +13,7 @@
 #include "json_writer.hpp"
 #include "raslam/core/errors.hpp"
 #include "raslam/eval/relation_metric.hpp"
+#include "raslam/grid/map_export.hpp"
 #include "raslam/io/atomic_file.hpp"
 #include "raslam/io/carmen_reader.hpp"
 #include "raslam/io/trajectory_io.hpp"
@@ -26,7 +27,7 @@ namespace {
 
 constexpr const char* kUsage =
     "usage:\n"
-    "  raslam run LOG --out DIR [--mode icp] [--no-odometry] [--config FILE] [--quiet]\n"
+    "  raslam run LOG --out DIR [--mode icp|icp+grid|raslam] [--no-odometry] [--config FILE] [--quiet]\n"
     "  raslam eval RELATIONS TRAJECTORY [--json]\n"
     "  raslam demo [--out DIR] [--no-odometry]\n"
     "  raslam config --defaults\n";
@@ -180,6 +181,14 @@ std::string ReportJson(const std::string& input, const pipeline::RunOptions& opt
   return json.str();
 }
 
+/// Stages map.pgm + map.yaml (ROS map_server), map.bt (OctoMap) and map.png (map and path).
+void StageMaps(StagedOutputs& outputs, const pipeline::RunSummary& summary) {
+  const grid::OccupancyGrid& map = *summary.grid;
+  grid::WritePgmYaml(map, outputs.Stage("map.pgm"), outputs.Stage("map.yaml"));
+  outputs.Stage("map.bt", [&](const std::string& path) { grid::WriteBt(map, path); });
+  outputs.Stage("map.png", [&](const std::string& path) { grid::WritePng(path, map, summary.robot_path); });
+}
+
 int Run(const Args& args) {
   if (args.positionals().size() != 1) throw UsageError("run needs exactly one LOG");
   const auto out = args.Value("--out");
@@ -200,6 +209,7 @@ int Run(const Args& args) {
                             [&](const Frame&, const pipeline::RunSummary& s) { progress.Update(s); });
   }
   outputs.Stage("trajectory.tum", [&](const std::string& path) { io::WriteTum(path, summary.laser_trajectory); });
+  StageMaps(outputs, summary);
   const std::string report = ReportJson(log, options, use_odometry, summary, &reader.stats(), nullptr);
   outputs.Stage("report.json", [&](const std::string& path) { io::WriteFileAtomically(path, report); });
   outputs.Commit();
@@ -207,7 +217,7 @@ int Run(const Args& args) {
   std::printf("%zu scans (%zu without a match), %.1f s of log in %.2f s: %.0fx real time\n", summary.frames,
               summary.failed_matches, summary.log_duration_seconds, summary.wall_seconds,
               RealTimeFactor(summary));
-  std::printf("wrote %s/trajectory.tum and %s/report.json\n", out->c_str(), out->c_str());
+  std::printf("wrote %s/: trajectory.tum, report.json, map.pgm, map.yaml, map.bt, map.png\n", out->c_str());
   return 0;
 }
 
@@ -251,6 +261,7 @@ int Demo(const Args& args) {
 
   outputs.Stage("trajectory.tum", [&](const std::string& path) { io::WriteTum(path, summary.laser_trajectory); });
   outputs.Stage("ground_truth.tum", [&](const std::string& path) { io::WriteTum(path, simulator.ground_truth()); });
+  StageMaps(outputs, summary);
   const std::string report = ReportJson("simulated demo world", options, use_odometry, summary, nullptr, &errors);
   outputs.Stage("report.json", [&](const std::string& path) { io::WriteFileAtomically(path, report); });
   outputs.Commit();
@@ -267,7 +278,7 @@ int Demo(const Args& args) {
     std::printf("(odometry alone: translation %.4f m, rotation %.4f rad)\n",
                 dead_reckoning.translation_meters.mean, dead_reckoning.rotation_radians.mean);
   }
-  std::printf("outputs: %s/trajectory.tum, %s/ground_truth.tum, %s/report.json\n", out.c_str(), out.c_str(),
+  std::printf("outputs in %s/: trajectory.tum, ground_truth.tum, report.json, map.pgm, map.yaml, map.bt, map.png\n",
               out.c_str());
   return 0;
 }

@@ -20,14 +20,25 @@ StagedOutputs::StagedOutputs(std::string directory) : directory_(std::move(direc
 }
 
 StagedOutputs::~StagedOutputs() {
-  for (const auto& [temporary, final_path] : staged_) std::remove(temporary.c_str());
+  if (staging_.empty()) return;
+  std::error_code ignored;
+  std::filesystem::remove_all(staging_, ignored);
+}
+
+std::string StagedOutputs::Stage(const std::string& name) {
+  if (staging_.empty()) {
+    staging_ = directory_ + "/.raslam-staging." + std::to_string(getpid());
+    std::error_code error;
+    std::filesystem::create_directory(staging_, error);
+    if (error) throw OutputError(staging_, "cannot create the staging folder: " + error.message());
+  }
+  const std::string staged = staging_ + "/" + name;
+  staged_.emplace_back(staged, directory_ + "/" + name);
+  return staged;
 }
 
 void StagedOutputs::Stage(const std::string& name, const std::function<void(const std::string&)>& write) {
-  const std::string final_path = directory_ + "/" + name;
-  const std::string temporary = directory_ + "/." + name + ".staged." + std::to_string(getpid());
-  staged_.emplace_back(temporary, final_path);
-  write(temporary);
+  write(Stage(name));
 }
 
 void StagedOutputs::Commit() {
@@ -36,6 +47,9 @@ void StagedOutputs::Commit() {
       throw OutputError(final_path, std::string("cannot rename into place: ") + std::strerror(errno));
   }
   staged_.clear();
+  std::error_code ignored;
+  std::filesystem::remove(staging_, ignored);  // now empty
+  staging_.clear();
 }
 
 }  // namespace raslam::tool

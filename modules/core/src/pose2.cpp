@@ -5,6 +5,7 @@
 namespace raslam {
 
 double NormalizeAngle(double angle_radians) {
+  if (angle_radians > -M_PI && angle_radians <= M_PI) return angle_radians;  // the common case
   double a = std::remainder(angle_radians, 2.0 * M_PI);  // in [-pi, pi]
   if (a <= -M_PI) a += 2.0 * M_PI;
   return a;

@@ -1,6 +1,7 @@
 #include "raslam/pipeline/config.hpp"
 
 #include <cstdio>
+#include <cstdint>
 #include <functional>
 #include <map>
 #include <sstream>
@@ -14,6 +15,7 @@
 namespace raslam::pipeline {
 namespace {
 
+static_assert(std::is_same_v<std::size_t, std::uint64_t>, "seed binds as size_t");
 using Value = std::variant<double*, int*, std::size_t*, bool*>;
 
 struct Binding {
@@ -30,6 +32,9 @@ std::vector<Binding> Bind(RunOptions& o) {
   auto& s = o.scan_match;
   auto& i = o.scan_match.icp;
   auto& m = o.submap;
+  auto& g = o.grid;
+  auto& r = o.grid_refine;
+  auto& l = o.localization;
   return {
       {"preprocess", "min_range_meters", &p.min_range_meters, "m"},
       {"preprocess", "max_range_meters", &p.max_range_meters, "m"},
@@ -60,6 +65,33 @@ std::vector<Binding> Bind(RunOptions& o) {
       {"submap", "max_scans", &m.max_scans, "count"},
       {"submap", "min_translation_meters", &m.min_translation_meters, "m"},
       {"submap", "min_rotation_radians", &m.min_rotation_radians, "rad"},
+      {"grid", "resolution_meters", &g.resolution_meters, "m"},
+      {"grid", "hit_probability", &g.hit_probability, "probability"},
+      {"grid", "miss_probability", &g.miss_probability, "probability"},
+      {"grid", "clamp_min_probability", &g.clamp_min_probability, "probability"},
+      {"grid", "clamp_max_probability", &g.clamp_max_probability, "probability"},
+      {"grid", "occupied_probability", &g.occupied_probability, "probability"},
+      {"grid", "free_probability", &g.free_probability, "probability"},
+      {"grid", "max_range_meters", &g.max_range_meters, "m"},
+      {"grid", "no_return_free_range_meters", &g.no_return_free_range_meters, "m"},
+      {"grid", "likelihood_max_distance_meters", &g.likelihood_max_distance_meters, "m"},
+      {"grid_refine", "max_iterations", &r.max_iterations, "count"},
+      {"grid_refine", "huber_meters", &r.huber_meters, "m"},
+      {"grid_refine", "min_points", &r.min_points, "count"},
+      {"grid_refine", "max_correction_meters", &r.max_correction_meters, "m"},
+      {"grid_refine", "max_correction_radians", &r.max_correction_radians, "rad"},
+      {"localization", "refine_mean", &l.refine_mean, "bool"},
+      {"localization.filter", "sample_count", &l.filter.sample_count, "count"},
+      {"localization.filter", "seed", &l.filter.seed, "integer"},
+      {"localization.filter", "proposal_scale", &l.filter.proposal_scale, "factor"},
+      {"localization.filter", "min_effective_sample_fraction", &l.filter.min_effective_sample_fraction, "fraction"},
+      {"localization.grid_term", "sigma_meters", &l.grid_term.sigma_meters, "m"},
+      {"localization.grid_term", "point_stride", &l.grid_term.point_stride, "count"},
+      {"localization.refine", "max_iterations", &l.refine.max_iterations, "count"},
+      {"localization.refine", "huber_meters", &l.refine.huber_meters, "m"},
+      {"localization.refine", "min_points", &l.refine.min_points, "count"},
+      {"localization.refine", "max_correction_meters", &l.refine.max_correction_meters, "m"},
+      {"localization.refine", "max_correction_radians", &l.refine.max_correction_radians, "rad"},
   };
 }
 

@@ -7,29 +7,43 @@ namespace raslam::pipeline {
 
 Mode ParseMode(const std::string& name) {
   if (name == "icp") return Mode::kIcp;
-  throw std::invalid_argument("unknown mode '" + name + "' (this build offers: icp)");
+  if (name == "icp+grid") return Mode::kIcpGrid;
+  if (name == "raslam") return Mode::kRaslam;
+  throw std::invalid_argument("unknown mode '" + name + "' (modes: icp, icp+grid, raslam)");
 }
 
 std::string ToString(Mode mode) {
   switch (mode) {
     case Mode::kIcp:
       return "icp";
+    case Mode::kIcpGrid:
+      return "icp+grid";
+    case Mode::kRaslam:
+      return "raslam";
   }
   return "unknown";
 }
 
-Pipeline MakePipeline(const RunOptions& options) {
+ModePipeline MakePipeline(const RunOptions& options) {
   auto submap = std::make_shared<registration::LocalSubmap>(options.submap);
-  Pipeline pipeline;
+  auto grid = std::make_shared<grid::OccupancyGrid>(options.grid);
+  ModePipeline mode;
+  Pipeline& pipeline = mode.pipeline;
   pipeline.Add(std::make_unique<PreprocessStage>(options.preprocess))
       .Add(std::make_unique<OdometryStage>(options.odometry_noise))
-      .Add(std::make_unique<ScanMatchStage>(options.scan_match, submap))
-      .Add(std::make_unique<SubmapUpdateStage>(submap));
-  return pipeline;
+      .Add(std::make_unique<ScanMatchStage>(options.scan_match, submap));
+  if (options.mode == Mode::kIcpGrid)
+    pipeline.Add(std::make_unique<GridRefineStage>(grid, options.grid_refine));
+  if (options.mode == Mode::kRaslam)
+    pipeline.Add(std::make_unique<GpfStage>(grid, options.localization));
+  pipeline.Add(std::make_unique<GridUpdateStage>(grid)).Add(std::make_unique<SubmapUpdateStage>(submap));
+  mode.grid = grid;
+  return mode;
 }
 
 RunSummary Run(FrameSource& source, const RunOptions& options, const Progress& progress) {
-  Pipeline pipeline = MakePipeline(options);
+  ModePipeline mode = MakePipeline(options);
+  Pipeline& pipeline = mode.pipeline;
   RunSummary summary;
   const auto start = std::chrono::steady_clock::now();
   Frame frame;
@@ -46,6 +60,7 @@ RunSummary Run(FrameSource& source, const RunOptions& options, const Progress& p
     if (frame.motion_source == MotionSource::kPrediction) ++summary.failed_matches;
     summary.log_duration_seconds = frame.time_seconds - first_time;
     summary.laser_trajectory.push_back({frame.timestamp, frame.time_seconds, frame.map_from_laser()});
+    summary.robot_path.push_back(frame.map_from_robot.mean);
     previous_pose = frame.map_from_robot;
     previous_time = frame.time_seconds;
     summary.wall_seconds =
@@ -53,6 +68,7 @@ RunSummary Run(FrameSource& source, const RunOptions& options, const Progress& p
     if (progress) progress(frame, summary);
   }
   summary.timings = pipeline.Timings();
+  summary.grid = mode.grid;
   return summary;
 }
 

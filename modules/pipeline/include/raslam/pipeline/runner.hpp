@@ -11,10 +11,12 @@
 
 namespace raslam::pipeline {
 
-/// The tool's modes (DESIGN: the paper's four conditions). This build offers `icp`.
-enum class Mode { kIcp };
+/// The tool's modes (DESIGN: the paper's conditions). `icp`: registration only; `icp+grid`:
+/// registration, then a correction against the occupancy grid; `raslam`: registration, the
+/// Gaussian particle filter on the grid likelihood, grid update. Every mode builds the grid.
+enum class Mode { kIcp, kIcpGrid, kRaslam };
 
-/// "icp" → Mode::kIcp; throws std::invalid_argument naming the unknown mode.
+/// "icp", "icp+grid", "raslam"; throws std::invalid_argument naming the unknown mode.
 Mode ParseMode(const std::string& name);
 std::string ToString(Mode mode);
 
@@ -25,10 +27,19 @@ struct RunOptions {
   registration::OdometryNoiseOptions odometry_noise;
   ScanMatchOptions scan_match;
   registration::LocalSubmapOptions submap;
+  grid::OccupancyGridOptions grid;
+  grid::LikelihoodFieldMatcherOptions grid_refine;  ///< mode icp+grid
+  LocalizationOptions localization;                  ///< mode raslam
+};
+
+/// A mode's stages and the map they build.
+struct ModePipeline {
+  Pipeline pipeline;
+  std::shared_ptr<const grid::OccupancyGrid> grid;
 };
 
 /// The stages of `options.mode`, in order. Throws std::invalid_argument on invalid options.
-Pipeline MakePipeline(const RunOptions& options);
+ModePipeline MakePipeline(const RunOptions& options);
 
 struct RunSummary {
   std::size_t frames = 0;
@@ -37,6 +48,8 @@ struct RunSummary {
   double log_duration_seconds = 0.0;   ///< last minus first timestamp
   double wall_seconds = 0.0;
   Trajectory laser_trajectory;         ///< map_from_laser of every frame, stamped as the input
+  std::vector<Pose2> robot_path;       ///< map_from_robot of every frame, for the map picture
+  std::shared_ptr<const grid::OccupancyGrid> grid;  ///< the occupancy map at the end
   std::vector<StageTiming> timings;
 };
 

@@ -4,6 +4,10 @@
 #include <optional>
 
 #include "raslam/core/stage.hpp"
+#include "raslam/gpf/gaussian_particle_filter.hpp"
+#include "raslam/gpf/grid_likelihood_term.hpp"
+#include "raslam/grid/likelihood_field_matcher.hpp"
+#include "raslam/grid/occupancy_grid.hpp"
 #include "raslam/registration/icp_scan_matcher.hpp"
 #include "raslam/registration/local_submap.hpp"
 #include "raslam/registration/motion.hpp"
@@ -85,6 +89,61 @@ class SubmapUpdateStage : public Stage {
 
  private:
   std::shared_ptr<registration::LocalSubmap> submap_;
+};
+
+/// Mode icp+grid (DESIGN step 4 as a correction): refines the registered pose against the
+/// occupancy grid's likelihood field; an unaccepted refinement leaves the pose as it was.
+class GridRefineStage : public Stage {
+ public:
+  GridRefineStage(std::shared_ptr<const grid::OccupancyGrid> grid,
+                  const grid::LikelihoodFieldMatcherOptions& options);
+
+ protected:
+  void ProcessFrame(Frame& frame) override;
+
+ private:
+  std::shared_ptr<const grid::OccupancyGrid> grid_;
+  grid::LikelihoodFieldMatcher matcher_;
+};
+
+struct LocalizationOptions {
+  gpf::GaussianParticleFilterOptions filter;
+  gpf::GridLikelihoodOptions grid_term;
+  /// After the filter, refine the posterior mean against the likelihood field (DESIGN step 3:
+  /// "a final local refinement of the mean against the grid is allowed and must be measured").
+  bool refine_mean = false;
+  grid::LikelihoodFieldMatcherOptions refine;
+};
+
+/// Mode raslam (DESIGN step 3): the Gaussian particle filter. Prior: the previous posterior
+/// composed with u_k by sampling; proposal: centred on the registered pose with u_k's covariance;
+/// weights: the grid's endpoint likelihood (and the feature term once it exists). Writes
+/// frame.map_from_robot = N(x̂_k, P_k).
+class GpfStage : public Stage {
+ public:
+  GpfStage(std::shared_ptr<const grid::OccupancyGrid> grid, const LocalizationOptions& options);
+
+ protected:
+  void ProcessFrame(Frame& frame) override;
+
+ private:
+  std::shared_ptr<const grid::OccupancyGrid> grid_;
+  const LocalizationOptions options_;
+  gpf::GaussianParticleFilter filter_;
+  gpf::GridLikelihoodTerm grid_term_;
+  grid::LikelihoodFieldMatcher refiner_;
+};
+
+/// DESIGN step 4: inserts the scan into the occupancy grid at the frame's final pose.
+class GridUpdateStage : public Stage {
+ public:
+  explicit GridUpdateStage(std::shared_ptr<grid::OccupancyGrid> grid);
+
+ protected:
+  void ProcessFrame(Frame& frame) override;
+
+ private:
+  std::shared_ptr<grid::OccupancyGrid> grid_;
 };
 
 }  // namespace raslam::pipeline

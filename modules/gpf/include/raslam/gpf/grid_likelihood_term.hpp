@@ -1,0 +1,49 @@
+#pragma once
+
+#include <cstddef>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/StdVector>
+
+#include "raslam/gpf/likelihood_term.hpp"
+#include "raslam/grid/occupancy_grid.hpp"
+
+namespace raslam::gpf {
+
+struct GridLikelihoodOptions {
+  /// Standard deviation of an endpoint's distance to the nearest obstacle (metres).
+  double sigma_meters = 0.1;
+  /// Every n-th point of the scan enters the likelihood: neighbouring beams are not independent,
+  /// and fewer points keep the log-likelihood from being overconfident (and the filter fast).
+  std::size_t point_stride = 4;
+};
+
+/// The endpoint (likelihood-field) model over the occupancy slice: log p(z | x) =
+/// Σ −d(x ⊕ pᵢ)² / (2σ²) over the selected endpoints (Thrun, Burgard & Fox, Probabilistic Robotics,
+/// likelihood field model). SetScan before each update; the grid must outlive the term.
+class GridLikelihoodTerm : public LikelihoodTerm {
+ public:
+  using Points = std::vector<Eigen::Vector2f, Eigen::aligned_allocator<Eigen::Vector2f>>;
+
+  /// Throws std::invalid_argument naming the offending option.
+  GridLikelihoodTerm(std::shared_ptr<const grid::OccupancyGrid> grid, const GridLikelihoodOptions& options = {});
+
+  /// The endpoints of the current frame, robot frame.
+  void SetScan(const Points& points_robot);
+  std::size_t point_count() const { return points_.size(); }
+
+  std::string name() const override { return "grid"; }
+
+ protected:
+  double ComputeLogLikelihood(const Pose2& map_from_robot) const override;
+
+ private:
+  std::shared_ptr<const grid::OccupancyGrid> grid_;
+  const GridLikelihoodOptions options_;
+  Points points_;
+};
+
+}  // namespace raslam::gpf
