@@ -126,31 +126,47 @@ class IcpScanMatcher::Impl {
   }
 
  private:
+  // One source point p against the target at `pose` (c, s: its cos and sin): the nearest target
+  // point within the gate and, where that point lies on a line, the point-to-line residual
+  // nᵀ (R p + t − q) with its Jacobian with respect to (x, y, θ).
+  struct PointToLine {
+    float sq_distance = 0.0f;
+    bool on_line = false;
+    double residual = 0.0;
+    Eigen::Vector3d jacobian = Eigen::Vector3d::Zero();
+  };
+  bool Associate(const PointT& p, const Pose2& pose, double c, double s, double gate_sq, PointToLine* out) {
+    PointT q;
+    q.x = static_cast<float>(c * p.x - s * p.y + pose.x());
+    q.y = static_cast<float>(s * p.x + c * p.y + pose.y());
+    q.z = 0.0f;
+    if (tree_->nearestKSearch(q, 1, index_, sq_distance_) < 1 || sq_distance_[0] > gate_sq) return false;
+    out->sq_distance = sq_distance_[0];
+    const Eigen::Vector2d* normal = Normal(index_[0]);
+    out->on_line = normal != nullptr;
+    if (!out->on_line) return true;
+    const PointT& t = target_->points[index_[0]];
+    out->residual = normal->x() * (q.x - t.x) + normal->y() * (q.y - t.y);
+    out->jacobian = Eigen::Vector3d(normal->x(), normal->y(),
+                                    normal->x() * (-s * p.x - c * p.y) + normal->y() * (c * p.x - s * p.y));
+    return true;
+  }
+
   // Gauss-Newton on  Σ ρ(nᵢᵀ (R pᵢ + t − qᵢ))  over (x, y, θ), ρ Huber, nᵢ the target line's
   // normal at the nearest target point qᵢ, associations renewed every step.
   Pose2 RefinePointToLine(const Cloud& source, Pose2 pose, MatchResult* result) {
     const double gate = options_.max_correspondence_distance_meters;
     const double huber = options_.point_to_line_huber_meters;
-    std::vector<int> index(1);
-    std::vector<float> sq_distance(1);
     for (int step = 0; step < options_.point_to_line_iterations; ++step) {
       const double c = std::cos(pose.theta()), s = std::sin(pose.theta());
       Eigen::Matrix3d hessian = Eigen::Matrix3d::Zero();
       Eigen::Vector3d gradient = Eigen::Vector3d::Zero();
       std::size_t used = 0;
       for (const PointT& p : source.points) {
-        PointT q;
-        q.x = static_cast<float>(c * p.x - s * p.y + pose.x());
-        q.y = static_cast<float>(s * p.x + c * p.y + pose.y());
-        q.z = 0.0f;
-        if (tree_->nearestKSearch(q, 1, index, sq_distance) < 1 || sq_distance[0] > gate * gate) continue;
-        const Eigen::Vector2d* normal = Normal(index[0]);
-        if (normal == nullptr) continue;
-        const PointT& t = target_->points[index[0]];
-        const double residual = normal->x() * (q.x - t.x) + normal->y() * (q.y - t.y);
-        const Eigen::Vector3d jacobian(normal->x(), normal->y(),
-                                       normal->x() * (-s * p.x - c * p.y) +
-                                           normal->y() * (c * p.x - s * p.y));
+        PointToLine term;
+        if (!Associate(p, pose, c, s, gate * gate, &term) || !term.on_line) continue;
+        const double residual = term.residual;
+        const Eigen::Vector3d& jacobian = term.jacobian;
         const double weight = std::abs(residual) <= huber ? 1.0 : huber / std::abs(residual);
         hessian += weight * jacobian * jacobian.transpose();
         gradient += weight * residual * jacobian;
@@ -175,25 +191,14 @@ class IcpScanMatcher::Impl {
     Eigen::Matrix3d hessian = Eigen::Matrix3d::Zero();
     double sum_sq_distance = 0.0, sum_sq_residual = 0.0;
     std::size_t inliers = 0, line_inliers = 0;
-    std::vector<int> index(1);
-    std::vector<float> sq_distance(1);
     for (const PointT& p : source.points) {
-      PointT q;
-      q.x = static_cast<float>(c * p.x - s * p.y + solution.x());
-      q.y = static_cast<float>(s * p.x + c * p.y + solution.y());
-      q.z = 0.0f;
-      if (tree_->nearestKSearch(q, 1, index, sq_distance) < 1 || sq_distance[0] > inlier_sq) continue;
+      PointToLine term;
+      if (!Associate(p, solution, c, s, inlier_sq, &term)) continue;
       ++inliers;
-      sum_sq_distance += sq_distance[0];
-      const Eigen::Vector2d* normal = Normal(index[0]);
-      if (normal == nullptr) continue;
-      const PointT& t = target_->points[index[0]];
-      const Eigen::Vector3d jacobian(normal->x(), normal->y(),
-                                     normal->x() * (-s * p.x - c * p.y) +
-                                         normal->y() * (c * p.x - s * p.y));
-      const double residual = normal->x() * (q.x - t.x) + normal->y() * (q.y - t.y);
-      hessian += jacobian * jacobian.transpose();
-      sum_sq_residual += residual * residual;
+      sum_sq_distance += term.sq_distance;
+      if (!term.on_line) continue;
+      hessian += term.jacobian * term.jacobian.transpose();
+      sum_sq_residual += term.residual * term.residual;
       ++line_inliers;
     }
     result->correspondences = inliers;
@@ -207,7 +212,7 @@ class IcpScanMatcher::Impl {
     if (line_inliers > 3) {
       const double variance = sum_sq_residual / static_cast<double>(line_inliers - 3);
       // Eigen-decompose so that a direction the scan does not constrain (a corridor's axis) gets
-      // a large but finite variance, at most 1 (m² or rad²), instead of an infinite one.
+      // a large but finite variance, at most covariance_scale (m² or rad²), not an infinite one.
       Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(hessian);
       const Eigen::Vector3d inverse_eigenvalues =
           eigen.eigenvalues().cwiseMax(variance).cwiseInverse();
@@ -257,6 +262,8 @@ class IcpScanMatcher::Impl {
   internal::PlanarGridSearch::Ptr tree_;
   std::vector<Eigen::Vector2d> normals_;
   std::vector<NormalState> normal_state_;
+  std::vector<int> index_;  ///< scratch of Associate
+  std::vector<float> sq_distance_;
 };
 
 IcpScanMatcher::IcpScanMatcher(const IcpOptions& options) : options_(options) {
