@@ -4,6 +4,7 @@
 #include "raslam/grid/likelihood_field_matcher.hpp"
 #include "raslam/grid/occupancy_grid.hpp"
 #include "raslam/sim/simulator.hpp"
+#include "raslam/sim/world.hpp"
 #include "test_support.hpp"
 
 namespace raslam::grid {
@@ -67,6 +68,58 @@ TEST_F(LikelihoodFieldOnSimulatedMap, GridTermPrefersTheTruePose) {
   const double at_truth = term.LogLikelihood(truth_);
   EXPECT_GT(at_truth, term.LogLikelihood(truth_ * Pose2(0.1, 0.0, 0.0)));
   EXPECT_GT(at_truth, term.LogLikelihood(truth_ * Pose2(0.0, 0.0, 0.05)));
+}
+
+// A straight corridor 2.05 m wide, mapped from poses every 0.25 m over 10 m of it by a laser whose
+// beams point 45-135 degrees off the axis to either side (steep incidence: a grazing beam would
+// clear cells of the wall it runs along), and the endpoints of such a scan from the middle.
+struct Corridor {
+  std::shared_ptr<OccupancyGrid> grid = std::make_shared<OccupancyGrid>();
+  Points points;
+
+  Corridor() {
+    sim::World world;
+    // At ±1.025 m the walls run through cell centres, so the field has its zero on them.
+    world.walls = {{{-30.0, -1.025}, {30.0, -1.025}}, {{-30.0, 1.025}, {30.0, 1.025}}};
+    for (double x = -5.0; x <= 5.0; x += 0.25) {
+      for (const double side : {-1.0, 1.0}) {
+        LaserScan scan;
+        scan.angle_min_radians = side * M_PI / 2 - M_PI / 4;
+        scan.angle_increment_radians = M_PI / 180.0;
+        scan.no_return_range_meters = 50.0f;
+        for (int i = 0; i <= 90; ++i) {
+          const double angle = scan.angle_min_radians + i * scan.angle_increment_radians;
+          const auto range = world.CastRay({x, 0.0}, angle, 20.0);
+          scan.ranges_meters.push_back(range ? static_cast<float>(*range) : 50.0f);
+          if (range && x == 0.0) points.emplace_back(*range * std::cos(angle), *range * std::sin(angle));
+        }
+        grid->InsertScan(scan, Pose2(x, 0.0, 0.0));
+      }
+    }
+  }
+};
+
+// With a prior the result is the posterior mode: the map fixes the across-corridor offset and
+// the heading, the prior alone holds the position along the axis, and the information says so.
+TEST(LikelihoodFieldMatcher, APriorHoldsTheDirectionTheMapDoesNotConstrain) {
+  const Corridor corridor;
+  LikelihoodFieldMatcherOptions options;
+  options.max_correction_meters = 1.0;
+  const LikelihoodFieldMatcher matcher(options);
+  PoseGaussian prior;
+  prior.mean = Pose2(0.2, 0.06, 0.02);  // 0.2 m along, 6 cm across, 0.02 rad off the truth
+  prior.covariance = Eigen::Vector3d(0.05 * 0.05, 0.05 * 0.05, 0.05 * 0.05).asDiagonal();
+  const LikelihoodFieldMatch match = matcher.Match(*corridor.grid, corridor.points, prior.mean, &prior);
+  ASSERT_TRUE(match.accepted) << match.failure;
+  EXPECT_NEAR(match.map_from_robot.x(), 0.2, 0.01);  // along: the prior's value
+  EXPECT_NEAR(match.map_from_robot.y(), 0.0, 0.01);
+  EXPECT_NEAR(match.map_from_robot.theta(), 0.0, 0.005);
+  // Along the axis the information is the prior's, across it far more.
+  EXPECT_NEAR(match.information(0, 0), 1.0 / (0.05 * 0.05), 0.1 / (0.05 * 0.05));
+  EXPECT_GT(match.information(1, 1), 20.0 * match.information(0, 0));
+  EXPECT_THROW(matcher.Match(*corridor.grid, corridor.points, prior.mean,
+                             &static_cast<const PoseGaussian&>(PoseGaussian{})),
+               std::invalid_argument);
 }
 
 TEST(LikelihoodFieldMatcher, EmptyMapGivesTooFewPoints) {

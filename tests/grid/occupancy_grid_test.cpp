@@ -499,25 +499,64 @@ TEST(OccupancyGrid, ScanLogLikelihoodSumsTheEndpointModel) {
     points.emplace_back(scan.ranges_meters[i] * std::cos(angle),
                         scan.ranges_meters[i] * std::sin(angle));
   }
-  points.emplace_back(30.0f, 30.0f);  // far outside: unknown
-  const double sigma = 0.1;
-  double expected = 0.0;
-  int unknown = 0;
+  points.emplace_back(30.0f, 30.0f);  // far outside the window: the truncation
+  const double sigma = 0.1, huber = 0.05;
+  double expected = 0.0, expected_huber = 0.0;
+  int truncated = 0, beyond_huber = 0;
   for (const Eigen::Vector2f& p : points) {
     const Eigen::Vector2d point_map = robot * p.cast<double>();
-    double d = grid.DistanceToObstacleMeters(point_map);
-    if (grid.At(point_map) == Occupancy::kUnknown) {
-      d = 0.5;
-      ++unknown;
-    }
+    const double d = grid.EndpointDistanceMeters(point_map);
+    if (d == 0.5) ++truncated;
     expected -= d * d / (2.0 * sigma * sigma);
+    if (d > huber) ++beyond_huber;
+    expected_huber -= (d <= huber ? 0.5 * d * d : huber * (d - 0.5 * huber)) / (sigma * sigma);
   }
-  EXPECT_GE(unknown, 1);
+  EXPECT_GE(truncated, 1);
+  EXPECT_GE(beyond_huber, 1);
   EXPECT_NEAR(grid.ScanLogLikelihood(points, robot, sigma), expected, 1e-9 * std::abs(expected));
+  EXPECT_NEAR(grid.ScanLogLikelihood(points, robot, sigma, huber), expected_huber,
+              1e-9 * std::abs(expected_huber));
   const Pose2 shifted(1.45, 0.7, 0.25);
   EXPECT_GT(grid.ScanLogLikelihood(points, robot, sigma),
             grid.ScanLogLikelihood(points, shifted, sigma) + 10.0);
   EXPECT_THROW(grid.ScanLogLikelihood(points, robot, 0.0), std::invalid_argument);
+  EXPECT_THROW(grid.ScanLogLikelihood(points, robot, sigma, 0.0), std::invalid_argument);
+}
+
+// The endpoint distance interpolates the field bilinearly between cell centres: equal to it at
+// a centre, continuous across cells, and its gradient is the derivative of that interpolation.
+TEST(OccupancyGrid, EndpointDistanceInterpolatesTheFieldWithItsGradient) {
+  OccupancyGrid grid;
+  const sim::World room = Room();
+  const Pose2 at(0.1, 0.05, 0.0);
+  for (int i = 0; i < 3; ++i) grid.InsertScan(FullCircleScan(room, at), at);
+  int compared = 0;
+  for (int cx = 146; cx <= 170; cx += 2) {  // across the wall at x = 8 m
+    for (int cy = -30; cy <= 30; cy += 5) {
+      const Eigen::Vector2d centre = grid.CellCenter(cx, cy);
+      const double field = grid.DistanceToObstacleMeters(centre);
+      if (field >= 0.5) continue;
+      EXPECT_NEAR(grid.EndpointDistanceMeters(centre), field, 1e-6);
+      // Inside the square between four centres the interpolation is smooth: compare the
+      // gradient with central differences there.
+      const Eigen::Vector2d inside = centre + Eigen::Vector2d(0.013, 0.021);
+      Eigen::Vector2d gradient;
+      grid.EndpointDistanceMeters(inside, &gradient);
+      const double h = 1e-5;
+      const double gx = (grid.EndpointDistanceMeters(inside + Eigen::Vector2d(h, 0)) -
+                         grid.EndpointDistanceMeters(inside - Eigen::Vector2d(h, 0))) / (2 * h);
+      const double gy = (grid.EndpointDistanceMeters(inside + Eigen::Vector2d(0, h)) -
+                         grid.EndpointDistanceMeters(inside - Eigen::Vector2d(0, h))) / (2 * h);
+      EXPECT_NEAR(gradient.x(), gx, 1e-4);
+      EXPECT_NEAR(gradient.y(), gy, 1e-4);
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, 50);
+  Eigen::Vector2d gradient(1.0, 1.0);
+  EXPECT_EQ(grid.EndpointDistanceMeters({900.0, -900.0}, &gradient), 0.5f);
+  EXPECT_EQ(gradient, Eigen::Vector2d::Zero());
+  EXPECT_EQ(grid.EndpointDistanceMeters({std::nan(""), 1.0}), 0.5f);
 }
 
 TEST(OccupancyGrid, RejectsPosesItCannotMap) {

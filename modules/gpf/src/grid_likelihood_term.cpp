@@ -10,6 +10,8 @@ GridLikelihoodTerm::GridLikelihoodTerm(std::shared_ptr<const grid::OccupancyGrid
   if (!grid_) throw std::invalid_argument("GridLikelihoodTerm needs a grid");
   if (!(options.sigma_meters > 0.0))
     throw std::invalid_argument("GridLikelihoodOptions.sigma_meters must be > 0");
+  if (!(options.huber_meters > 0.0))
+    throw std::invalid_argument("GridLikelihoodOptions.huber_meters must be > 0");
   if (options.point_stride < 1)
     throw std::invalid_argument("GridLikelihoodOptions.point_stride must be >= 1");
 }
@@ -20,7 +22,7 @@ void GridLikelihoodTerm::SetScan(const Points& points_robot) {
 }
 
 double GridLikelihoodTerm::ComputeLogLikelihood(const Pose2& map_from_robot) const {
-  return grid_->ScanLogLikelihood(points_, map_from_robot, options_.sigma_meters);
+  return grid_->ScanLogLikelihood(points_, map_from_robot, options_.sigma_meters, options_.huber_meters);
 }
 
 }  // namespace raslam::gpf

@@ -242,28 +242,54 @@ double OccupancyGrid::DistanceToObstacleMeters(const Eigen::Vector2d& point_map)
   return IndexOf(point_map, &index) ? arrays_->distance_meters[index] : max_distance_meters_;
 }
 
+double OccupancyGrid::EndpointDistanceMeters(const Eigen::Vector2d& point_map,
+                                             Eigen::Vector2d* gradient) const {
+  if (gradient) gradient->setZero();
+  if (!point_map.allFinite()) return max_distance_meters_;
+  // Cell centres sit at (i + 0.5) r; (x0, y0) is the centre below and left of the point.
+  const double fx = point_map.x() * inverse_resolution_ - 0.5;
+  const double fy = point_map.y() * inverse_resolution_ - 0.5;
+  const double x0 = std::floor(fx), y0 = std::floor(fy);
+  const double tx = fx - x0, ty = fy - y0;
+  const int cx = static_cast<int>(x0) - bounds_.min_cx, cy = static_cast<int>(y0) - bounds_.min_cy;
+  const auto at = [&](int dx, int dy) -> double {
+    const int x = cx + dx, y = cy + dy;
+    if (x < 0 || y < 0 || x >= bounds_.width || y >= bounds_.height) return max_distance_meters_;
+    return arrays_->distance_meters[static_cast<std::size_t>(y) * static_cast<std::size_t>(bounds_.width) +
+                                    static_cast<std::size_t>(x)];
+  };
+  const double d00 = at(0, 0), d10 = at(1, 0), d01 = at(0, 1), d11 = at(1, 1);
+  const double truncation = max_distance_meters_;
+  if (d00 >= truncation && d10 >= truncation && d01 >= truncation && d11 >= truncation)
+    return max_distance_meters_;
+  if (gradient) {
+    gradient->x() = ((1 - ty) * (d10 - d00) + ty * (d11 - d01)) * inverse_resolution_;
+    gradient->y() = ((1 - tx) * (d01 - d00) + tx * (d11 - d10)) * inverse_resolution_;
+  }
+  return (1 - tx) * (1 - ty) * d00 + tx * (1 - ty) * d10 + (1 - tx) * ty * d01 + tx * ty * d11;
+}
+
 double OccupancyGrid::ScanLogLikelihood(const Points& points_robot, const Pose2& map_from_robot,
-                                        double sigma_meters) const {
+                                        double sigma_meters, double huber_meters) const {
   if (!(sigma_meters > 0.0) || !std::isfinite(sigma_meters)) {
     throw std::invalid_argument("OccupancyGrid::ScanLogLikelihood: sigma_meters must be positive");
   }
+  if (!(huber_meters > 0.0)) {
+    throw std::invalid_argument("OccupancyGrid::ScanLogLikelihood: huber_meters must be positive");
+  }
   const double c = std::cos(map_from_robot.theta());
   const double s = std::sin(map_from_robot.theta());
-  const double tx = map_from_robot.x();
-  const double ty = map_from_robot.y();
-  const float* log_odds = arrays_->log_odds.data();
-  const float* distances = arrays_->distance_meters.data();
   double sum_squared = 0.0;
   for (const Eigen::Vector2f& p : points_robot) {
-    const Eigen::Vector2d point_map(c * p.x() - s * p.y() + tx, s * p.x() + c * p.y() + ty);
-    double distance = max_distance_meters_;
-    std::size_t index = 0;
-    if (IndexOf(point_map, &index) && Classify(log_odds[index]) != Occupancy::kUnknown) {
-      distance = distances[index];
-    }
-    sum_squared += distance * distance;
+    const Eigen::Vector2d point_map(c * p.x() - s * p.y() + map_from_robot.x(),
+                                    s * p.x() + c * p.y() + map_from_robot.y());
+    const double distance = EndpointDistanceMeters(point_map);
+    // Huber: 2ρ(d) = d² near the map, 2k|d| − k² beyond k (k = ∞: the plain Gaussian).
+    sum_squared += distance <= huber_meters ? distance * distance
+                                            : huber_meters * (2.0 * distance - huber_meters);
   }
-  // Probabilistic Robotics, Table 6.3: the Gaussian term of likelihood_field_range_finder_model.
+  // Probabilistic Robotics, Table 6.3: the Gaussian term of likelihood_field_range_finder_model,
+  // made robust by the Huber loss.
   return -sum_squared / (2.0 * sigma_meters * sigma_meters);
 }
 

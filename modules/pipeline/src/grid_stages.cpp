@@ -3,6 +3,25 @@
 #include "raslam/pipeline/stages.hpp"
 
 namespace raslam::pipeline {
+namespace {
+
+/// The registered pose with the uncertainty of u_k alone (the previous pose held fixed), in map
+/// coordinates: what the scan match says about this pose, before the map has a say.
+PoseGaussian RegisteredPose(const Frame& frame) {
+  return Compose(PoseGaussian{frame.previous_map_from_robot->mean, Eigen::Matrix3d::Zero()},
+                 frame.increment);
+}
+
+/// The proposal's matcher minimises −log(prior × grid term): the term's σ and Huber threshold,
+/// the rest as set.
+grid::LikelihoodFieldMatcherOptions ProposerOptions(const LocalizationOptions& options) {
+  grid::LikelihoodFieldMatcherOptions proposer = options.proposal;
+  proposer.sigma_meters = options.grid_term.sigma_meters;
+  proposer.huber_meters = options.grid_term.huber_meters;
+  return proposer;
+}
+
+}  // namespace
 
 GridRefineStage::GridRefineStage(std::shared_ptr<const grid::OccupancyGrid> grid,
                                  const grid::LikelihoodFieldMatcherOptions& options)
@@ -12,8 +31,9 @@ GridRefineStage::GridRefineStage(std::shared_ptr<const grid::OccupancyGrid> grid
 
 void GridRefineStage::ProcessFrame(Frame& frame) {
   if (!frame.previous_map_from_robot) return;  // the first scan defines the map
+  const PoseGaussian registered = RegisteredPose(frame);
   const grid::LikelihoodFieldMatch match =
-      matcher_.Match(*grid_, frame.points_robot, frame.map_from_robot.mean);
+      matcher_.Match(*grid_, frame.points_robot, registered.mean, &registered);
   if (match.accepted) frame.map_from_robot.mean = match.map_from_robot;
 }
 
@@ -23,16 +43,25 @@ GpfStage::GpfStage(std::shared_ptr<const grid::OccupancyGrid> grid, const Locali
       options_(options),
       filter_(options.filter),
       grid_term_(grid_, options.grid_term),
+      proposer_(ProposerOptions(options)),
       refiner_(options.refine) {}
 
 void GpfStage::ProcessFrame(Frame& frame) {
   if (!frame.previous_map_from_robot) return;  // the first pose is the map origin, exactly
   const PoseGaussian prior = filter_.Predict(*frame.previous_map_from_robot, frame.increment);
-  // The proposal: the registered pose (the mean ScanMatchStage wrote) with u_k's uncertainty.
-  PoseGaussian proposal;
-  proposal.mean = frame.map_from_robot.mean;
-  proposal.covariance = frame.increment.covariance;
   grid_term_.SetScan(frame.points_robot);
+  // The proposal: the maximum of prior × grid likelihood found by Gauss-Newton from the
+  // registered pose, with the inverse Hessian as covariance (a Laplace approximation of the
+  // posterior), so that the samples land where the weights are large. Without a usable map
+  // (too few points near it, or an implausible correction) it is the registered pose with u_k's
+  // uncertainty.
+  PoseGaussian proposal = RegisteredPose(frame);
+  const grid::LikelihoodFieldMatch mode =
+      proposer_.Match(*grid_, grid_term_.points(), proposal.mean, &prior);
+  if (mode.accepted) {
+    proposal.mean = mode.map_from_robot;
+    proposal.covariance = mode.information.inverse();
+  }
   const gpf::UpdateResult update = filter_.Update(prior, proposal, {&grid_term_});
   frame.map_from_robot = update.posterior;
   if (options_.refine_mean) {

@@ -55,6 +55,12 @@ ScanMatchStage::ScanMatchStage(const ScanMatchOptions& options,
   if (!(options.prediction_rotation_stddev_radians_per_second > 0.0))
     throw std::invalid_argument(
         "ScanMatchOptions.prediction_rotation_stddev_radians_per_second must be > 0");
+  if (!(options.max_extrapolation_seconds >= 0.0))
+    throw std::invalid_argument("ScanMatchOptions.max_extrapolation_seconds must be >= 0");
+  if (!(options.gap_search_step_radians >= 0.0))
+    throw std::invalid_argument("ScanMatchOptions.gap_search_step_radians must be >= 0");
+  if (!(options.velocity_window_seconds > 0.0))
+    throw std::invalid_argument("ScanMatchOptions.velocity_window_seconds must be > 0");
 }
 
 void ScanMatchStage::CheckInputs(const Frame& frame) const {
@@ -64,14 +70,20 @@ void ScanMatchStage::CheckInputs(const Frame& frame) const {
 
 PoseGaussian ScanMatchStage::Predict(const Frame& frame) const {
   if (frame.odometry_increment) return *frame.odometry_increment;
-  // Constant velocity: the last increment, scaled to this frame's interval. Some logs stamp a
+  // Constant velocity over the recent final poses, for this frame's interval. Some logs stamp a
   // scan late (Intel: 631 stamps up to 0.9 s behind the previous one); the file order stands and
   // a negative interval counts as none.
   const double interval = std::max(0.0, frame.time_seconds - frame.previous_time_seconds);
   PoseGaussian prediction;
-  if (last_increment_ && last_interval_seconds_ > 0.0) {
-    const double ratio = std::min(interval / last_interval_seconds_, 3.0);
-    prediction.mean = Pose2::FromVector(last_increment_->vector() * ratio);
+  if (recent_poses_.size() >= 2) {
+    const auto& [oldest_time, oldest] = recent_poses_.front();
+    const auto& [newest_time, newest] = recent_poses_.back();
+    const double span = newest_time - oldest_time;
+    if (span > 0.0) {
+      const Eigen::Vector3d per_second = Between(oldest, newest).vector() / span;
+      prediction.mean =
+          Pose2::FromVector(per_second * std::min(interval, options_.max_extrapolation_seconds));
+    }
   }
   const double dt = std::max(interval, 0.05);
   const double sigma_t = options_.prediction_translation_stddev_meters_per_second * dt;
@@ -90,6 +102,14 @@ void ScanMatchStage::ProcessFrame(Frame& frame) {
     return;
   }
   const PoseGaussian& prior = *frame.previous_map_from_robot;
+  // The previous frame's final pose joins the velocity window (times in file order; a stamp
+  // that went backwards restarts the window).
+  if (!recent_poses_.empty() && frame.previous_time_seconds < recent_poses_.back().first)
+    recent_poses_.clear();
+  recent_poses_.emplace_back(frame.previous_time_seconds, prior.mean);
+  while (recent_poses_.size() > 2 &&
+         recent_poses_.back().first - recent_poses_[1].first >= options_.velocity_window_seconds)
+    recent_poses_.pop_front();
   const PoseGaussian prediction = Predict(frame);
 
   frame.increment = prediction;
@@ -105,7 +125,24 @@ void ScanMatchStage::ProcessFrame(Frame& frame) {
     source->width = static_cast<std::uint32_t>(source->points.size());
     source->height = 1;
 
-    const registration::MatchResult result = matcher_.Match(source, prior.mean * prediction.mean);
+    registration::MatchResult result = matcher_.Match(source, prior.mean * prediction.mean);
+    // Across a gap without odometry the heading may have changed by any amount: retry from
+    // headings around the prediction and keep the match that explains most of the scan.
+    const double interval = frame.time_seconds - frame.previous_time_seconds;
+    if (!frame.odometry_increment && options_.gap_search_step_radians > 0.0 &&
+        interval > options_.max_extrapolation_seconds) {
+      const double reach = std::min(
+          M_PI, 2.0 * options_.prediction_rotation_stddev_radians_per_second * interval);
+      for (double offset = options_.gap_search_step_radians; offset <= reach;
+           offset += options_.gap_search_step_radians) {
+        for (const double signed_offset : {offset, -offset}) {
+          const Pose2 guess = prior.mean * prediction.mean * Pose2(0.0, 0.0, signed_offset);
+          registration::MatchResult candidate = matcher_.Match(source, guess);
+          if (candidate.accepted && (!result.accepted || candidate.inlier_fraction > result.inlier_fraction))
+            result = std::move(candidate);
+        }
+      }
+    }
     frame.match.attempted = true;
     frame.match.accepted = result.accepted;
     frame.match.failure = result.failure;
@@ -123,6 +160,9 @@ void ScanMatchStage::ProcessFrame(Frame& frame) {
       if (options_.fuse_odometry && frame.odometry_increment) {
         frame.increment = registration::FuseIndependent(matched, *frame.odometry_increment);
         frame.motion_source = MotionSource::kScanMatchFused;
+      } else if (options_.fuse_prediction && !frame.odometry_increment && recent_poses_.size() >= 2) {
+        frame.increment = registration::FuseIndependent(matched, prediction);
+        frame.motion_source = MotionSource::kScanMatchFused;
       } else {
         frame.increment = matched;
         frame.motion_source = MotionSource::kScanMatch;
@@ -130,8 +170,6 @@ void ScanMatchStage::ProcessFrame(Frame& frame) {
     }
   }
   frame.map_from_robot = Compose(prior, frame.increment);
-  last_increment_ = frame.increment.mean;
-  last_interval_seconds_ = std::max(0.0, frame.time_seconds - frame.previous_time_seconds);
 }
 
 SubmapUpdateStage::SubmapUpdateStage(std::shared_ptr<registration::LocalSubmap> submap)

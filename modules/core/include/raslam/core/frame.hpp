@@ -26,7 +26,7 @@ struct LaserScan {
 enum class MotionSource {
   kNone,            ///< first frame: nothing to be relative to
   kScanMatch,       ///< scan matching alone
-  kScanMatchFused,  ///< scan matching fused with odometry (information addition)
+  kScanMatchFused,  ///< scan matching fused with odometry, or without it with the constant-velocity prediction (information addition)
   kPrediction,      ///< the match failed; the prediction (odometry or constant velocity) stands
 };
 

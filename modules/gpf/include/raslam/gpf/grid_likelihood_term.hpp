@@ -16,13 +16,16 @@ namespace raslam::gpf {
 struct GridLikelihoodOptions {
   /// Standard deviation of an endpoint's distance to the nearest obstacle (metres).
   double sigma_meters = 0.1;
+  /// Distances beyond this count linearly, not quadratically (Huber): an endpoint on a person or
+  /// on a wall the map has not seen yet pulls with bounded force (metres).
+  double huber_meters = 0.05;
   /// Every n-th point of the scan enters the likelihood: neighbouring beams are not independent,
   /// and fewer points keep the log-likelihood from being overconfident (and the filter fast).
   std::size_t point_stride = 4;
 };
 
 /// The endpoint (likelihood-field) model over the occupancy slice: log p(z | x) =
-/// Σ −d(x ⊕ pᵢ)² / (2σ²) over the selected endpoints (Thrun, Burgard & Fox, Probabilistic Robotics,
+/// −Σ ρ(d(x ⊕ pᵢ)) / σ² over the selected endpoints, ρ Huber (Thrun, Burgard & Fox, Probabilistic Robotics,
 /// likelihood field model). SetScan before each update; the grid must outlive the term.
 class GridLikelihoodTerm : public LikelihoodTerm {
  public:
@@ -34,6 +37,8 @@ class GridLikelihoodTerm : public LikelihoodTerm {
   /// The endpoints of the current frame, robot frame.
   void SetScan(const Points& points_robot);
   std::size_t point_count() const { return points_.size(); }
+  /// The selected endpoints (every point_stride-th of SetScan's), robot frame.
+  const Points& points() const { return points_; }
 
   std::string name() const override { return "grid"; }
 

@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 #include <Eigen/StdVector>
 #include <cstddef>
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -110,12 +111,23 @@ class OccupancyGrid {
   /// window and for non-finite points). O(1): one lookup in a dense float array.
   double DistanceToObstacleMeters(const Eigen::Vector2d& point_map) const;
 
-  /// log p(z | x) up to a constant under the endpoint model: Σ −d²/(2σ²) over the scan endpoints
-  /// `points_robot` placed at `map_from_robot`, d = DistanceToObstacleMeters of the endpoint, or
-  /// the truncation distance when the endpoint falls in unknown space. Throws
-  /// std::invalid_argument unless sigma_meters > 0.
+  /// The endpoint model's distance at `point_map`: bilinear between the distance field at the
+  /// four cell centres around the point, so that it is continuous and has a gradient (written to
+  /// `gradient`, m/m, when not null). The truncation distance, gradient 0, when all four centres
+  /// are at the truncation (outside the window, or far from every obstacle) or the point is not
+  /// finite. Unknown cells are not special: a distance that jumps at the edge of what the map has
+  /// seen would make the likelihood rugged.
+  double EndpointDistanceMeters(const Eigen::Vector2d& point_map,
+                                Eigen::Vector2d* gradient = nullptr) const;
+
+  /// log p(z | x) up to a constant under the endpoint model: −Σ ρ(d)/σ² over the scan endpoints
+  /// `points_robot` placed at `map_from_robot`, d = EndpointDistanceMeters of the endpoint, ρ the
+  /// Huber loss with threshold `huber_meters` (d²/2 below it, linear beyond; infinity gives the
+  /// plain Gaussian Σ −d²/(2σ²)). Throws std::invalid_argument unless sigma_meters > 0 and
+  /// huber_meters > 0.
   double ScanLogLikelihood(const Points& points_robot, const Pose2& map_from_robot,
-                           double sigma_meters) const;
+                           double sigma_meters,
+                           double huber_meters = std::numeric_limits<double>::infinity()) const;
 
   /// The tree itself (leaf log-odds, inner nodes = max of children, clamping and thresholds set
   /// from the options). Use writeBinaryConst, not writeBinary, which prunes and thresholds it.

@@ -1,6 +1,8 @@
 #pragma once
 
+#include <deque>
 #include <memory>
+#include <utility>
 #include <optional>
 
 #include "raslam/core/stage.hpp"
@@ -49,10 +51,26 @@ struct ScanMatchOptions {
   registration::IcpOptions icp;
   /// Fuse an accepted match with the odometry increment by information addition.
   bool fuse_odometry = true;
+  /// Without odometry, fuse an accepted match with the constant-velocity prediction the same
+  /// way: in a corridor the match is unconstrained along the axis and the motion model holds it.
+  bool fuse_prediction = true;
   /// Standard deviation of the constant-velocity prediction used without odometry, per second
   /// since the previous frame.
   double prediction_translation_stddev_meters_per_second = 0.5;
   double prediction_rotation_stddev_radians_per_second = 0.5;
+  /// The constant velocity is the motion between the final poses this far apart (the oldest
+  /// pose within the window and the previous one): scan stamps jitter (ACES alternates 0.08 s
+  /// and 0.16 s), so one interval alone makes a noisy velocity (seconds).
+  double velocity_window_seconds = 0.5;
+  /// The velocity is extrapolated over at most this long: across a gap in the log (ACES has a
+  /// 3 s one in a turn) the motion is unknown, and the registration starts from the pose the
+  /// robot would reach in this time (seconds).
+  double max_extrapolation_seconds = 0.5;
+  /// Without odometry, a frame more than max_extrapolation_seconds after the previous one is
+  /// also matched from headings this far apart around the prediction (up to twice the
+  /// prediction's heading deviation, at most π), and the match with the largest inlier fraction
+  /// wins (radians; 0 disables).
+  double gap_search_step_radians = 0.25;
 };
 
 /// DESIGN step 2: the relative motion u_k by ICP against the local submap, starting from the
@@ -75,8 +93,8 @@ class ScanMatchStage : public Stage {
   std::shared_ptr<const registration::LocalSubmap> submap_;
   registration::IcpScanMatcher matcher_;
   std::size_t matcher_target_version_ = 0;
-  std::optional<Pose2> last_increment_;
-  double last_interval_seconds_ = 0.0;
+  /// Final poses of recent frames with their times, oldest first, spanning the velocity window.
+  std::deque<std::pair<double, Pose2>> recent_poses_;
 };
 
 /// Offers the scan to the local submap at the frame's final pose. Runs last.
@@ -109,6 +127,9 @@ class GridRefineStage : public Stage {
 struct LocalizationOptions {
   gpf::GaussianParticleFilterOptions filter;
   gpf::GridLikelihoodOptions grid_term;
+  /// The Gauss-Newton search for the proposal's mean (its sigma_meters and huber_meters are
+  /// ignored: the grid term's are used, so that it maximises the posterior the weights describe).
+  grid::LikelihoodFieldMatcherOptions proposal;
   /// After the filter, refine the posterior mean against the likelihood field (DESIGN step 3:
   /// "a final local refinement of the mean against the grid is allowed and must be measured").
   bool refine_mean = false;
@@ -116,9 +137,10 @@ struct LocalizationOptions {
 };
 
 /// Mode raslam (DESIGN step 3): the Gaussian particle filter. Prior: the previous posterior
-/// composed with u_k by sampling; proposal: centred on the registered pose with u_k's covariance;
-/// weights: the grid's endpoint likelihood (and the feature term once it exists). Writes
-/// frame.map_from_robot = N(x̂_k, P_k).
+/// composed with u_k by sampling; proposal: the mode of prior × grid likelihood (Gauss-Newton
+/// from the registered pose) with the inverse Hessian, or the registered pose with u_k's
+/// covariance when the map cannot be matched; weights: the grid's endpoint likelihood (and the
+/// feature term once it exists). Writes frame.map_from_robot = N(x̂_k, P_k).
 class GpfStage : public Stage {
  public:
   GpfStage(std::shared_ptr<const grid::OccupancyGrid> grid, const LocalizationOptions& options);
@@ -131,6 +153,7 @@ class GpfStage : public Stage {
   const LocalizationOptions options_;
   gpf::GaussianParticleFilter filter_;
   gpf::GridLikelihoodTerm grid_term_;
+  grid::LikelihoodFieldMatcher proposer_;
   grid::LikelihoodFieldMatcher refiner_;
 };
 
