@@ -62,7 +62,9 @@ TEST_F(LikelihoodFieldOnSimulatedMap, MatcherRejectsACorrectionBeyondItsBound) {
 }
 
 TEST_F(LikelihoodFieldOnSimulatedMap, GridTermPrefersTheTruePose) {
-  gpf::GridLikelihoodTerm term(grid_, gpf::GridLikelihoodOptions{});
+  gpf::GridLikelihoodOptions options;
+  options.point_stride = 4;
+  gpf::GridLikelihoodTerm term(grid_, options);
   term.SetScan(points_);
   EXPECT_EQ(term.point_count(), (points_.size() + 3) / 4);
   const double at_truth = term.LogLikelihood(truth_);

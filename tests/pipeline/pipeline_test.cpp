@@ -65,8 +65,7 @@ TEST(IcpMode, SameInputSameTrajectory) {
   }
 }
 
-// The grid modes on the simulator: they build a map and stay close to the truth. (Issue 3 asks
-// raslam to beat icp here; it does not yet, see BENCHMARKS.md, so the bound is loose.)
+// The grid modes on the simulator: they build a map and stay close to the truth.
 TEST(GridModes, OnTheSimulatorBuildAMapAndStayBounded) {
   for (const Mode mode : {Mode::kIcpGrid, Mode::kRaslam}) {
     RunOptions options;
@@ -77,6 +76,35 @@ TEST(GridModes, OnTheSimulatorBuildAMapAndStayBounded) {
     ASSERT_TRUE(run.summary.grid) << ToString(mode);
     // The first pose is the origin of the map; the robot starts in free space.
     EXPECT_EQ(run.summary.grid->At(Eigen::Vector2d(0.0, 0.0)), grid::Occupancy::kFree) << ToString(mode);
+    EXPECT_EQ(run.summary.corrections_attempted, run.summary.frames - 1) << ToString(mode);
+  }
+}
+
+// Issue 3: on the same simulated run, the full filter is more accurate than registration alone,
+// with and without odometry.
+TEST(GridModes, RaslamBeatsIcpOnTheSameSimulatedRun) {
+  for (const bool with_odometry : {true, false}) {
+    RunOptions icp_options, raslam_options;
+    raslam_options.mode = Mode::kRaslam;
+    const SimulatedRun icp = RunDemo(with_odometry, icp_options);
+    const SimulatedRun raslam = RunDemo(with_odometry, raslam_options);
+    const auto relations = sim::RelationsFromTruth(icp.truth);
+    const double icp_error = eval::EvaluateRelations(relations, icp.summary.laser_trajectory).translation_meters.mean;
+    const double raslam_error = eval::EvaluateRelations(relations, raslam.summary.laser_trajectory).translation_meters.mean;
+    EXPECT_LT(raslam_error, icp_error) << (with_odometry ? "with" : "without") << " odometry";
+    // The proposal covers the posterior: the weights stay nearly even.
+    EXPECT_GT(raslam.summary.median_effective_sample_size, 0.5 * RunOptions{}.localization.filter.sample_count);
+  }
+}
+
+TEST(GridModes, RaslamSameSeedSameTrajectory) {
+  RunOptions options;
+  options.mode = Mode::kRaslam;
+  const SimulatedRun a = RunDemo(false, options), b = RunDemo(false, options);
+  ASSERT_EQ(a.summary.laser_trajectory.size(), b.summary.laser_trajectory.size());
+  for (std::size_t i = 0; i < a.summary.laser_trajectory.size(); ++i) {
+    ASSERT_EQ(a.summary.laser_trajectory[i].pose.x(), b.summary.laser_trajectory[i].pose.x()) << i;
+    ASSERT_EQ(a.summary.laser_trajectory[i].pose.theta(), b.summary.laser_trajectory[i].pose.theta()) << i;
   }
 }
 
@@ -154,6 +182,27 @@ TEST(AcesEndToEnd, IcpWithOdometryBeatsPublishedScanMatching) {
   const auto errors = eval::EvaluateRelations(io::ReadRelations(relations_path), summary.laser_trajectory);
   EXPECT_EQ(errors.relations_used, 1279u);
   EXPECT_LT(errors.translation_meters.mean, 0.173);
+}
+
+// Issue 3's goal: mode raslam on ACES at or below GMapping's published 0.060 m with odometry and
+// 0.070 m without. The bounds are the goal itself, not the measured values (BENCHMARKS.md).
+TEST(AcesEndToEnd, RaslamMeetsTheGoalWithAndWithoutOdometry) {
+  std::string log, relations_path;
+  RASLAM_REQUIRE_DATA("aces/aces.clf.gz", log);
+  RASLAM_REQUIRE_DATA("aces/aces.relations", relations_path);
+  const auto relations = io::ReadRelations(relations_path);
+  for (const bool with_odometry : {true, false}) {
+    io::CarmenReaderOptions reader_options;
+    reader_options.use_odometry = with_odometry;
+    io::CarmenReader reader(log, reader_options);
+    RunOptions options;
+    options.mode = Mode::kRaslam;
+    const RunSummary summary = pipeline::Run(reader, options);
+    const auto errors = eval::EvaluateRelations(relations, summary.laser_trajectory);
+    EXPECT_EQ(errors.relations_used, 1279u);
+    EXPECT_LT(errors.translation_meters.mean, with_odometry ? 0.060 : 0.070)
+        << (with_odometry ? "with" : "without") << " odometry";
+  }
 }
 
 }  // namespace

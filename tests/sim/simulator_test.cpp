@@ -206,9 +206,9 @@ TEST_F(DemoRun, FramesAreIndexedAndStampedEveryScanPeriod) {
   }
 }
 
-TEST_F(DemoRun, ScansHaveTheConfiguredBeamsAndSomeNoReturns) {
+TEST_F(DemoRun, ScansHaveTheConfiguredBeamsAndSomeDropouts) {
   const LaserModelOptions laser;
-  std::size_t beams = 0, no_returns = 0;
+  std::size_t beams = 0, no_returns = 0, dropouts = 0;
   for (const Frame& frame : *frames_) {
     ASSERT_EQ(frame.scan.ranges_meters.size(), static_cast<std::size_t>(laser.beam_count));
     EXPECT_EQ(frame.scan.angle_min_radians, laser.angle_min_radians);
@@ -219,15 +219,19 @@ TEST_F(DemoRun, ScansHaveTheConfiguredBeamsAndSomeNoReturns) {
       if (range >= frame.scan.no_return_range_meters) {
         EXPECT_EQ(range, static_cast<float>(laser.no_return_range_meters));
         ++no_returns;
+      } else if (range == 0.0f) {
+        ++dropouts;
       } else {
-        EXPECT_GE(range, 0.0f);
+        EXPECT_GT(range, 0.0f);
         EXPECT_LT(range, laser.max_range_meters);
       }
     }
   }
-  // 2 % dropouts, and the building is smaller than the 30 m range: about 2 % no returns.
-  EXPECT_GT(no_returns, beams / 100);
-  EXPECT_LT(no_returns, beams / 20);
+  // 2 % dropouts, written as invalid readings (0 m), not as no-returns; the building is smaller
+  // than the 30 m range, so no-returns are rare (beams out of open doors only).
+  EXPECT_GT(dropouts, beams / 100);
+  EXPECT_LT(dropouts, beams / 20);
+  EXPECT_LT(no_returns, beams / 100);
 }
 
 TEST(Simulator, NoiseFreeScansAreTheRayCastAtTheTruePose) {

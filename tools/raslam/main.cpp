@@ -29,7 +29,7 @@ constexpr const char* kUsage =
     "usage:\n"
     "  raslam run LOG --out DIR [--mode icp|icp+grid|raslam] [--no-odometry] [--config FILE] [--quiet]\n"
     "  raslam eval RELATIONS TRAJECTORY [--json]\n"
-    "  raslam demo [--out DIR] [--no-odometry]\n"
+    "  raslam demo [--out DIR] [--mode icp|icp+grid|raslam] [--no-odometry] [--config FILE]\n"
     "  raslam config --defaults\n";
 
 /// A command line the tool cannot make sense of (exit status 2).
@@ -104,6 +104,10 @@ void WriteSummaryJson(JsonWriter& json, const pipeline::RunSummary& summary) {
   json.Field("scans", summary.frames)
       .Field("scans_with_odometry", summary.frames_with_odometry)
       .Field("failed_matches", summary.failed_matches)
+      .Field("corrections_attempted", summary.corrections_attempted)
+      .Field("corrections_without_map_match", summary.corrections_without_map_match)
+      .Field("median_effective_sample_size", summary.median_effective_sample_size)
+      .Field("low_effective_sample_size_updates", summary.low_effective_sample_size_updates)
       .Field("log_duration_seconds", summary.log_duration_seconds)
       .Field("wall_seconds", summary.wall_seconds)
       .Field("real_time_factor", RealTimeFactor(summary))

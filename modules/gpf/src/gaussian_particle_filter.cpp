@@ -160,7 +160,15 @@ UpdateResult GaussianParticleFilter::Update(const PoseGaussian& prior,
   double max_log_weight = -kInfinity;
   for (std::size_t i = 0; i < n; ++i) {
     // Kotecha & Djurić 2003, measurement update, step 1: x^(j) ~ π(x | z), the proposal.
-    const Pose2 sample = Draw(proposal.mean, proposal_factor.sqrt_covariance, normal);
+    // Antithetic pairs: every odd sample mirrors the one before it through the proposal mean,
+    // so the draws' own scatter cancels in the weighted mean where the weights are even.
+    Pose2 sample;
+    if (options_.antithetic && i % 2 == 1) {
+      const Eigen::Vector3d d = Difference(samples_[i - 1], proposal.mean);
+      sample = Pose2::FromVector(proposal.mean.vector() - d);
+    } else {
+      sample = Draw(proposal.mean, proposal_factor.sqrt_covariance, normal);
+    }
     samples_[i] = sample;
     // Step 2: w^(j) = p(z | x^(j)) N(x^(j); x̂⁻, P⁻) / π(x^(j) | z), in the log domain.
     double log_weight = 0.0;

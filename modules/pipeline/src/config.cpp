@@ -89,6 +89,7 @@ std::vector<Binding> Bind(RunOptions& o) {
       {"localization.filter", "sample_count", &l.filter.sample_count, "count"},
       {"localization.filter", "seed", &l.filter.seed, "integer"},
       {"localization.filter", "proposal_scale", &l.filter.proposal_scale, "factor"},
+      {"localization.filter", "antithetic", &l.filter.antithetic, "bool"},
       {"localization.filter", "min_effective_sample_fraction", &l.filter.min_effective_sample_fraction, "fraction"},
       {"localization.grid_term", "sigma_meters", &l.grid_term.sigma_meters, "m"},
       {"localization.grid_term", "huber_meters", &l.grid_term.huber_meters, "m"},

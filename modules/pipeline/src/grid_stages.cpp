@@ -30,10 +30,14 @@ GridRefineStage::GridRefineStage(std::shared_ptr<const grid::OccupancyGrid> grid
 }
 
 void GridRefineStage::ProcessFrame(Frame& frame) {
+  frame.correction = CorrectionSummary{};
   if (!frame.previous_map_from_robot) return;  // the first scan defines the map
   const PoseGaussian registered = RegisteredPose(frame);
   const grid::LikelihoodFieldMatch match =
       matcher_.Match(*grid_, frame.points_robot, registered.mean, &registered);
+  frame.correction.attempted = true;
+  frame.correction.map_matched = match.accepted;
+  frame.correction.failure = match.failure;
   if (match.accepted) frame.map_from_robot.mean = match.map_from_robot;
 }
 
@@ -47,6 +51,7 @@ GpfStage::GpfStage(std::shared_ptr<const grid::OccupancyGrid> grid, const Locali
       refiner_(options.refine) {}
 
 void GpfStage::ProcessFrame(Frame& frame) {
+  frame.correction = CorrectionSummary{};
   if (!frame.previous_map_from_robot) return;  // the first pose is the map origin, exactly
   const PoseGaussian prior = filter_.Predict(*frame.previous_map_from_robot, frame.increment);
   grid_term_.SetScan(frame.points_robot);
@@ -64,6 +69,11 @@ void GpfStage::ProcessFrame(Frame& frame) {
   }
   const gpf::UpdateResult update = filter_.Update(prior, proposal, {&grid_term_});
   frame.map_from_robot = update.posterior;
+  frame.correction.attempted = true;
+  frame.correction.map_matched = mode.accepted;
+  frame.correction.failure = mode.failure;
+  frame.correction.effective_sample_size = update.effective_sample_size;
+  frame.correction.low_effective_sample_size = update.low_effective_sample_size;
   if (options_.refine_mean) {
     const grid::LikelihoodFieldMatch match =
         refiner_.Match(*grid_, frame.points_robot, frame.map_from_robot.mean);

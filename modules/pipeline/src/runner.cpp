@@ -1,5 +1,6 @@
 #include "raslam/pipeline/runner.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <stdexcept>
 
@@ -49,6 +50,7 @@ RunSummary Run(FrameSource& source, const RunOptions& options, const Progress& p
   Frame frame;
   std::optional<PoseGaussian> previous_pose;
   double previous_time = 0.0, first_time = 0.0;
+  std::vector<double> effective_sample_sizes;
   while (source.Next(frame)) {
     frame.previous_map_from_robot = previous_pose;
     frame.previous_time_seconds = previous_time;
@@ -58,6 +60,13 @@ RunSummary Run(FrameSource& source, const RunOptions& options, const Progress& p
     ++summary.frames;
     if (frame.odom_from_robot) ++summary.frames_with_odometry;
     if (frame.motion_source == MotionSource::kPrediction) ++summary.failed_matches;
+    if (frame.correction.attempted) {
+      ++summary.corrections_attempted;
+      if (!frame.correction.map_matched) ++summary.corrections_without_map_match;
+      if (frame.correction.effective_sample_size > 0.0)
+        effective_sample_sizes.push_back(frame.correction.effective_sample_size);
+      if (frame.correction.low_effective_sample_size) ++summary.low_effective_sample_size_updates;
+    }
     summary.log_duration_seconds = frame.time_seconds - first_time;
     summary.laser_trajectory.push_back({frame.timestamp, frame.time_seconds, frame.map_from_laser()});
     summary.robot_path.push_back(frame.map_from_robot.mean);
@@ -66,6 +75,11 @@ RunSummary Run(FrameSource& source, const RunOptions& options, const Progress& p
     summary.wall_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (progress) progress(frame, summary);
+  }
+  if (!effective_sample_sizes.empty()) {
+    auto middle = effective_sample_sizes.begin() + effective_sample_sizes.size() / 2;
+    std::nth_element(effective_sample_sizes.begin(), middle, effective_sample_sizes.end());
+    summary.median_effective_sample_size = *middle;
   }
   summary.timings = pipeline.Timings();
   summary.grid = mode.grid;

@@ -142,7 +142,9 @@ LaserScan Simulator::CastScan() {
     const double noise = laser.range_noise_stddev_meters * unit_normal(laser_rng_);
     const bool dropout = uniform(laser_rng_) < laser.dropout_probability;
     double range = laser.no_return_range_meters;
-    if (hit && !dropout) {
+    if (dropout) {
+      range = 0.0;
+    } else if (hit) {
       const double noisy = std::max(0.0, *hit + noise);
       if (noisy < laser.max_range_meters) range = noisy;
     }

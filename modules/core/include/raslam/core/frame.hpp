@@ -40,6 +40,18 @@ struct MatchSummary {
   std::size_t correspondences = 0;
 };
 
+/// What the map-based correction (grid refinement or the particle filter) did with this frame.
+struct CorrectionSummary {
+  bool attempted = false;
+  /// The scan matched the map: the correction (icp+grid) or the proposal (raslam) came from it.
+  bool map_matched = false;
+  std::string failure;  ///< why the map did not match, when attempted and not matched
+  /// raslam only: the particle filter's effective sample size (N for even weights) and whether
+  /// it fell below the filter's threshold.
+  double effective_sample_size = 0.0;
+  bool low_effective_sample_size = false;
+};
+
 /// Everything known about one scan as it moves through the pipeline. Sources fill the recorded
 /// fields; stages fill the estimated ones. Poses are of the robot unless a name says otherwise.
 struct Frame {
@@ -62,6 +74,7 @@ struct Frame {
   PoseGaussian increment;                          ///< u_k: previous robot -> this robot, as used
   MotionSource motion_source = MotionSource::kNone;
   MatchSummary match;
+  CorrectionSummary correction;
   PoseGaussian map_from_robot;                     ///< pose belief N(x̂_k, P_k)
 
   Pose2 map_from_laser() const { return map_from_robot.mean * robot_from_laser; }

@@ -18,6 +18,10 @@ struct GaussianParticleFilterOptions {
   /// correction uses the same scaled density, so any value > 0 targets the same posterior. Values
   /// above 1 cover a posterior that the proposal's covariance underestimates.
   double proposal_scale = 1.0;
+  /// Update draws its samples in antithetic pairs (x, 2μ − x) around the proposal mean μ, a
+  /// variance reduction for the posterior mean; the pairs have the proposal's distribution, so
+  /// the estimate targets the same posterior.
+  bool antithetic = true;
   /// Report only: an Update whose effective sample size is below this fraction of N sets
   /// `UpdateResult::low_effective_sample_size`. The filter never resamples. In [0, 1].
   double min_effective_sample_fraction = 0.1;

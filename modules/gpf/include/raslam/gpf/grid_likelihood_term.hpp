@@ -19,9 +19,10 @@ struct GridLikelihoodOptions {
   /// Distances beyond this count linearly, not quadratically (Huber): an endpoint on a person or
   /// on a wall the map has not seen yet pulls with bounded force (metres).
   double huber_meters = 0.05;
-  /// Every n-th point of the scan enters the likelihood: neighbouring beams are not independent,
-  /// and fewer points keep the log-likelihood from being overconfident (and the filter fast).
-  std::size_t point_stride = 4;
+  /// Every n-th point of the scan enters the likelihood (fewer points: a faster filter and a
+  /// weaker map term). On ACES every point (1) is what keeps the map term strong enough to hold
+  /// the pose in long corridors; 4 lost the pose there on three of three seeds.
+  std::size_t point_stride = 1;
 };
 
 /// The endpoint (likelihood-field) model over the occupancy slice: log p(z | x) =

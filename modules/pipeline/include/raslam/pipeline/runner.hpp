@@ -45,6 +45,14 @@ struct RunSummary {
   std::size_t frames = 0;
   std::size_t failed_matches = 0;      ///< frames where the prediction stood in for the match
   std::size_t frames_with_odometry = 0;
+  /// Map corrections (icp+grid, raslam): frames where one was attempted, and of those the ones
+  /// where the scan did not match the map (the registered pose stood, or fed the filter as is).
+  std::size_t corrections_attempted = 0;
+  std::size_t corrections_without_map_match = 0;
+  /// raslam: median effective sample size of the filter's updates, and updates below the
+  /// filter's threshold.
+  double median_effective_sample_size = 0.0;
+  std::size_t low_effective_sample_size_updates = 0;
   double log_duration_seconds = 0.0;   ///< last minus first timestamp
   double wall_seconds = 0.0;
   Trajectory laser_trajectory;         ///< map_from_laser of every frame, stamped as the input

@@ -18,7 +18,10 @@ struct LaserModelOptions {
   double max_range_meters = 30.0;          ///< beyond this the laser sees nothing
   double no_return_range_meters = 50.0;    ///< value written for a beam that saw nothing
   double range_noise_stddev_meters = 0.01;
-  double dropout_probability = 0.02;       ///< a beam randomly reports no return
+  /// A beam randomly reports an invalid reading (range 0, as lasers report a failed
+  /// measurement): it carries no information. A dropout written as a no-return would tell the
+  /// map that the beam passed through the wall it failed to see.
+  double dropout_probability = 0.02;
 };
 
 struct OdometryModelOptions {
