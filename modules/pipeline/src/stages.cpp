@@ -1,6 +1,8 @@
 #include "raslam/pipeline/stages.hpp"
 
 #include <cmath>
+#include <limits>
+#include <vector>
 #include <stdexcept>
 
 namespace raslam::pipeline {
@@ -55,12 +57,14 @@ ScanMatchStage::ScanMatchStage(const ScanMatchOptions& options,
   if (!(options.prediction_rotation_stddev_radians_per_second > 0.0))
     throw std::invalid_argument(
         "ScanMatchOptions.prediction_rotation_stddev_radians_per_second must be > 0");
-  if (!(options.max_extrapolation_seconds >= 0.0))
-    throw std::invalid_argument("ScanMatchOptions.max_extrapolation_seconds must be >= 0");
+  if (options.velocity_window_frames < 1)
+    throw std::invalid_argument("ScanMatchOptions.velocity_window_frames must be >= 1");
+  if (!(options.gap_seconds > 0.0))
+    throw std::invalid_argument("ScanMatchOptions.gap_seconds must be > 0");
   if (!(options.gap_search_step_radians >= 0.0))
     throw std::invalid_argument("ScanMatchOptions.gap_search_step_radians must be >= 0");
-  if (!(options.velocity_window_seconds > 0.0))
-    throw std::invalid_argument("ScanMatchOptions.velocity_window_seconds must be > 0");
+  if (!(options.gap_search_min_gain >= 0.0))
+    throw std::invalid_argument("ScanMatchOptions.gap_search_min_gain must be >= 0");
 }
 
 void ScanMatchStage::CheckInputs(const Frame& frame) const {
@@ -70,22 +74,21 @@ void ScanMatchStage::CheckInputs(const Frame& frame) const {
 
 PoseGaussian ScanMatchStage::Predict(const Frame& frame) const {
   if (frame.odometry_increment) return *frame.odometry_increment;
-  // Constant velocity over the recent final poses, for this frame's interval. Some logs stamp a
-  // scan late (Intel: 631 stamps up to 0.9 s behind the previous one); the file order stands and
-  // a negative interval counts as none.
+  // Constant velocity: the mean motion per frame over the window. Its uncertainty grows with
+  // the time since the previous frame, but never below the window's mean interval (jittered
+  // stamps). Some logs stamp a scan late (Intel: 631 stamps up to 0.9 s behind the previous
+  // one); the file order stands and a negative interval counts as none.
   const double interval = std::max(0.0, frame.time_seconds - frame.previous_time_seconds);
   PoseGaussian prediction;
+  double mean_interval = 0.0;
   if (recent_poses_.size() >= 2) {
     const auto& [oldest_time, oldest] = recent_poses_.front();
     const auto& [newest_time, newest] = recent_poses_.back();
-    const double span = newest_time - oldest_time;
-    if (span > 0.0) {
-      const Eigen::Vector3d per_second = Between(oldest, newest).vector() / span;
-      prediction.mean =
-          Pose2::FromVector(per_second * std::min(interval, options_.max_extrapolation_seconds));
-    }
+    const double frames = static_cast<double>(recent_poses_.size() - 1);
+    prediction.mean = Pose2::FromVector(Between(oldest, newest).vector() / frames);
+    mean_interval = std::max(0.0, newest_time - oldest_time) / frames;
   }
-  const double dt = std::max(interval, 0.05);
+  const double dt = std::max({interval, mean_interval, 0.05});
   const double sigma_t = options_.prediction_translation_stddev_meters_per_second * dt;
   const double sigma_r = options_.prediction_rotation_stddev_radians_per_second * dt;
   prediction.covariance = Eigen::Vector3d(sigma_t * sigma_t, sigma_t * sigma_t, sigma_r * sigma_r)
@@ -102,14 +105,13 @@ void ScanMatchStage::ProcessFrame(Frame& frame) {
     return;
   }
   const PoseGaussian& prior = *frame.previous_map_from_robot;
-  // The previous frame's final pose joins the velocity window (times in file order; a stamp
-  // that went backwards restarts the window).
-  if (!recent_poses_.empty() && frame.previous_time_seconds < recent_poses_.back().first)
+  // The previous frame's final pose joins the velocity window; the motion across a gap is no
+  // velocity, so a gap restarts the window.
+  if (!recent_poses_.empty() &&
+      frame.previous_time_seconds - recent_poses_.back().first > options_.gap_seconds)
     recent_poses_.clear();
   recent_poses_.emplace_back(frame.previous_time_seconds, prior.mean);
-  while (recent_poses_.size() > 2 &&
-         recent_poses_.back().first - recent_poses_[1].first >= options_.velocity_window_seconds)
-    recent_poses_.pop_front();
+  while (recent_poses_.size() > options_.velocity_window_frames + 1) recent_poses_.pop_front();
   const PoseGaussian prediction = Predict(frame);
 
   frame.increment = prediction;
@@ -127,19 +129,34 @@ void ScanMatchStage::ProcessFrame(Frame& frame) {
 
     registration::MatchResult result = matcher_.Match(source, prior.mean * prediction.mean);
     // Across a gap without odometry the heading may have changed by any amount: retry from
-    // headings around the prediction and keep the match that explains most of the scan.
+    // headings around the prediction. Of the accepted matches whose inlier fraction is within
+    // gap_search_min_gain of the best, the one nearest the predicted heading wins (a symmetric
+    // place, such as ACES's round hall, fits a scan turned by π almost as well).
     const double interval = frame.time_seconds - frame.previous_time_seconds;
     if (!frame.odometry_increment && options_.gap_search_step_radians > 0.0 &&
-        interval > options_.max_extrapolation_seconds) {
-      const double reach = std::min(
-          M_PI, 2.0 * options_.prediction_rotation_stddev_radians_per_second * interval);
+        interval > options_.gap_seconds) {
+      const Pose2 predicted = prior.mean * prediction.mean;
+      const double reach = std::min(M_PI, 2.0 * std::sqrt(prediction.covariance(2, 2)));
+      std::vector<registration::MatchResult> accepted;
+      if (result.accepted) accepted.push_back(result);
       for (double offset = options_.gap_search_step_radians; offset <= reach;
            offset += options_.gap_search_step_radians) {
         for (const double signed_offset : {offset, -offset}) {
-          const Pose2 guess = prior.mean * prediction.mean * Pose2(0.0, 0.0, signed_offset);
-          registration::MatchResult candidate = matcher_.Match(source, guess);
-          if (candidate.accepted && (!result.accepted || candidate.inlier_fraction > result.inlier_fraction))
-            result = std::move(candidate);
+          registration::MatchResult candidate =
+              matcher_.Match(source, predicted * Pose2(0.0, 0.0, signed_offset));
+          if (candidate.accepted) accepted.push_back(std::move(candidate));
+        }
+      }
+      double best_fraction = 0.0;
+      for (const auto& candidate : accepted)
+        best_fraction = std::max(best_fraction, candidate.inlier_fraction);
+      double nearest = std::numeric_limits<double>::infinity();
+      for (auto& candidate : accepted) {
+        const double turn =
+            std::abs(NormalizeAngle(candidate.target_from_source.theta() - predicted.theta()));
+        if (candidate.inlier_fraction >= best_fraction - options_.gap_search_min_gain && turn < nearest) {
+          nearest = turn;
+          result = std::move(candidate);
         }
       }
     }

@@ -55,22 +55,25 @@ struct ScanMatchOptions {
   /// way: in a corridor the match is unconstrained along the axis and the motion model holds it.
   bool fuse_prediction = true;
   /// Standard deviation of the constant-velocity prediction used without odometry, per second
-  /// since the previous frame.
-  double prediction_translation_stddev_meters_per_second = 0.5;
-  double prediction_rotation_stddev_radians_per_second = 0.5;
-  /// The constant velocity is the motion between the final poses this far apart (the oldest
-  /// pose within the window and the previous one): scan stamps jitter (ACES alternates 0.08 s
-  /// and 0.16 s), so one interval alone makes a noisy velocity (seconds).
-  double velocity_window_seconds = 0.5;
-  /// The velocity is extrapolated over at most this long: across a gap in the log (ACES has a
-  /// 3 s one in a turn) the motion is unknown, and the registration starts from the pose the
-  /// robot would reach in this time (seconds).
-  double max_extrapolation_seconds = 0.5;
-  /// Without odometry, a frame more than max_extrapolation_seconds after the previous one is
-  /// also matched from headings this far apart around the prediction (up to twice the
-  /// prediction's heading deviation, at most π), and the match with the largest inlier fraction
-  /// wins (radians; 0 disables).
+  /// since the previous frame. Loose, so that where the scan constrains the motion poorly (ACES's
+  /// round hall leaves the heading free) the prediction does not carry a turn on: at 0.5 the
+  /// heading slipped 0.07 rad there after the 3 s gap.
+  double prediction_translation_stddev_meters_per_second = 1.0;
+  double prediction_rotation_stddev_radians_per_second = 1.0;
+  /// The constant-velocity prediction is the mean motion per frame over this many recent
+  /// frames, between their final poses. Per frame, not per second: the stamps of regular sweeps
+  /// jitter (Intel: 0.001 s to 0.7 s apart; ACES alternates 0.08 s and 0.16 s), so a velocity
+  /// per second, or one interval alone, makes a noisy prediction. At least 1.
+  std::size_t velocity_window_frames = 5;
+  /// Without odometry, a frame more than this after the previous one follows a gap in the log
+  /// (ACES has a 3 s one in a turn) in which the heading may have changed by any amount (seconds).
+  double gap_seconds = 1.0;
+  /// After a gap the scan is also matched from headings this far apart around the prediction,
+  /// up to twice the prediction's heading deviation over the gap (at most π) (radians; 0 = off).
   double gap_search_step_radians = 0.25;
+  /// Of the accepted matches (the plain one and the heading candidates) whose inlier fraction is
+  /// within this of the best, the one nearest the predicted heading wins (a fraction).
+  double gap_search_min_gain = 0.05;
 };
 
 /// DESIGN step 2: the relative motion u_k by ICP against the local submap, starting from the
@@ -93,7 +96,7 @@ class ScanMatchStage : public Stage {
   std::shared_ptr<const registration::LocalSubmap> submap_;
   registration::IcpScanMatcher matcher_;
   std::size_t matcher_target_version_ = 0;
-  /// Final poses of recent frames with their times, oldest first, spanning the velocity window.
+  /// Final poses of the recent frames with their times, oldest first: the velocity window.
   std::deque<std::pair<double, Pose2>> recent_poses_;
 };
 
