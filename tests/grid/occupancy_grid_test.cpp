@@ -559,6 +559,28 @@ TEST(OccupancyGrid, EndpointDistanceInterpolatesTheFieldWithItsGradient) {
   EXPECT_EQ(grid.EndpointDistanceMeters({std::nan(""), 1.0}), 0.5f);
 }
 
+// Space seen free many times, away from walls, is "seen free"; a wall, the cells next to it
+// within the margin, unseen space and space seen free only once are not.
+TEST(OccupancyGrid, IsSeenFreeNeedsManyMissesAndAMarginFromWalls) {
+  OccupancyGrid grid;
+  const sim::World room = Room();
+  const Pose2 at(0.1, 0.05, 0.0);
+  grid.InsertScan(FullCircleScan(room, at), at);
+  const double threshold = std::log(0.2 / 0.8);
+  EXPECT_FALSE(grid.IsSeenFree({2.0, 1.0}, threshold, 2));  // one miss: 0.4
+  // Scans from along a line, so that the rays cover every cell near the wall at x = 8 m.
+  for (int i = 0; i < 40; ++i) {
+    const Pose2 along(0.1, -0.5 + 0.025 * i, 0.0);
+    grid.InsertScan(FullCircleScan(room, along), along);
+  }
+  EXPECT_TRUE(grid.IsSeenFree({2.0, 1.0}, threshold, 2));
+  EXPECT_FALSE(grid.IsSeenFree({8.0, 1.0}, threshold, 2));    // on the wall
+  EXPECT_FALSE(grid.IsSeenFree({7.93, 1.0}, threshold, 2));   // one cell in front of it
+  EXPECT_TRUE(grid.IsSeenFree({7.8, 1.0}, threshold, 2));     // three cells in front
+  EXPECT_FALSE(grid.IsSeenFree({20.0, 1.0}, threshold, 2));   // never seen
+  EXPECT_FALSE(grid.IsSeenFree({std::nan(""), 1.0}, threshold, 2));
+}
+
 TEST(OccupancyGrid, RejectsPosesItCannotMap) {
   OccupancyGrid grid;
   const LaserScan scan = FullCircleScan(Room(), Pose2());

@@ -97,6 +97,21 @@ TEST(GridModes, RaslamBeatsIcpOnTheSameSimulatedRun) {
   }
 }
 
+// The simulated building is static: the moving-object filter must find (almost) nothing there,
+// and the run stays as accurate.
+TEST(GridModes, MovingObjectFilterDropsAlmostNothingInAStaticWorld) {
+  RunOptions options;
+  options.mode = Mode::kRaslam;
+  options.moving_objects.enabled = true;
+  const SimulatedRun run = RunDemo(true, options);
+  std::size_t beams = 0;
+  sim::Simulator simulator(sim::MakeDemoWorld(), sim::MakeDemoPath());
+  for (Frame frame; simulator.Next(frame);) beams += frame.scan.ranges_meters.size();
+  EXPECT_LT(run.summary.moving_object_points, beams / 1000);
+  const auto errors = eval::EvaluateRelations(sim::RelationsFromTruth(run.truth), run.summary.laser_trajectory);
+  EXPECT_LT(errors.translation_meters.mean, 0.01);
+}
+
 TEST(GridModes, RaslamSameSeedSameTrajectory) {
   RunOptions options;
   options.mode = Mode::kRaslam;

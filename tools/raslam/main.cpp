@@ -104,6 +104,7 @@ void WriteSummaryJson(JsonWriter& json, const pipeline::RunSummary& summary) {
   json.Field("scans", summary.frames)
       .Field("scans_with_odometry", summary.frames_with_odometry)
       .Field("failed_matches", summary.failed_matches)
+      .Field("moving_object_points", summary.moving_object_points)
       .Field("corrections_attempted", summary.corrections_attempted)
       .Field("corrections_without_map_match", summary.corrections_without_map_match)
       .Field("median_effective_sample_size", summary.median_effective_sample_size)

@@ -237,6 +237,24 @@ Occupancy OccupancyGrid::At(const Eigen::Vector2d& point_map) const {
   return IndexOf(point_map, &index) ? Classify(arrays_->log_odds[index]) : Occupancy::kUnknown;
 }
 
+bool OccupancyGrid::IsSeenFree(const Eigen::Vector2d& point_map, double max_log_odds,
+                               int radius_cells) const {
+  if (!point_map.allFinite()) return false;
+  const double fx = std::floor(point_map.x() * inverse_resolution_) - bounds_.min_cx;
+  const double fy = std::floor(point_map.y() * inverse_resolution_) - bounds_.min_cy;
+  if (!(fx - radius_cells >= 0.0 && fx + radius_cells < bounds_.width &&
+        fy - radius_cells >= 0.0 && fy + radius_cells < bounds_.height))
+    return false;
+  const int cx = static_cast<int>(fx), cy = static_cast<int>(fy);
+  const float* log_odds = arrays_->log_odds.data();
+  for (int y = cy - radius_cells; y <= cy + radius_cells; ++y) {
+    const std::size_t row = static_cast<std::size_t>(y) * static_cast<std::size_t>(bounds_.width);
+    for (int x = cx - radius_cells; x <= cx + radius_cells; ++x)
+      if (log_odds[row + static_cast<std::size_t>(x)] > max_log_odds) return false;
+  }
+  return true;
+}
+
 double OccupancyGrid::DistanceToObstacleMeters(const Eigen::Vector2d& point_map) const {
   std::size_t index = 0;
   return IndexOf(point_map, &index) ? arrays_->distance_meters[index] : max_distance_meters_;

@@ -32,6 +32,7 @@ std::vector<Binding> Bind(RunOptions& o) {
   auto& s = o.scan_match;
   auto& i = o.scan_match.icp;
   auto& m = o.submap;
+  auto& d = o.moving_objects;
   auto& g = o.grid;
   auto& r = o.grid_refine;
   auto& l = o.localization;
@@ -67,6 +68,10 @@ std::vector<Binding> Bind(RunOptions& o) {
       {"scan_match.icp", "covariance_scale", &i.covariance_scale, "factor"},
       {"scan_match.icp", "min_translation_stddev_meters", &i.min_translation_stddev_meters, "m"},
       {"scan_match.icp", "min_rotation_stddev_radians", &i.min_rotation_stddev_radians, "rad"},
+      {"moving_objects", "enabled", &d.enabled, "bool"},
+      {"moving_objects", "max_free_probability", &d.max_free_probability, "probability"},
+      {"moving_objects", "margin_cells", &d.margin_cells, "cells"},
+      {"moving_objects", "min_scans_in_map", &d.min_scans_in_map, "count"},
       {"submap", "max_scans", &m.max_scans, "count"},
       {"submap", "min_translation_meters", &m.min_translation_meters, "m"},
       {"submap", "min_rotation_radians", &m.min_rotation_radians, "rad"},

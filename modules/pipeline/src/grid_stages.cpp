@@ -1,3 +1,4 @@
+#include <cmath>
 #include <stdexcept>
 
 #include "raslam/pipeline/stages.hpp"
@@ -81,11 +82,50 @@ void GpfStage::ProcessFrame(Frame& frame) {
   }
 }
 
+MovingObjectFilterStage::MovingObjectFilterStage(std::shared_ptr<const grid::OccupancyGrid> grid,
+                                                 const MovingObjectFilterOptions& options)
+    : Stage("moving_object_filter"), grid_(std::move(grid)), options_(options) {
+  if (!grid_) throw std::invalid_argument("MovingObjectFilterStage needs a grid");
+  if (!(options.max_free_probability > 0.0 && options.max_free_probability < 0.5))
+    throw std::invalid_argument("MovingObjectFilterOptions.max_free_probability must be in (0, 0.5)");
+  if (options.margin_cells < 0)
+    throw std::invalid_argument("MovingObjectFilterOptions.margin_cells must be >= 0");
+  max_log_odds_ = std::log(options.max_free_probability / (1.0 - options.max_free_probability));
+}
+
+void MovingObjectFilterStage::ProcessFrame(Frame& frame) {
+  if (!options_.enabled || grid_->scans_inserted() < options_.min_scans_in_map) return;
+  if (frame.point_beams.size() != frame.points_robot.size())
+    throw std::logic_error("moving_object_filter: points and beams differ in number");
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < frame.points_robot.size(); ++i) {
+    const Eigen::Vector2d point_map = frame.map_from_robot.mean * frame.points_robot[i].cast<double>();
+    if (grid_->IsSeenFree(point_map, max_log_odds_, options_.margin_cells)) {
+      frame.dropped_beams.push_back(frame.point_beams[i]);
+      continue;
+    }
+    frame.points_robot[kept] = frame.points_robot[i];
+    frame.point_beams[kept] = frame.point_beams[i];
+    ++kept;
+  }
+  frame.points_robot.resize(kept);
+  frame.point_beams.resize(kept);
+}
+
 GridUpdateStage::GridUpdateStage(std::shared_ptr<grid::OccupancyGrid> grid)
     : Stage("grid_update"), grid_(std::move(grid)) {
   if (!grid_) throw std::invalid_argument("GridUpdateStage needs a grid");
 }
 
-void GridUpdateStage::ProcessFrame(Frame& frame) { grid_->InsertScan(frame.scan, frame.map_from_laser()); }
+void GridUpdateStage::ProcessFrame(Frame& frame) {
+  if (frame.dropped_beams.empty()) {
+    grid_->InsertScan(frame.scan, frame.map_from_laser());
+    return;
+  }
+  // A dropped beam becomes an invalid reading, which carries no information.
+  LaserScan scan = frame.scan;
+  for (const std::size_t beam : frame.dropped_beams) scan.ranges_meters[beam] = 0.0f;
+  grid_->InsertScan(scan, frame.map_from_laser());
+}
 
 }  // namespace raslam::pipeline

@@ -33,6 +33,7 @@ ModePipeline MakePipeline(const RunOptions& options) {
   pipeline.Add(std::make_unique<PreprocessStage>(options.preprocess))
       .Add(std::make_unique<OdometryStage>(options.odometry_noise))
       .Add(std::make_unique<ScanMatchStage>(options.scan_match, submap));
+  pipeline.Add(std::make_unique<MovingObjectFilterStage>(grid, options.moving_objects));
   if (options.mode == Mode::kIcpGrid)
     pipeline.Add(std::make_unique<GridRefineStage>(grid, options.grid_refine));
   if (options.mode == Mode::kRaslam)
@@ -60,6 +61,7 @@ RunSummary Run(FrameSource& source, const RunOptions& options, const Progress& p
     ++summary.frames;
     if (frame.odom_from_robot) ++summary.frames_with_odometry;
     if (frame.motion_source == MotionSource::kPrediction) ++summary.failed_matches;
+    summary.moving_object_points += frame.dropped_beams.size();
     if (frame.correction.attempted) {
       ++summary.corrections_attempted;
       if (!frame.correction.map_matched) ++summary.corrections_without_map_match;

@@ -22,6 +22,8 @@ void PreprocessStage::ProcessFrame(Frame& frame) {
   const Eigen::Vector2f translation = frame.robot_from_laser.translation().cast<float>();
   frame.points_robot.clear();
   frame.points_robot.reserve(scan.ranges_meters.size());
+  frame.point_beams.clear();
+  frame.dropped_beams.clear();
   for (std::size_t i = 0; i < scan.ranges_meters.size(); ++i) {
     const double range = scan.ranges_meters[i];
     if (!(range >= options_.min_range_meters && range < max_range)) continue;  // drops NaN too
@@ -29,6 +31,7 @@ void PreprocessStage::ProcessFrame(Frame& frame) {
     const Eigen::Vector2f in_laser(static_cast<float>(range * std::cos(angle)),
                                    static_cast<float>(range * std::sin(angle)));
     frame.points_robot.push_back(rotation * in_laser + translation);
+    frame.point_beams.push_back(i);
   }
 }
 

@@ -70,6 +70,10 @@ struct Frame {
   // Estimated.
   /// Valid scan endpoints in the robot frame (z = 0 plane), after preprocessing.
   std::vector<Eigen::Vector2f, Eigen::aligned_allocator<Eigen::Vector2f>> points_robot;
+  /// The beam of scan.ranges_meters each entry of points_robot came from.
+  std::vector<std::size_t> point_beams;
+  /// Beams whose endpoint a stage judged to be on a moving object: the grid update skips them.
+  std::vector<std::size_t> dropped_beams;
   std::optional<PoseGaussian> odometry_increment;  ///< previous robot -> this robot, from odometry
   PoseGaussian increment;                          ///< u_k: previous robot -> this robot, as used
   MotionSource motion_source = MotionSource::kNone;

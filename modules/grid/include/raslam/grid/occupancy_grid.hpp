@@ -106,6 +106,12 @@ class OccupancyGrid {
   Occupancy CellOccupancy(int cx, int cy) const;
   Occupancy At(const Eigen::Vector2d& point_map) const;
 
+  /// True when the cell holding `point_map` and its neighbours up to `radius_cells` away
+  /// (Chebyshev) all have log-odds at or below `max_log_odds`: space the map has seen free many
+  /// times (each miss adds log(miss / (1 − miss)) < 0), away from any wall. False outside the
+  /// window and for a non-finite point.
+  bool IsSeenFree(const Eigen::Vector2d& point_map, double max_log_odds, int radius_cells) const;
+
   /// Euclidean distance, metres, from the centre of the cell holding `point_map` to the nearest
   /// occupied cell centre, truncated at likelihood_max_distance_meters (also returned outside the
   /// window and for non-finite points). O(1): one lookup in a dense float array.

@@ -26,6 +26,7 @@ struct RunOptions {
   PreprocessOptions preprocess;
   registration::OdometryNoiseOptions odometry_noise;
   ScanMatchOptions scan_match;
+  MovingObjectFilterOptions moving_objects;
   registration::LocalSubmapOptions submap;
   grid::OccupancyGridOptions grid;
   grid::LikelihoodFieldMatcherOptions grid_refine;  ///< mode icp+grid
@@ -48,6 +49,8 @@ struct RunSummary {
   /// Map corrections (icp+grid, raslam): frames where one was attempted, and of those the ones
   /// where the scan did not match the map (the registered pose stood, or fed the filter as is).
   std::size_t corrections_attempted = 0;
+  /// Scan points the moving-object filter dropped, over the whole run.
+  std::size_t moving_object_points = 0;
   std::size_t corrections_without_map_match = 0;
   /// raslam: median effective sample size of the filter's updates, and updates below the
   /// filter's threshold.

@@ -112,6 +112,37 @@ class SubmapUpdateStage : public Stage {
   std::shared_ptr<registration::LocalSubmap> submap_;
 };
 
+struct MovingObjectFilterOptions {
+  bool enabled = false;
+  /// A point is on a moving object when its cell and every cell within `margin_cells` of it
+  /// has an occupancy probability at or below this: space the map has seen free many times
+  /// (from the 0.5 of an unknown cell, each miss of the default grid multiplies the odds by
+  /// 2/3; four more misses than hits reach 0.165). In (0, 0.5).
+  double max_free_probability = 0.2;
+  /// Cells around the point's cell that must be free as well, so that a point on a wall with a
+  /// small pose error is never dropped (cells).
+  int margin_cells = 2;
+  /// The filter acts only after this many scans are in the map (the first ones see nothing free).
+  std::size_t min_scans_in_map = 10;
+};
+
+/// DESIGN step 1's optional part, after registration (it needs the pose): drops the points that
+/// fall in space the map has seen free many times (people walking through) from the frame's
+/// points, and marks their beams so that the grid update skips them.
+class MovingObjectFilterStage : public Stage {
+ public:
+  MovingObjectFilterStage(std::shared_ptr<const grid::OccupancyGrid> grid,
+                          const MovingObjectFilterOptions& options);
+
+ protected:
+  void ProcessFrame(Frame& frame) override;
+
+ private:
+  std::shared_ptr<const grid::OccupancyGrid> grid_;
+  const MovingObjectFilterOptions options_;
+  double max_log_odds_;
+};
+
 /// Mode icp+grid (DESIGN step 4 as a correction): refines the registered pose against the
 /// occupancy grid's likelihood field; an unaccepted refinement leaves the pose as it was.
 class GridRefineStage : public Stage {
