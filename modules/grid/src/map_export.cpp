@@ -432,10 +432,20 @@ PgmYamlMap ReadPgmYaml(const std::string& yaml_path) {
 }
 
 void WriteBt(const OccupancyGrid& grid, const std::string& path) {
+  // The header of OctoMap's binary format, then the nodes by OcTree::writeBinaryNode: what
+  // writeBinaryConst writes, without its progress message on stderr (Debian's liboctomap is
+  // built with its debug output on, and library code here does not print).
+  const octomap::OcTree& tree = grid.tree();
   io::AtomicFile file(path);
-  if (!grid.tree().writeBinaryConst(file.stream())) {
-    throw OutputError(path, "OcTree::writeBinaryConst failed");
-  }
+  std::ostream& out = file.stream();
+  out << "# Octomap OcTree binary file\n"
+      << "# written by raslam\n"
+      << "id " << tree.getTreeType() << "\n"
+      << "size " << tree.size() << "\n"
+      << "res " << tree.getResolution() << "\n"
+      << "data\n";
+  if (tree.getRoot() != nullptr) tree.writeBinaryNode(out, tree.getRoot());
+  if (!out) throw OutputError(path, "writing the OcTree failed");
   file.Commit();
 }
 
