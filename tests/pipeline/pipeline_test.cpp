@@ -24,7 +24,13 @@ struct SimulatedRun {
   Trajectory odometry;
 };
 
-SimulatedRun RunDemo(bool with_odometry, const RunOptions& options = {}) {
+RunOptions IcpOptions() {
+  RunOptions options;
+  options.mode = Mode::kIcp;
+  return options;
+}
+
+SimulatedRun RunDemo(bool with_odometry, const RunOptions& options) {
   sim::SimulatorOptions sim_options;
   sim_options.with_odometry = with_odometry;
   sim::Simulator simulator(sim::MakeDemoWorld(), sim::MakeDemoPath(), sim_options);
@@ -37,7 +43,7 @@ SimulatedRun RunDemo(bool with_odometry, const RunOptions& options = {}) {
 }
 
 TEST(IcpMode, OnTheSimulatorBeatsOdometryAndStaysAccurate) {
-  const SimulatedRun run = RunDemo(true);
+  const SimulatedRun run = RunDemo(true, IcpOptions());
   const auto relations = sim::RelationsFromTruth(run.truth);
   const auto icp = eval::EvaluateRelations(relations, run.summary.laser_trajectory);
   const auto odometry = eval::EvaluateRelations(relations, run.odometry);
@@ -50,14 +56,14 @@ TEST(IcpMode, OnTheSimulatorBeatsOdometryAndStaysAccurate) {
 }
 
 TEST(IcpMode, OnTheSimulatorWorksWithoutOdometry) {
-  const SimulatedRun run = RunDemo(false);
+  const SimulatedRun run = RunDemo(false, IcpOptions());
   EXPECT_TRUE(run.odometry.empty());
   const auto icp = eval::EvaluateRelations(sim::RelationsFromTruth(run.truth), run.summary.laser_trajectory);
   EXPECT_LT(icp.translation_meters.mean, 0.05);
 }
 
 TEST(IcpMode, SameInputSameTrajectory) {
-  const SimulatedRun a = RunDemo(true), b = RunDemo(true);
+  const SimulatedRun a = RunDemo(true, IcpOptions()), b = RunDemo(true, IcpOptions());
   ASSERT_EQ(a.summary.laser_trajectory.size(), b.summary.laser_trajectory.size());
   for (std::size_t i = 0; i < a.summary.laser_trajectory.size(); ++i) {
     ASSERT_EQ(a.summary.laser_trajectory[i].pose.x(), b.summary.laser_trajectory[i].pose.x()) << i;
@@ -84,7 +90,8 @@ TEST(GridModes, OnTheSimulatorBuildAMapAndStayBounded) {
 // with and without odometry.
 TEST(GridModes, RaslamBeatsIcpOnTheSameSimulatedRun) {
   for (const bool with_odometry : {true, false}) {
-    RunOptions icp_options, raslam_options;
+    const RunOptions icp_options = IcpOptions();
+    RunOptions raslam_options;
     raslam_options.mode = Mode::kRaslam;
     const SimulatedRun icp = RunDemo(with_odometry, icp_options);
     const SimulatedRun raslam = RunDemo(with_odometry, raslam_options);
@@ -192,7 +199,7 @@ TEST(AcesEndToEnd, IcpWithOdometryBeatsPublishedScanMatching) {
   RASLAM_REQUIRE_DATA("aces/aces.clf.gz", log);
   RASLAM_REQUIRE_DATA("aces/aces.relations", relations_path);
   io::CarmenReader reader(log);
-  const RunSummary summary = pipeline::Run(reader, RunOptions{});
+  const RunSummary summary = pipeline::Run(reader, IcpOptions());
   EXPECT_EQ(summary.frames, 7374u);
   const auto errors = eval::EvaluateRelations(io::ReadRelations(relations_path), summary.laser_trajectory);
   EXPECT_EQ(errors.relations_used, 1279u);

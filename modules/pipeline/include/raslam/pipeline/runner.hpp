@@ -22,7 +22,7 @@ std::string ToString(Mode mode);
 
 /// Everything a run is configured by. Every default lives in the component option structs.
 struct RunOptions {
-  Mode mode = Mode::kIcp;
+  Mode mode = Mode::kRaslam;
   PreprocessOptions preprocess;
   registration::OdometryNoiseOptions odometry_noise;
   ScanMatchOptions scan_match;
