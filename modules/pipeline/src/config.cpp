@@ -1,10 +1,12 @@
 #include "raslam/pipeline/config.hpp"
 
+#include <charconv>
 #include <cstdio>
 #include <cstdint>
 #include <functional>
 #include <map>
 #include <sstream>
+#include <string_view>
 #include <variant>
 #include <vector>
 
@@ -208,9 +210,10 @@ std::string ToYaml(const RunOptions& options) {
           if constexpr (std::is_same_v<T, bool>) {
             out << (*field ? "true" : "false");
           } else if constexpr (std::is_same_v<T, double>) {
+            // The shortest text that reads back to the same double (0.1, not 0.10000000000000001).
             char buffer[32];
-            std::snprintf(buffer, sizeof buffer, "%.17g", *field);
-            out << buffer;
+            const auto end = std::to_chars(buffer, buffer + sizeof buffer, *field).ptr;
+            out << std::string_view(buffer, static_cast<std::size_t>(end - buffer));
           } else {
             out << *field;
           }
