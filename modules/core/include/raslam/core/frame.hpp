@@ -40,6 +40,16 @@ struct MatchSummary {
   std::size_t correspondences = 0;
 };
 
+/// One point feature (a tree trunk, a pole, a column) seen in a scan, in the robot frame.
+struct FeatureObservation {
+  Eigen::Vector2d center_robot = Eigen::Vector2d::Zero();  ///< trunk centre, metres
+  double range_meters = 0.0;     ///< from the laser to the centre
+  double bearing_radians = 0.0;  ///< of the centre in the laser frame, 0 = straight ahead, left positive
+  double radius_meters = 0.0;
+  /// Covariance of center_robot (m²), from the range and bearing noise of the detection.
+  Eigen::Matrix2d covariance = Eigen::Matrix2d::Identity();
+};
+
 /// What the map-based correction (grid refinement or the particle filter) did with this frame.
 struct CorrectionSummary {
   bool attempted = false;
@@ -74,6 +84,8 @@ struct Frame {
   std::vector<std::size_t> point_beams;
   /// Beams whose endpoint a stage judged to be on a moving object: the grid update skips them.
   std::vector<std::size_t> dropped_beams;
+  /// Point features of this scan (from a source that detects them, or a feature stage).
+  std::vector<FeatureObservation> features;
   std::optional<PoseGaussian> odometry_increment;  ///< previous robot -> this robot, from odometry
   PoseGaussian increment;                          ///< u_k: previous robot -> this robot, as used
   MotionSource motion_source = MotionSource::kNone;

@@ -23,6 +23,9 @@ std::string ToString(Mode mode);
 /// Everything a run is configured by. Every default lives in the component option structs.
 struct RunOptions {
   Mode mode = Mode::kRaslam;
+  /// False for inputs without raw scans (Victoria Park: odometry and tree detections only):
+  /// no occupancy grid is built, matched against or written.
+  bool grid_enabled = true;
   PreprocessOptions preprocess;
   registration::OdometryNoiseOptions odometry_noise;
   ScanMatchOptions scan_match;
