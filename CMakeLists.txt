@@ -29,6 +29,7 @@ add_subdirectory(modules/sim)
 add_subdirectory(modules/registration)
 add_subdirectory(modules/grid)
 add_subdirectory(modules/gpf)
+add_subdirectory(modules/ramf)
 add_subdirectory(modules/eval)
 add_subdirectory(modules/pipeline)
 
@@ -41,7 +42,8 @@ target_include_directories(raslam INTERFACE
 target_link_libraries(raslam INTERFACE
   raslam::core raslam::io raslam::sim raslam::registration raslam::eval raslam::pipeline
   raslam::grid
-  raslam::gpf)
+  raslam::gpf
+  raslam::ramf)
 install(TARGETS raslam EXPORT raslamTargets)
 install(DIRECTORY include/raslam DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 

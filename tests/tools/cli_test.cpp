@@ -100,8 +100,8 @@ TEST(Cli, RunWritesTrajectoryWithExactTimestampsAndReport) {
   // Exactly the outputs: no staging folder or temporary file left behind.
   std::set<std::string> names;
   for (const auto& entry : fs::directory_iterator(out)) names.insert(entry.path().filename().string());
-  EXPECT_EQ(names, (std::set<std::string>{"map.bt", "map.pgm", "map.png", "map.yaml", "report.json",
-                                          "trajectory.tum"}));
+  EXPECT_EQ(names, (std::set<std::string>{"landmarks.csv", "map.bt", "map.pgm", "map.png", "map.yaml",
+                                          "report.json", "trajectory.tum"}));
   EXPECT_NE(testing::ReadText(out + "/map.yaml").find("image: map.pgm"), std::string::npos)
       << testing::ReadText(out + "/map.yaml");
 }

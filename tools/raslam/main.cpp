@@ -188,6 +188,11 @@ std::string ReportJson(const std::string& input, const pipeline::RunOptions& opt
 
 /// Stages map.pgm + map.yaml (ROS map_server), map.bt (OctoMap) and map.png (map and path).
 void StageMaps(StagedOutputs& outputs, const pipeline::RunSummary& summary) {
+  if (summary.features) {
+    outputs.Stage("landmarks.csv",
+                  [&](const std::string& path) { ramf::WriteLandmarksCsv(*summary.features, path); });
+  }
+  if (!summary.grid) return;  // an input without raw scans has no occupancy map
   const grid::OccupancyGrid& map = *summary.grid;
   grid::WritePgmYaml(map, outputs.Stage("map.pgm"), outputs.Stage("map.yaml"));
   outputs.Stage("map.bt", [&](const std::string& path) { grid::WriteBt(map, path); });

@@ -42,44 +42,87 @@ void GridRefineStage::ProcessFrame(Frame& frame) {
   if (match.accepted) frame.map_from_robot.mean = match.map_from_robot;
 }
 
-GpfStage::GpfStage(std::shared_ptr<const grid::OccupancyGrid> grid, const LocalizationOptions& options)
+GpfStage::GpfStage(std::shared_ptr<const grid::OccupancyGrid> grid,
+                   std::shared_ptr<const ramf::FeatureMap> features,
+                   const LocalizationOptions& options)
     : Stage("gpf"),
       grid_(std::move(grid)),
+      features_(std::move(features)),
       options_(options),
       filter_(options.filter),
-      grid_term_(grid_, options.grid_term),
       proposer_(ProposerOptions(options)),
-      refiner_(options.refine) {}
+      refiner_(options.refine) {
+  if (grid_) grid_term_ = std::make_unique<gpf::GridLikelihoodTerm>(grid_, options.grid_term);
+}
 
 void GpfStage::ProcessFrame(Frame& frame) {
   frame.correction = CorrectionSummary{};
+  frame.feature_associations.assign(frame.features.size(), -1);
   if (!frame.previous_map_from_robot) return;  // the first pose is the map origin, exactly
   const PoseGaussian prior = filter_.Predict(*frame.previous_map_from_robot, frame.increment);
-  grid_term_.SetScan(frame.points_robot);
-  // The proposal: the maximum of prior × grid likelihood found by Gauss-Newton from the
-  // registered pose, with the inverse Hessian as covariance (a Laplace approximation of the
-  // posterior), so that the samples land where the weights are large. Without a usable map
-  // (too few points near it, or an implausible correction) it is the registered pose with u_k's
-  // uncertainty.
+  std::vector<const gpf::LikelihoodTerm*> terms;
+  // The proposal starts as the registered pose with u_k's uncertainty; each term that can
+  // moves it to the mode of prior × that term (a Laplace approximation of the posterior).
   PoseGaussian proposal = RegisteredPose(frame);
-  const grid::LikelihoodFieldMatch mode =
-      proposer_.Match(*grid_, grid_term_.points(), proposal.mean, &prior);
-  if (mode.accepted) {
-    proposal.mean = mode.map_from_robot;
-    proposal.covariance = mode.information.inverse();
+  PoseGaussian search_prior = prior;
+  if (features_ && !frame.features.empty()) {
+    frame.feature_associations = features_->Associate(frame.features, prior);
+    gpf::FeatureLikelihoodTerm::Matches matches;
+    for (std::size_t i = 0; i < frame.features.size(); ++i) {
+      const long a = frame.feature_associations[i];
+      if (a < 0) continue;
+      const ramf::Landmark& landmark = features_->landmarks()[static_cast<std::size_t>(a)];
+      if (!landmark.confirmed()) continue;
+      gpf::FeatureMatch m;
+      m.observed_robot = frame.features[i].center_robot;
+      m.observation_covariance = frame.features[i].covariance;
+      m.landmark_map = landmark.position;
+      m.landmark_covariance = landmark.covariance;
+      matches.push_back(m);
+    }
+    feature_term_.SetMatches(std::move(matches));
+    if (!feature_term_.matches().empty()) {
+      search_prior = feature_term_.Mode(prior);
+      proposal = search_prior;
+      terms.push_back(&feature_term_);
+    }
   }
-  const gpf::UpdateResult update = filter_.Update(prior, proposal, {&grid_term_});
+  grid::LikelihoodFieldMatch mode;
+  if (grid_term_) {
+    grid_term_->SetScan(frame.points_robot);
+    mode = proposer_.Match(*grid_, grid_term_->points(), proposal.mean, &search_prior);
+    if (mode.accepted) {
+      proposal.mean = mode.map_from_robot;
+      proposal.covariance = mode.information.inverse();
+    }
+    terms.push_back(grid_term_.get());
+  }
+  const gpf::UpdateResult update = filter_.Update(prior, proposal, terms);
   frame.map_from_robot = update.posterior;
   frame.correction.attempted = true;
-  frame.correction.map_matched = mode.accepted;
+  frame.correction.map_matched = mode.accepted || !feature_term_.matches().empty();
   frame.correction.failure = mode.failure;
   frame.correction.effective_sample_size = update.effective_sample_size;
   frame.correction.low_effective_sample_size = update.low_effective_sample_size;
-  if (options_.refine_mean) {
+  if (options_.refine_mean && grid_) {
     const grid::LikelihoodFieldMatch match =
         refiner_.Match(*grid_, frame.points_robot, frame.map_from_robot.mean);
     if (match.accepted) frame.map_from_robot.mean = match.map_from_robot;
   }
+}
+
+FeatureMapUpdateStage::FeatureMapUpdateStage(std::shared_ptr<ramf::FeatureMap> features)
+    : Stage("feature_map_update"), features_(std::move(features)) {
+  if (!features_) throw std::invalid_argument("FeatureMapUpdateStage needs a feature map");
+}
+
+void FeatureMapUpdateStage::ProcessFrame(Frame& frame) {
+  if (frame.features.empty()) return;
+  // Frames before the filter (the first) or without it associate here, at the final pose.
+  if (frame.feature_associations.size() != frame.features.size())
+    frame.feature_associations = features_->Associate(frame.features, frame.map_from_robot);
+  features_->Update(frame.features, frame.feature_associations, frame.map_from_robot,
+                    frame.robot_from_laser);
 }
 
 MovingObjectFilterStage::MovingObjectFilterStage(std::shared_ptr<const grid::OccupancyGrid> grid,

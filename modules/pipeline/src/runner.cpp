@@ -27,19 +27,25 @@ std::string ToString(Mode mode) {
 
 ModePipeline MakePipeline(const RunOptions& options) {
   auto submap = std::make_shared<registration::LocalSubmap>(options.submap);
-  auto grid = std::make_shared<grid::OccupancyGrid>(options.grid);
+  std::shared_ptr<grid::OccupancyGrid> grid;
+  if (options.grid_enabled) grid = std::make_shared<grid::OccupancyGrid>(options.grid);
+  std::shared_ptr<ramf::FeatureMap> features;
+  if (options.mode == Mode::kRaslam) features = std::make_shared<ramf::FeatureMap>(options.feature_map);
   ModePipeline mode;
   Pipeline& pipeline = mode.pipeline;
   pipeline.Add(std::make_unique<PreprocessStage>(options.preprocess))
       .Add(std::make_unique<OdometryStage>(options.odometry_noise))
       .Add(std::make_unique<ScanMatchStage>(options.scan_match, submap));
-  pipeline.Add(std::make_unique<MovingObjectFilterStage>(grid, options.moving_objects));
-  if (options.mode == Mode::kIcpGrid)
+  if (grid) pipeline.Add(std::make_unique<MovingObjectFilterStage>(grid, options.moving_objects));
+  if (options.mode == Mode::kIcpGrid && grid)
     pipeline.Add(std::make_unique<GridRefineStage>(grid, options.grid_refine));
   if (options.mode == Mode::kRaslam)
-    pipeline.Add(std::make_unique<GpfStage>(grid, options.localization));
-  pipeline.Add(std::make_unique<GridUpdateStage>(grid)).Add(std::make_unique<SubmapUpdateStage>(submap));
+    pipeline.Add(std::make_unique<GpfStage>(grid, features, options.localization));
+  if (grid) pipeline.Add(std::make_unique<GridUpdateStage>(grid));
+  if (features) pipeline.Add(std::make_unique<FeatureMapUpdateStage>(features));
+  pipeline.Add(std::make_unique<SubmapUpdateStage>(submap));
   mode.grid = grid;
+  mode.features = features;
   return mode;
 }
 
@@ -85,6 +91,7 @@ RunSummary Run(FrameSource& source, const RunOptions& options, const Progress& p
   }
   summary.timings = pipeline.Timings();
   summary.grid = mode.grid;
+  summary.features = mode.features;
   return summary;
 }
 

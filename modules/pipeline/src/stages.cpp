@@ -24,6 +24,7 @@ void PreprocessStage::ProcessFrame(Frame& frame) {
   frame.points_robot.reserve(scan.ranges_meters.size());
   frame.point_beams.clear();
   frame.dropped_beams.clear();
+  frame.feature_associations.clear();
   for (std::size_t i = 0; i < scan.ranges_meters.size(); ++i) {
     const double range = scan.ranges_meters[i];
     if (!(range >= options_.min_range_meters && range < max_range)) continue;  // drops NaN too

@@ -86,6 +86,9 @@ struct Frame {
   std::vector<std::size_t> dropped_beams;
   /// Point features of this scan (from a source that detects them, or a feature stage).
   std::vector<FeatureObservation> features;
+  /// For each feature, the index of the map landmark it was associated with at the prior pose,
+  /// or −1 (new, or none within the gate). Valid until the feature map is updated.
+  std::vector<long> feature_associations;
   std::optional<PoseGaussian> odometry_increment;  ///< previous robot -> this robot, from odometry
   PoseGaussian increment;                          ///< u_k: previous robot -> this robot, as used
   MotionSource motion_source = MotionSource::kNone;

@@ -13,7 +13,8 @@ namespace raslam::pipeline {
 
 /// The tool's modes (DESIGN: the paper's conditions). `icp`: registration only; `icp+grid`:
 /// registration, then a correction against the occupancy grid; `raslam`: registration, the
-/// Gaussian particle filter on the grid likelihood, grid update. Every mode builds the grid.
+/// Gaussian particle filter on the grid and feature likelihoods, grid and feature map updates.
+/// Every mode builds the grid unless RunOptions::grid_enabled is false.
 enum class Mode { kIcp, kIcpGrid, kRaslam };
 
 /// "icp", "icp+grid", "raslam"; throws std::invalid_argument naming the unknown mode.
@@ -34,12 +35,14 @@ struct RunOptions {
   grid::OccupancyGridOptions grid;
   grid::LikelihoodFieldMatcherOptions grid_refine;  ///< mode icp+grid
   LocalizationOptions localization;                  ///< mode raslam
+  ramf::FeatureMapOptions feature_map;               ///< mode raslam
 };
 
 /// A mode's stages and the map they build.
 struct ModePipeline {
   Pipeline pipeline;
-  std::shared_ptr<const grid::OccupancyGrid> grid;
+  std::shared_ptr<const grid::OccupancyGrid> grid;       ///< null when grid_enabled is false
+  std::shared_ptr<const ramf::FeatureMap> features;      ///< mode raslam; null otherwise
 };
 
 /// The stages of `options.mode`, in order. Throws std::invalid_argument on invalid options.
@@ -63,7 +66,8 @@ struct RunSummary {
   double wall_seconds = 0.0;
   Trajectory laser_trajectory;         ///< map_from_laser of every frame, stamped as the input
   std::vector<Pose2> robot_path;       ///< map_from_robot of every frame, for the map picture
-  std::shared_ptr<const grid::OccupancyGrid> grid;  ///< the occupancy map at the end
+  std::shared_ptr<const grid::OccupancyGrid> grid;  ///< the occupancy map at the end, or null
+  std::shared_ptr<const ramf::FeatureMap> features;  ///< the landmark map (mode raslam), or null
   std::vector<StageTiming> timings;
 };
 

@@ -6,10 +6,12 @@
 #include <optional>
 
 #include "raslam/core/stage.hpp"
+#include "raslam/gpf/feature_likelihood_term.hpp"
 #include "raslam/gpf/gaussian_particle_filter.hpp"
 #include "raslam/gpf/grid_likelihood_term.hpp"
 #include "raslam/grid/likelihood_field_matcher.hpp"
 #include "raslam/grid/occupancy_grid.hpp"
+#include "raslam/ramf/feature_map.hpp"
 #include "raslam/registration/icp_scan_matcher.hpp"
 #include "raslam/registration/local_submap.hpp"
 #include "raslam/registration/motion.hpp"
@@ -171,24 +173,41 @@ struct LocalizationOptions {
 };
 
 /// Mode raslam (DESIGN step 3): the Gaussian particle filter. Prior: the previous posterior
-/// composed with u_k by sampling; proposal: the mode of prior × grid likelihood (Gauss-Newton
-/// from the registered pose) with the inverse Hessian, or the registered pose with u_k's
-/// covariance when the map cannot be matched; weights: the grid's endpoint likelihood (and the
-/// feature term once it exists). Writes frame.map_from_robot = N(x̂_k, P_k).
+/// composed with u_k by sampling; proposal: the mode of prior × likelihood (Gauss-Newton from the
+/// registered pose: first the feature term, then the grid term from there) with the inverse
+/// Hessian, or the registered pose with u_k's covariance when neither applies; weights: the
+/// grid's endpoint likelihood and the features' innovations. Either the grid or the feature map
+/// may be null (no raw scans; no features). Writes frame.map_from_robot = N(x̂_k, P_k) and
+/// frame.feature_associations.
 class GpfStage : public Stage {
  public:
-  GpfStage(std::shared_ptr<const grid::OccupancyGrid> grid, const LocalizationOptions& options);
+  GpfStage(std::shared_ptr<const grid::OccupancyGrid> grid,
+           std::shared_ptr<const ramf::FeatureMap> features, const LocalizationOptions& options);
 
  protected:
   void ProcessFrame(Frame& frame) override;
 
  private:
   std::shared_ptr<const grid::OccupancyGrid> grid_;
+  std::shared_ptr<const ramf::FeatureMap> features_;
   const LocalizationOptions options_;
   gpf::GaussianParticleFilter filter_;
-  gpf::GridLikelihoodTerm grid_term_;
+  std::unique_ptr<gpf::GridLikelihoodTerm> grid_term_;
+  gpf::FeatureLikelihoodTerm feature_term_;
   grid::LikelihoodFieldMatcher proposer_;
   grid::LikelihoodFieldMatcher refiner_;
+};
+
+/// DESIGN step 5: updates the feature map (RAMF) with the frame's features at its final pose.
+class FeatureMapUpdateStage : public Stage {
+ public:
+  explicit FeatureMapUpdateStage(std::shared_ptr<ramf::FeatureMap> features);
+
+ protected:
+  void ProcessFrame(Frame& frame) override;
+
+ private:
+  std::shared_ptr<ramf::FeatureMap> features_;
 };
 
 /// DESIGN step 4: inserts the scan into the occupancy grid at the frame's final pose.

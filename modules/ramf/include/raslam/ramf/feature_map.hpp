@@ -1,0 +1,127 @@
+#pragma once
+
+#include <cstddef>
+#include <map>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/StdVector>
+
+#include "raslam/core/frame.hpp"
+#include "raslam/core/pose2.hpp"
+
+namespace raslam::ramf {
+
+struct FeatureMapOptions {
+  /// Association gate: squared Mahalanobis distance of the innovation, 2 degrees of freedom
+  /// (9.21 is the 99 % point of χ²₂).
+  double gate_chi_square = 9.21;
+  /// Candidates come from a kd-tree radius search this wide around the observed position (m);
+  /// the gate then decides.
+  double search_radius_meters = 5.0;
+  /// A new landmark is tentative until seen this many times; tentative landmarks do not enter
+  /// the filter's likelihood.
+  std::size_t confirm_observations = 3;
+  /// A landmark inside the sensor's view (closer than view_range_meters, in front of the laser)
+  /// that is not seen this many times more than it has been seen, is removed.
+  std::size_t max_excess_misses = 5;
+  double view_range_meters = 30.0;
+  /// Run the relative-absolute fusion every this many updates (0: never; also on request).
+  std::size_t fusion_every_updates = 50;
+  /// Pairs of landmarks farther apart than this are not kept in the relative map (m).
+  double max_pair_distance_meters = 40.0;
+};
+
+struct Landmark {
+  long id = 0;
+  Eigen::Vector2d position = Eigen::Vector2d::Zero();      ///< map frame (m)
+  Eigen::Matrix2d covariance = Eigen::Matrix2d::Identity();  ///< (m²)
+  double radius_meters = 0.0;  ///< mean of the observed radii
+  std::size_t times_seen = 0;
+  std::size_t times_missed = 0;
+  bool confirmed() const { return confirmed_; }
+
+ private:
+  friend class FeatureMap;
+  bool confirmed_ = false;
+};
+
+/// The relative-absolute map filter (RAMF) of DESIGN step 5 over point landmarks (tree trunks):
+///
+/// - **Absolute map (AMF):** one 2-D EKF per landmark in the map frame; landmarks are
+///   independent given the path, so an observation costs O(1). The observation in the map frame
+///   is x ⊕ o; its noise is the observation's own covariance rotated into the map plus the pose
+///   uncertainty P carried through the composition.
+/// - **Relative map (RMF):** for every pair of landmarks seen in the same scan, the distance
+///   between them, measured in the robot frame (independent of the pose and of odometry), in a
+///   scalar Kalman filter per pair.
+/// - **Fusion:** weighted least squares over the landmark positions that makes them agree with
+///   the absolute estimates and with the relative distances (Gauss-Newton). The fused positions
+///   replace the absolute means; the covariances stay the absolute ones, so that the relative
+///   distances, already built from the same observations, are not counted as new evidence.
+/// - **Association:** candidates from a FLANN kd-tree over the landmark positions, gated by the
+///   Mahalanobis distance, nearest neighbour, each landmark used at most once per scan.
+class FeatureMap {
+ public:
+  using Landmarks = std::vector<Landmark, Eigen::aligned_allocator<Landmark>>;
+
+  /// Throws std::invalid_argument naming the offending option.
+  explicit FeatureMap(const FeatureMapOptions& options = {});
+  ~FeatureMap();
+  FeatureMap(const FeatureMap&) = delete;
+  FeatureMap& operator=(const FeatureMap&) = delete;
+
+  /// For each observation, the index into landmarks() of the landmark it is associated with
+  /// when the robot is at `map_from_robot`, or −1 (a new landmark, or none within the gate).
+  std::vector<long> Associate(const std::vector<FeatureObservation>& observations,
+                              const PoseGaussian& map_from_robot) const;
+
+  /// Updates the map with the observations at the posterior pose: associated ones update their
+  /// landmark (AMF) and the pair distances (RMF), the others start tentative landmarks; landmarks
+  /// in view and not seen count a miss. `associations` are Associate's result for these
+  /// observations (indices into landmarks() before this call). Runs the fusion every
+  /// fusion_every_updates calls.
+  void Update(const std::vector<FeatureObservation>& observations,
+              const std::vector<long>& associations, const PoseGaussian& map_from_robot,
+              const Pose2& robot_from_laser);
+
+  /// The relative-absolute fusion now; returns the number of Gauss-Newton iterations.
+  int Fuse();
+
+  const Landmarks& landmarks() const { return landmarks_; }
+  std::size_t confirmed_count() const;
+  std::size_t pair_count() const { return pairs_.size(); }
+  std::size_t fusions() const { return fusions_; }
+  const FeatureMapOptions& options() const { return options_; }
+
+ private:
+  struct Pair {
+    double distance_meters = 0.0;
+    double variance = 0.0;
+    std::size_t count = 0;
+  };
+  struct Index;  // the FLANN kd-tree over landmark positions (src/)
+
+  void RebuildIndex() const;
+  /// The observation in the map frame and its covariance (observation + pose uncertainty).
+  void ToMap(const FeatureObservation& o, const PoseGaussian& map_from_robot,
+             Eigen::Vector2d* position, Eigen::Matrix2d* covariance) const;
+
+  const FeatureMapOptions options_;
+  Landmarks landmarks_;
+  std::map<std::pair<long, long>, Pair> pairs_;  ///< keyed by landmark ids, smaller first
+  long next_id_ = 0;
+  std::size_t updates_ = 0;
+  std::size_t fusions_ = 0;
+  mutable std::unique_ptr<Index> index_;
+  mutable bool index_stale_ = true;
+};
+
+/// landmarks.csv: `id,x,y,radius,sigma_x,sigma_y,times_seen` per confirmed landmark, metres,
+/// written atomically. Throws OutputError.
+void WriteLandmarksCsv(const FeatureMap& map, const std::string& path);
+
+}  // namespace raslam::ramf

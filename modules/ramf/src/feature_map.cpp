@@ -1,0 +1,280 @@
+#include "raslam/ramf/feature_map.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+#include <tuple>
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+#include <Eigen/SparseCholesky>
+#include <flann/flann.hpp>
+
+#include "raslam/io/atomic_file.hpp"
+
+namespace raslam::ramf {
+namespace {
+
+Eigen::Matrix2d Rotation(double theta) {
+  const double c = std::cos(theta), s = std::sin(theta);
+  return (Eigen::Matrix2d() << c, -s, s, c).finished();
+}
+
+std::pair<long, long> PairKey(long a, long b) { return a < b ? std::make_pair(a, b) : std::make_pair(b, a); }
+
+}  // namespace
+
+struct FeatureMap::Index {
+  std::vector<double> positions;  ///< row-major, one landmark a row
+  std::unique_ptr<flann::Index<flann::L2_Simple<double>>> tree;
+};
+
+FeatureMap::FeatureMap(const FeatureMapOptions& options) : options_(options), index_(std::make_unique<Index>()) {
+  if (!(options.gate_chi_square > 0.0))
+    throw std::invalid_argument("FeatureMapOptions.gate_chi_square must be > 0");
+  if (!(options.search_radius_meters > 0.0))
+    throw std::invalid_argument("FeatureMapOptions.search_radius_meters must be > 0");
+  if (options.confirm_observations < 1)
+    throw std::invalid_argument("FeatureMapOptions.confirm_observations must be >= 1");
+  if (!(options.view_range_meters > 0.0))
+    throw std::invalid_argument("FeatureMapOptions.view_range_meters must be > 0");
+  if (!(options.max_pair_distance_meters > 0.0))
+    throw std::invalid_argument("FeatureMapOptions.max_pair_distance_meters must be > 0");
+}
+
+FeatureMap::~FeatureMap() = default;
+
+std::size_t FeatureMap::confirmed_count() const {
+  return static_cast<std::size_t>(
+      std::count_if(landmarks_.begin(), landmarks_.end(), [](const Landmark& l) { return l.confirmed(); }));
+}
+
+void FeatureMap::RebuildIndex() const {
+  if (!index_stale_) return;
+  index_->tree.reset();
+  index_->positions.clear();
+  for (const Landmark& l : landmarks_) {
+    index_->positions.push_back(l.position.x());
+    index_->positions.push_back(l.position.y());
+  }
+  if (!landmarks_.empty()) {
+    const flann::Matrix<double> data(index_->positions.data(), landmarks_.size(), 2);
+    index_->tree = std::make_unique<flann::Index<flann::L2_Simple<double>>>(
+        data, flann::KDTreeSingleIndexParams(8));
+    index_->tree->buildIndex();
+  }
+  index_stale_ = false;
+}
+
+void FeatureMap::ToMap(const FeatureObservation& o, const PoseGaussian& map_from_robot,
+                       Eigen::Vector2d* position, Eigen::Matrix2d* covariance) const {
+  const Pose2& x = map_from_robot.mean;
+  const Eigen::Matrix2d rotation = Rotation(x.theta());
+  *position = rotation * o.center_robot + x.translation();
+  // ∂(R o + t)/∂(x, y, θ) = [I | R' o], R' = dR/dθ.
+  Eigen::Matrix<double, 2, 3> jacobian;
+  jacobian << Eigen::Matrix2d::Identity(),
+      (Eigen::Matrix2d() << 0.0, -1.0, 1.0, 0.0).finished() * rotation * o.center_robot;
+  *covariance = rotation * o.covariance * rotation.transpose() +
+                jacobian * map_from_robot.covariance * jacobian.transpose();
+}
+
+std::vector<long> FeatureMap::Associate(const std::vector<FeatureObservation>& observations,
+                                        const PoseGaussian& map_from_robot) const {
+  std::vector<long> result(observations.size(), -1);
+  if (landmarks_.empty() || observations.empty()) return result;
+  RebuildIndex();
+  // Every (observation, candidate) pair inside the gate, then greedily by distance, each
+  // landmark and each observation used once.
+  std::vector<std::tuple<double, std::size_t, std::size_t>> gated;
+  std::vector<double> query(2);
+  std::vector<std::vector<std::size_t>> indices;
+  std::vector<std::vector<double>> distances;
+  for (std::size_t i = 0; i < observations.size(); ++i) {
+    Eigen::Vector2d z;
+    Eigen::Matrix2d z_covariance;
+    ToMap(observations[i], map_from_robot, &z, &z_covariance);
+    query[0] = z.x();
+    query[1] = z.y();
+    const flann::Matrix<double> q(query.data(), 1, 2);
+    index_->tree->radiusSearch(q, indices, distances,
+                               static_cast<float>(options_.search_radius_meters * options_.search_radius_meters),
+                               flann::SearchParams(flann::FLANN_CHECKS_UNLIMITED));
+    for (const std::size_t j : indices[0]) {
+      const Landmark& l = landmarks_[j];
+      const Eigen::Vector2d innovation = z - l.position;
+      const double d2 = innovation.dot((z_covariance + l.covariance).ldlt().solve(innovation));
+      if (d2 <= options_.gate_chi_square) gated.emplace_back(d2, i, j);
+    }
+  }
+  std::sort(gated.begin(), gated.end());
+  std::vector<bool> landmark_used(landmarks_.size(), false);
+  for (const auto& [d2, i, j] : gated) {
+    if (result[i] >= 0 || landmark_used[j]) continue;
+    result[i] = static_cast<long>(j);
+    landmark_used[j] = true;
+  }
+  return result;
+}
+
+void FeatureMap::Update(const std::vector<FeatureObservation>& observations,
+                        const std::vector<long>& associations, const PoseGaussian& map_from_robot,
+                        const Pose2& robot_from_laser) {
+  if (associations.size() != observations.size())
+    throw std::invalid_argument("FeatureMap::Update: one association per observation is needed");
+  std::vector<bool> seen(landmarks_.size(), false);
+  std::vector<std::pair<long, std::size_t>> seen_ids;  // landmark id, observation index
+  const std::size_t existing = landmarks_.size();
+  for (std::size_t i = 0; i < observations.size(); ++i) {
+    const FeatureObservation& o = observations[i];
+    Eigen::Vector2d z;
+    Eigen::Matrix2d r;
+    ToMap(o, map_from_robot, &z, &r);
+    const long a = associations[i];
+    if (a >= static_cast<long>(existing))
+      throw std::invalid_argument("FeatureMap::Update: association out of range");
+    if (a >= 0) {
+      // AMF: the observation measures the landmark position directly (H = I).
+      Landmark& l = landmarks_[static_cast<std::size_t>(a)];
+      const Eigen::Matrix2d gain = l.covariance * (l.covariance + r).inverse();
+      l.position += gain * (z - l.position);
+      l.covariance = (Eigen::Matrix2d::Identity() - gain) * l.covariance;
+      l.covariance = 0.5 * (l.covariance + l.covariance.transpose()).eval();
+      ++l.times_seen;
+      l.radius_meters += (o.radius_meters - l.radius_meters) / static_cast<double>(l.times_seen);
+      if (l.times_seen >= options_.confirm_observations) l.confirmed_ = true;
+      seen[static_cast<std::size_t>(a)] = true;
+      seen_ids.emplace_back(l.id, i);
+    } else {
+      Landmark l;
+      l.id = next_id_++;
+      l.position = z;
+      l.covariance = r;
+      l.radius_meters = o.radius_meters;
+      l.times_seen = 1;
+      l.confirmed_ = options_.confirm_observations <= 1;
+      landmarks_.push_back(l);
+      seen_ids.emplace_back(l.id, i);
+    }
+  }
+  // RMF: every pair seen together measures its distance, in the robot frame.
+  for (std::size_t p = 0; p < seen_ids.size(); ++p) {
+    for (std::size_t q = p + 1; q < seen_ids.size(); ++q) {
+      const FeatureObservation& a = observations[seen_ids[p].second];
+      const FeatureObservation& b = observations[seen_ids[q].second];
+      const Eigen::Vector2d d = b.center_robot - a.center_robot;
+      const double distance = d.norm();
+      if (!(distance > 1e-6) || distance > options_.max_pair_distance_meters) continue;
+      const Eigen::Vector2d u = d / distance;
+      const double variance = u.dot((a.covariance + b.covariance) * u);
+      Pair& pair = pairs_[PairKey(seen_ids[p].first, seen_ids[q].first)];
+      if (pair.count == 0) {
+        pair.distance_meters = distance;
+        pair.variance = variance;
+      } else {
+        const double gain = pair.variance / (pair.variance + variance);
+        pair.distance_meters += gain * (distance - pair.distance_meters);
+        pair.variance *= 1.0 - gain;
+      }
+      ++pair.count;
+    }
+  }
+  // Misses: a landmark in front of the laser and in range that nobody saw.
+  const Pose2 laser_from_map = (map_from_robot.mean * robot_from_laser).inverse();
+  std::vector<long> removed;
+  for (std::size_t j = 0; j < existing; ++j) {
+    if (seen[j]) continue;
+    const Eigen::Vector2d in_laser = laser_from_map * landmarks_[j].position;
+    if (in_laser.x() <= 0.0 || in_laser.norm() > options_.view_range_meters) continue;
+    Landmark& l = landmarks_[j];
+    ++l.times_missed;
+    if (l.times_missed >= l.times_seen + options_.max_excess_misses) removed.push_back(l.id);
+  }
+  if (!removed.empty()) {
+    std::sort(removed.begin(), removed.end());
+    const auto gone = [&](long id) { return std::binary_search(removed.begin(), removed.end(), id); };
+    landmarks_.erase(std::remove_if(landmarks_.begin(), landmarks_.end(),
+                                    [&](const Landmark& l) { return gone(l.id); }),
+                     landmarks_.end());
+    for (auto it = pairs_.begin(); it != pairs_.end();)
+      it = (gone(it->first.first) || gone(it->first.second)) ? pairs_.erase(it) : std::next(it);
+  }
+  index_stale_ = true;
+  ++updates_;
+  if (options_.fusion_every_updates > 0 && updates_ % options_.fusion_every_updates == 0) Fuse();
+}
+
+int FeatureMap::Fuse() {
+  if (pairs_.empty()) return 0;
+  std::map<long, std::size_t> slot;  // landmark id -> index into landmarks_
+  for (std::size_t j = 0; j < landmarks_.size(); ++j) slot[landmarks_[j].id] = j;
+  const std::size_t n = landmarks_.size();
+  std::vector<Eigen::Matrix2d, Eigen::aligned_allocator<Eigen::Matrix2d>> information(n);
+  for (std::size_t j = 0; j < n; ++j) information[j] = landmarks_[j].covariance.inverse();
+  Eigen::VectorXd p(2 * n);
+  for (std::size_t j = 0; j < n; ++j) p.segment<2>(2 * j) = landmarks_[j].position;
+  int iterations = 0;
+  for (; iterations < 10; ++iterations) {
+    std::vector<Eigen::Triplet<double>> triplets;
+    Eigen::VectorXd gradient = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(2 * n));
+    const auto add_block = [&](std::size_t r, std::size_t c, const Eigen::Matrix2d& block) {
+      for (int a = 0; a < 2; ++a)
+        for (int b = 0; b < 2; ++b)
+          triplets.emplace_back(static_cast<int>(2 * r) + a, static_cast<int>(2 * c) + b, block(a, b));
+    };
+    // The absolute estimates: (pᵢ − aᵢ)ᵀ Σᵢ⁻¹ (pᵢ − aᵢ).
+    for (std::size_t j = 0; j < n; ++j) {
+      add_block(j, j, information[j]);
+      gradient.segment<2>(2 * j) += information[j] * (p.segment<2>(2 * j) - landmarks_[j].position);
+    }
+    // The relative distances: (|pᵢ − pⱼ| − dᵢⱼ)² / σᵢⱼ².
+    for (const auto& [key, pair] : pairs_) {
+      const auto a = slot.find(key.first), b = slot.find(key.second);
+      if (a == slot.end() || b == slot.end()) continue;
+      const std::size_t i = a->second, j = b->second;
+      const Eigen::Vector2d d = p.segment<2>(2 * j) - p.segment<2>(2 * i);
+      const double length = d.norm();
+      if (!(length > 1e-9)) continue;
+      const Eigen::Vector2d u = d / length;
+      const double w = 1.0 / pair.variance, residual = length - pair.distance_meters;
+      const Eigen::Matrix2d block = w * u * u.transpose();
+      add_block(i, i, block);
+      add_block(j, j, block);
+      add_block(i, j, -block);
+      add_block(j, i, -block);
+      gradient.segment<2>(2 * i) -= w * residual * u;
+      gradient.segment<2>(2 * j) += w * residual * u;
+    }
+    Eigen::SparseMatrix<double> hessian(static_cast<Eigen::Index>(2 * n), static_cast<Eigen::Index>(2 * n));
+    hessian.setFromTriplets(triplets.begin(), triplets.end());
+    const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(hessian);
+    if (solver.info() != Eigen::Success) break;
+    const Eigen::VectorXd delta = -solver.solve(gradient);
+    p += delta;
+    if (delta.lpNorm<Eigen::Infinity>() < 1e-6) {
+      ++iterations;
+      break;
+    }
+  }
+  for (std::size_t j = 0; j < n; ++j) landmarks_[j].position = p.segment<2>(2 * j);
+  index_stale_ = true;
+  ++fusions_;
+  return iterations;
+}
+
+void WriteLandmarksCsv(const FeatureMap& map, const std::string& path) {
+  std::ostringstream out;
+  out.precision(10);
+  out << "id,x,y,radius,sigma_x,sigma_y,times_seen\n";
+  for (const Landmark& l : map.landmarks()) {
+    if (!l.confirmed()) continue;
+    out << l.id << ',' << l.position.x() << ',' << l.position.y() << ',' << l.radius_meters << ','
+        << std::sqrt(l.covariance(0, 0)) << ',' << std::sqrt(l.covariance(1, 1)) << ','
+        << l.times_seen << '\n';
+  }
+  io::WriteFileAtomically(path, out.str());
+}
+
+}  // namespace raslam::ramf
