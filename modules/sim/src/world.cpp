@@ -1,7 +1,9 @@
 #include "raslam/sim/world.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <initializer_list>
+#include <random>
 
 namespace raslam::sim {
 namespace {
@@ -128,6 +130,39 @@ World MakeDemoWorld() {
 
   world.pillars = {{{21.5, 7.5}, 0.15}, {{24.0, 7.0}, 0.3},  {{26.5, 7.5}, 0.2},
                    {{25.5, 13.0}, 0.4}, {{27.5, 16.5}, 0.25}, {{24.5, 17.5}, 0.3}};
+  return world;
+}
+
+namespace {
+
+double DistanceToSegment(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  const Eigen::Vector2d ab = b - a;
+  const double t = std::clamp((p - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+  return (a + t * ab - p).norm();
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector2d> MakeParkPath() {
+  return {{8.0, 8.0}, {52.0, 8.0}, {52.0, 32.0}, {8.0, 32.0}, {8.0, 20.0}, {44.0, 20.0}};
+}
+
+World MakeParkWorld() {
+  World world;
+  world.walls = {{{0.0, 0.0}, {30.0, 0.0}}, {{60.0, 10.0}, {60.0, 40.0}}};
+  const std::vector<Eigen::Vector2d> path = MakeParkPath();
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> x(1.0, 59.0), y(1.0, 39.0), radius(0.1, 0.5);
+  for (int attempt = 0; attempt < 5000 && world.pillars.size() < 90; ++attempt) {
+    const Eigen::Vector2d c(x(rng), y(rng));
+    const double r = radius(rng);
+    bool clear = true;
+    for (std::size_t k = 0; k + 1 < path.size() && clear; ++k)
+      clear = DistanceToSegment(c, path[k], path[k + 1]) >= 2.5;
+    for (const Pillar& other : world.pillars)
+      if (clear && (other.center - c).norm() < 3.0) clear = false;
+    if (clear) world.pillars.push_back({c, r});
+  }
   return world;
 }
 

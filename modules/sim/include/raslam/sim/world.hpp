@@ -32,4 +32,13 @@ struct World {
 /// block, a few rooms, and round pillars in the hall. The demo path runs inside it.
 World MakeDemoWorld();
 
+/// A park of 60 m x 40 m for the tree-feature tests: about 90 trunks of radius 0.1 to 0.5 m,
+/// at least 3 m apart and at least 2.5 m from the park path, and two stretches of wall along
+/// its edges. Fixed layout (its own seeded generator), so tests see the same park every run.
+World MakeParkWorld();
+
+/// The path through MakeParkWorld(): one loop around the park's inner lawn and back along the
+/// middle, about 160 m.
+std::vector<Eigen::Vector2d> MakeParkPath();
+
 }  // namespace raslam::sim

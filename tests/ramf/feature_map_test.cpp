@@ -1,0 +1,147 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "raslam/ramf/feature_map.hpp"
+#include "test_support.hpp"
+
+namespace raslam::ramf {
+namespace {
+
+FeatureObservation Observe(double x, double y, double sigma = 0.1, double radius = 0.2) {
+  FeatureObservation o;
+  o.center_robot = {x, y};
+  o.range_meters = std::hypot(x, y);
+  o.bearing_radians = std::atan2(y, x);
+  o.radius_meters = radius;
+  o.covariance = Eigen::Matrix2d::Identity() * sigma * sigma;
+  return o;
+}
+
+PoseGaussian ExactPose(double x = 0.0, double y = 0.0, double theta = 0.0) {
+  return PoseGaussian{Pose2(x, y, theta), Eigen::Matrix3d::Zero()};
+}
+
+FeatureMapOptions NoFusion() {
+  FeatureMapOptions options;
+  options.fusion_every_updates = 0;
+  options.confirm_observations = 2;
+  return options;
+}
+
+// A second observation of a landmark is the EKF update with H = I: for equal variances the mean
+// is the average and the variance halves.
+TEST(FeatureMap, AbsoluteFilterIsTheKalmanUpdate) {
+  FeatureMap map(NoFusion());
+  map.Update({Observe(5.0, 0.0)}, {-1}, ExactPose(), Pose2());
+  ASSERT_EQ(map.landmarks().size(), 1u);
+  EXPECT_FALSE(map.landmarks()[0].confirmed());
+  const std::vector<long> a = map.Associate({Observe(5.1, 0.05)}, ExactPose());
+  ASSERT_EQ(a, std::vector<long>{0});
+  map.Update({Observe(5.1, 0.05)}, a, ExactPose(), Pose2());
+  const Landmark& l = map.landmarks()[0];
+  EXPECT_NEAR(l.position.x(), 5.05, 1e-12);
+  EXPECT_NEAR(l.position.y(), 0.025, 1e-12);
+  EXPECT_NEAR(l.covariance(0, 0), 0.005, 1e-12);
+  EXPECT_NEAR(l.covariance(0, 1), 0.0, 1e-12);
+  EXPECT_EQ(l.times_seen, 2u);
+  EXPECT_TRUE(l.confirmed());
+}
+
+// The pose's uncertainty enters the observation noise: an uncertain heading spreads a far
+// landmark across the line of sight (σ ≈ range · σθ).
+TEST(FeatureMap, PoseUncertaintyEntersTheObservationNoise) {
+  FeatureMap map(NoFusion());
+  PoseGaussian pose = ExactPose();
+  pose.covariance(2, 2) = 0.01 * 0.01;
+  map.Update({Observe(20.0, 0.0, 0.01)}, {-1}, pose, Pose2());
+  const Landmark& l = map.landmarks()[0];
+  EXPECT_NEAR(l.covariance(0, 0), 0.01 * 0.01, 1e-12);
+  EXPECT_NEAR(l.covariance(1, 1), 0.01 * 0.01 + 0.2 * 0.2, 1e-9);
+}
+
+// Two landmarks 0.8 m apart; the observation is closest to the right one by Mahalanobis
+// distance even though the wrong one is only 0.7 m away; a far observation starts a new one.
+TEST(FeatureMap, AssociationPicksTheNearestInTheGateAndEachLandmarkOnce) {
+  FeatureMap map(NoFusion());
+  map.Update({Observe(5.0, 0.0, 0.05), Observe(5.0, 0.8, 0.05)}, {-1, -1}, ExactPose(), Pose2());
+  EXPECT_EQ(map.Associate({Observe(5.0, 0.1, 0.05)}, ExactPose()), std::vector<long>{0});
+  EXPECT_EQ(map.Associate({Observe(5.0, 0.7, 0.05)}, ExactPose()), std::vector<long>{1});
+  EXPECT_EQ(map.Associate({Observe(9.0, 3.0, 0.05)}, ExactPose()), std::vector<long>{-1});
+  // Two observations near the same landmark: only the nearer gets it.
+  EXPECT_EQ(map.Associate({Observe(5.0, 0.12, 0.05), Observe(5.0, 0.05, 0.05)}, ExactPose()),
+            (std::vector<long>{-1, 0}));
+  // Seen from a moved robot, the map frame is what counts.
+  EXPECT_EQ(map.Associate({Observe(4.0, 0.0, 0.05)}, ExactPose(1.0, 0.0, 0.0)), std::vector<long>{0});
+}
+
+// Each pair seen together gets a scalar filter on its distance, measured in the robot frame:
+// a wrong pose does not change it.
+TEST(FeatureMap, RelativeFilterMeasuresDistancesIndependentOfThePose) {
+  FeatureMap map(NoFusion());
+  map.Update({Observe(5.0, 0.0), Observe(5.0, 2.0)}, {-1, -1}, ExactPose(), Pose2());
+  EXPECT_EQ(map.pair_count(), 1u);
+  const PoseGaussian wrong = ExactPose(0.3, -0.2, 0.02);
+  const std::vector<long> a = map.Associate({Observe(5.0, 0.0), Observe(5.0, 2.2)}, wrong);
+  ASSERT_EQ(a, (std::vector<long>{0, 1}));
+  map.Update({Observe(5.0, 0.0), Observe(5.0, 2.2)}, a, wrong, Pose2());
+  EXPECT_EQ(map.pair_count(), 1u);
+  // Fusion of absolute estimates and the pair distance (2.1 m, the two measurements averaged).
+  const double before = (map.landmarks()[1].position - map.landmarks()[0].position).norm();
+  map.Fuse();
+  const double after = (map.landmarks()[1].position - map.landmarks()[0].position).norm();
+  EXPECT_GT(std::abs(before - 2.1), std::abs(after - 2.1));
+}
+
+// Fusion on a graph with a known solution: two landmarks with equal absolute uncertainty and a
+// far more certain relative distance of 1.0 m: the least-squares answer puts them 1.0 m apart,
+// moved symmetrically (the midpoint stays).
+TEST(FeatureMap, FusionSolvesTheWeightedLeastSquares) {
+  FeatureMap map(NoFusion());
+  map.Update({Observe(0.0, 0.0), Observe(1.2, 0.0)}, {-1, -1}, ExactPose(), Pose2());
+  // A second, far more precise sighting of the pair 1.0 m apart sets the pair distance to about
+  // 1.0 m; the absolute estimates move too (EKF), the fusion then pulls them to that distance.
+  map.Update({Observe(0.0, 0.0, 0.001), Observe(1.0, 0.0, 0.001)}, {0, 1}, ExactPose(), Pose2());
+  const Eigen::Vector2d pa = map.landmarks()[0].position, pb = map.landmarks()[1].position;
+  map.Fuse();
+  const Eigen::Vector2d fa = map.landmarks()[0].position, fb = map.landmarks()[1].position;
+  EXPECT_NEAR((fb - fa).norm(), 1.0, 0.02);
+  // Symmetric information: the midpoint stays.
+  EXPECT_NEAR(((fa + fb) / 2 - (pa + pb) / 2).norm(), 0.0, 1e-6);
+  EXPECT_EQ(map.fusions(), 1u);
+}
+
+// A landmark in view that keeps not being seen is removed; one behind the robot is not.
+TEST(FeatureMap, RepeatedlyMissedLandmarksAreRemoved) {
+  FeatureMapOptions options = NoFusion();
+  options.max_excess_misses = 3;
+  FeatureMap map(options);
+  map.Update({Observe(5.0, 0.0), Observe(-5.0, 0.0)}, {-1, -1}, ExactPose(), Pose2());
+  for (int i = 0; i < 3; ++i) map.Update({}, {}, ExactPose(), Pose2());
+  ASSERT_EQ(map.landmarks().size(), 2u);
+  map.Update({}, {}, ExactPose(), Pose2());
+  ASSERT_EQ(map.landmarks().size(), 1u);
+  EXPECT_EQ(map.landmarks()[0].position.x(), -5.0);
+}
+
+TEST(FeatureMap, LandmarksCsvHoldsTheConfirmedOnes) {
+  FeatureMap map(NoFusion());
+  map.Update({Observe(5.0, 0.0), Observe(0.0, 5.0)}, {-1, -1}, ExactPose(), Pose2());
+  map.Update({Observe(5.0, 0.0)}, {0}, ExactPose(), Pose2());
+  const std::string dir = testing::MakeTempDir();
+  WriteLandmarksCsv(map, dir + "/landmarks.csv");
+  const std::string text = testing::ReadText(dir + "/landmarks.csv");
+  EXPECT_EQ(text.rfind("id,x,y,radius,sigma_x,sigma_y,times_seen\n0,5,0,0.2,", 0), 0u) << text;
+  EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 2);
+}
+
+TEST(FeatureMap, OptionsAreValidated) {
+  FeatureMapOptions options;
+  options.gate_chi_square = 0.0;
+  EXPECT_THROW(FeatureMap{options}, std::invalid_argument);
+  EXPECT_THROW(FeatureMap(NoFusion()).Update({Observe(1, 1)}, {}, ExactPose(), Pose2()),
+               std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace raslam::ramf
