@@ -4,5 +4,6 @@ raslam_add_module(io
     src/carmen_reader.cpp
     src/pcd_scan.cpp
     src/trajectory_io.cpp
+    src/victoria_park_reader.cpp
   PUBLIC_DEPS raslam::core
   PRIVATE_DEPS ZLIB::ZLIB pcl_io pcl_common)

@@ -140,5 +140,55 @@ TEST(Cli, ConfigDefaultsRoundTripsThroughConfigFlag) {
   EXPECT_NE(rejected.err.find(bad + ":2: unknown option 'submap.nonsense'"), std::string::npos) << rejected.err;
 }
 
+TEST(Cli, UnknownFormatIsAUsageError) {
+  const std::string log = testing::WriteText("log.clf", Flaser(1.0, 0.0));
+  const Outcome o = RunTool("run " + log + " --out " + testing::MakeTempDir() + "/out --format rosbag");
+  EXPECT_EQ(o.status, 2);
+  EXPECT_NE(o.err.find("unknown --format 'rosbag'"), std::string::npos) << o.err;
+}
+
+TEST(Cli, RunReadsTheVictoriaParkFolder) {
+  const std::string out = testing::MakeTempDir() + "/out";
+  const Outcome o = RunTool("run '" + testing::FixtureDir() + "/victoria_park' --format victoria-park --mode icp --out " +
+                            out + " --quiet");
+  ASSERT_EQ(o.status, 0) << o.err;
+  std::ifstream trajectory(out + "/trajectory.tum");
+  std::string first_stamp;
+  double x = 0.0, y = 0.0;
+  trajectory >> first_stamp >> x >> y;
+  EXPECT_EQ(first_stamp, "21.819");  // aa3 time
+  EXPECT_NEAR(x, 3.78, 1e-6);        // the car is parked: the laser at its mounting
+  EXPECT_NEAR(y, 0.5, 1e-6);
+  const std::string report = testing::ReadText(out + "/report.json");
+  EXPECT_NE(report.find("\"tree_detections\": 25"), std::string::npos) << report;
+  EXPECT_NE(report.find("\"time_offset_seconds\": 20.967"), std::string::npos) << report;
+  EXPECT_FALSE(fs::exists(out + "/map.pgm"));  // no raw scans, no grid
+}
+
+TEST(Cli, EvalGpsAlignsTheTrajectoryAndGatesAJump) {
+  // The trajectory drives 10 m along x from 100 s; the GPS sees it turned by 90 degrees and
+  // moved by (10, 20), every 200 ms, with one fix 50 m off.
+  std::string tum;
+  for (int k = 0; k <= 20; ++k) tum += std::to_string(100.0 + 0.5 * k) + " " + std::to_string(0.5 * k) + " 0 0 0 0 0 1\n";
+  std::string gps = "# timeGps_ms Lo_m La_m\n";
+  for (int k = 0; k <= 50; ++k) {
+    const double along = 0.2 * k;
+    gps += std::to_string(100000 + 200 * k) + " 10 " + std::to_string(20.0 + along + (k == 30 ? 50.0 : 0.0)) + "\n";
+  }
+  const std::string trajectory = testing::WriteText("trajectory.tum", tum);
+  const std::string fixes = testing::WriteText("gps.txt", gps);
+  const Outcome json = RunTool("eval --gps " + fixes + " " + trajectory + " --json");
+  ASSERT_EQ(json.status, 0) << json.err;
+  EXPECT_NE(json.out.find("\"used\": 50"), std::string::npos) << json.out;
+  EXPECT_NE(json.out.find("\"gated\": 1"), std::string::npos) << json.out;
+  EXPECT_NE(json.out.find("\"gated_by_speed\": 1"), std::string::npos) << json.out;
+  EXPECT_NE(json.out.find("\"theta_radians\": 1.5707963"), std::string::npos) << json.out;
+  const Outcome text = RunTool("eval --gps " + fixes + " " + trajectory);
+  ASSERT_EQ(text.status, 0) << text.err;
+  EXPECT_NE(text.out.find("used 50, gated 1"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("rmse 0.000 m"), std::string::npos) << text.out;
+  EXPECT_EQ(RunTool("eval --gps " + fixes).status, 2);
+}
+
 }  // namespace
 }  // namespace raslam

@@ -6,17 +6,20 @@
 #include <cstring>
 #include <filesystem>
 #include <iostream>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "json_writer.hpp"
 #include "raslam/core/errors.hpp"
+#include "raslam/eval/absolute_trajectory_error.hpp"
 #include "raslam/eval/relation_metric.hpp"
 #include "raslam/grid/map_export.hpp"
 #include "raslam/io/atomic_file.hpp"
 #include "raslam/io/carmen_reader.hpp"
 #include "raslam/io/trajectory_io.hpp"
+#include "raslam/io/victoria_park_reader.hpp"
 #include "raslam/pipeline/config.hpp"
 #include "raslam/pipeline/runner.hpp"
 #include "raslam/sim/simulator.hpp"
@@ -27,8 +30,11 @@ namespace {
 
 constexpr const char* kUsage =
     "usage:\n"
-    "  raslam run LOG --out DIR [--mode icp|icp+grid|raslam] [--no-odometry] [--config FILE] [--quiet]\n"
+    "  raslam run LOG --out DIR [--format carmen|victoria-park] [--mode icp|icp+grid|raslam] [--no-odometry]\n"
+    "             [--config FILE] [--quiet]\n"
+    "      LOG is a CARMEN log (--format carmen, the default) or the Victoria Park folder\n"
     "  raslam eval RELATIONS TRAJECTORY [--json]\n"
+    "  raslam eval --gps GPS_FILE TRAJECTORY [--json]    (Victoria Park aa3_gpsx.txt[.gz])\n"
     "  raslam demo [--out DIR] [--mode icp|icp+grid|raslam] [--no-odometry] [--config FILE]\n"
     "  raslam config --defaults\n";
 
@@ -162,7 +168,8 @@ pipeline::RunOptions OptionsFrom(const Args& args) {
 
 std::string ReportJson(const std::string& input, const pipeline::RunOptions& options, bool use_odometry,
                        const pipeline::RunSummary& summary, const io::CarmenStats* stats,
-                       const eval::RelationErrors* errors) {
+                       const eval::RelationErrors* errors,
+                       const io::VictoriaParkStats* victoria_park = nullptr) {
   JsonWriter json;
   json.BeginObject().Field("input", input).Field("mode", pipeline::ToString(options.mode))
       .Field("odometry", use_odometry);
@@ -180,6 +187,17 @@ std::string ReportJson(const std::string& input, const pipeline::RunOptions& opt
     json.BeginObject("unknown_types");
     for (const auto& [type, count] : stats->unknown_types) json.Field(type.c_str(), count);
     json.EndObject().EndObject();
+  }
+  if (victoria_park != nullptr) {
+    json.BeginObject("victoria_park")
+        .Field("scans", victoria_park->frames)
+        .Field("tree_detections", victoria_park->detections)
+        .Field("odometry_samples", victoria_park->odometry_samples)
+        .Field("scans_before_odometry", victoria_park->frames_before_odometry)
+        .Field("scans_after_odometry", victoria_park->frames_after_odometry)
+        .Field("time_offset_seconds", victoria_park->time_offset_seconds)
+        .Field("odometry_path_meters", victoria_park->odometry_path_meters)
+        .EndObject();
   }
   if (errors != nullptr) WriteErrorsJson(json, "relation_errors", *errors);
   json.EndObject();
@@ -204,12 +222,26 @@ int Run(const Args& args) {
   const auto out = args.Value("--out");
   if (!out) throw UsageError("run needs --out DIR");
   const std::string log = args.positionals()[0];
-  const pipeline::RunOptions options = OptionsFrom(args);
+  const std::string format = args.Value("--format").value_or("carmen");
+  if (format != "carmen" && format != "victoria-park") {
+    throw UsageError("unknown --format '" + format + "' (carmen or victoria-park)");
+  }
+  pipeline::RunOptions options = OptionsFrom(args);
   const bool use_odometry = !args.Has("--no-odometry");
 
-  io::CarmenReaderOptions reader_options;
-  reader_options.use_odometry = use_odometry;
-  io::CarmenReader reader(log, reader_options);
+  std::unique_ptr<io::CarmenReader> carmen;
+  std::unique_ptr<io::VictoriaParkReader> victoria_park;
+  if (format == "victoria-park") {
+    io::VictoriaParkReaderOptions reader_options;
+    reader_options.use_odometry = use_odometry;
+    victoria_park = std::make_unique<io::VictoriaParkReader>(log, reader_options);
+    options.grid_enabled = false;  // tree detections only: no raw scans to build a grid from
+  } else {
+    io::CarmenReaderOptions reader_options;
+    reader_options.use_odometry = use_odometry;
+    carmen = std::make_unique<io::CarmenReader>(log, reader_options);
+  }
+  FrameSource& reader = carmen ? static_cast<FrameSource&>(*carmen) : *victoria_park;
   StagedOutputs outputs(*out);
 
   pipeline::RunSummary summary;
@@ -220,18 +252,75 @@ int Run(const Args& args) {
   }
   outputs.Stage("trajectory.tum", [&](const std::string& path) { io::WriteTum(path, summary.laser_trajectory); });
   StageMaps(outputs, summary);
-  const std::string report = ReportJson(log, options, use_odometry, summary, &reader.stats(), nullptr);
+  const std::string report =
+      ReportJson(log, options, use_odometry, summary, carmen ? &carmen->stats() : nullptr, nullptr,
+                 victoria_park ? &victoria_park->stats() : nullptr);
   outputs.Stage("report.json", [&](const std::string& path) { io::WriteFileAtomically(path, report); });
   outputs.Commit();
 
   std::printf("%zu scans (%zu without a match), %.1f s of log in %.2f s: %.0fx real time\n", summary.frames,
               summary.failed_matches, summary.log_duration_seconds, summary.wall_seconds,
               RealTimeFactor(summary));
-  std::printf("wrote %s/: trajectory.tum, report.json, map.pgm, map.yaml, map.bt, map.png\n", out->c_str());
+  std::printf("wrote %s/: trajectory.tum, report.json%s%s\n", out->c_str(),
+              summary.features ? ", landmarks.csv" : "",
+              summary.grid ? ", map.pgm, map.yaml, map.bt, map.png" : "");
+  return 0;
+}
+
+void WriteAbsoluteErrorsJson(JsonWriter& json, const eval::AbsoluteTrajectoryErrors& e) {
+  const Pose2& t = e.reference_from_trajectory;
+  json.BeginObject("absolute_trajectory_error")
+      .Field("fixes", e.fixes)
+      .Field("outside_trajectory", e.outside_trajectory)
+      .Field("used", e.used)
+      .Field("gated", e.gated())
+      .Field("gated_by_speed", e.gated_by_speed)
+      .Field("gated_by_residual", e.gated_by_residual)
+      .Field("aligned", e.aligned)
+      .Field("rmse_meters", e.rmse_meters)
+      .Field("mean_meters", e.mean_meters)
+      .Field("median_meters", e.median_meters)
+      .Field("max_meters", e.max_meters);
+  json.BeginObject("gps_from_trajectory")
+      .Field("x_meters", t.x())
+      .Field("y_meters", t.y())
+      .Field("theta_radians", t.theta())
+      .EndObject()
+      .EndObject();
+}
+
+/// eval --gps: absolute trajectory error of a TUM trajectory against the Victoria Park GPS.
+int EvalGps(const Args& args, const std::string& gps_path) {
+  if (args.positionals().size() != 1) throw UsageError("eval --gps GPS_FILE needs one TRAJECTORY");
+  std::vector<eval::PositionFix> fixes;
+  for (const io::VictoriaParkGpsFix& fix : io::ReadVictoriaParkGps(gps_path)) {
+    fixes.push_back({fix.time_seconds, fix.position_meters});
+  }
+  const auto trajectory = io::ReadTum(args.positionals()[0]);
+  const eval::AbsoluteTrajectoryErrors e = eval::EvaluateAbsoluteTrajectory(trajectory, fixes);
+  if (args.Has("--json")) {
+    JsonWriter json;
+    json.BeginObject();
+    WriteAbsoluteErrorsJson(json, e);
+    json.EndObject();
+    std::fputs(json.str().c_str(), stdout);
+  } else {
+    std::printf("GPS fixes %zu: used %zu, gated %zu (speed %zu, residual %zu), outside the trajectory %zu\n",
+                e.fixes, e.used, e.gated(), e.gated_by_speed, e.gated_by_residual, e.outside_trajectory);
+    std::printf("ATE  rmse %.3f m   mean %.3f m   median %.3f m   max %.3f m\n", e.rmse_meters, e.mean_meters,
+                e.median_meters, e.max_meters);
+    std::printf("gps_from_trajectory  x %.3f m  y %.3f m  theta %.4f rad\n", e.reference_from_trajectory.x(),
+                e.reference_from_trajectory.y(), e.reference_from_trajectory.theta());
+  }
+  if (!e.aligned) {
+    std::fprintf(stderr, "raslam: error: fewer than two GPS fixes to align within the trajectory\n");
+    return 1;
+  }
   return 0;
 }
 
 int Eval(const Args& args) {
+  if (const auto gps = args.Value("--gps")) return EvalGps(args, *gps);
   if (args.positionals().size() != 2) throw UsageError("eval needs RELATIONS and TRAJECTORY");
   const auto relations = io::ReadRelations(args.positionals()[0]);
   const auto trajectory = io::ReadTum(args.positionals()[1]);
@@ -303,8 +392,8 @@ int Dispatch(int argc, char** argv) {
   if (argc < 2) throw UsageError("no command given");
   const std::string command = argv[1];
   if (command == "run")
-    return Run(Args(argc, argv, 2, {"--out", "--mode", "--config"}, {"--no-odometry", "--quiet"}));
-  if (command == "eval") return Eval(Args(argc, argv, 2, {}, {"--json"}));
+    return Run(Args(argc, argv, 2, {"--out", "--mode", "--config", "--format"}, {"--no-odometry", "--quiet"}));
+  if (command == "eval") return Eval(Args(argc, argv, 2, {"--gps"}, {"--json"}));
   if (command == "demo") return Demo(Args(argc, argv, 2, {"--out", "--mode", "--config"}, {"--no-odometry"}));
   if (command == "config") return Config(Args(argc, argv, 2, {}, {"--defaults"}));
   if (command == "--help" || command == "-h" || command == "help") {
