@@ -27,6 +27,7 @@ add_subdirectory(modules/core)
 add_subdirectory(modules/io)
 add_subdirectory(modules/sim)
 add_subdirectory(modules/registration)
+add_subdirectory(modules/features)
 add_subdirectory(modules/grid)
 add_subdirectory(modules/gpf)
 add_subdirectory(modules/ramf)
@@ -43,6 +44,7 @@ target_link_libraries(raslam INTERFACE
   raslam::core raslam::io raslam::sim raslam::registration raslam::eval raslam::pipeline
   raslam::grid
   raslam::gpf
+  raslam::features
   raslam::ramf)
 install(TARGETS raslam EXPORT raslamTargets)
 install(DIRECTORY include/raslam DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -7,6 +7,7 @@
 #include "raslam/core/stage.hpp"
 #include "raslam/core/trajectory.hpp"
 #include "raslam/eval/relation_metric.hpp"
+#include "raslam/features/tree_extractor.hpp"
 #include "raslam/gpf/gaussian_particle_filter.hpp"
 #include "raslam/gpf/feature_likelihood_term.hpp"
 #include "raslam/gpf/likelihood_term.hpp"
