@@ -20,7 +20,7 @@ include(cmake/RaslamModule.cmake)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(ZLIB REQUIRED)
 # PCL's config prints a lot and, asked for everything, drags VTK; ask for what we link.
-find_package(PCL 1.10 REQUIRED COMPONENTS common io search kdtree registration filters)
+find_package(PCL 1.10 REQUIRED COMPONENTS common io search kdtree registration filters sample_consensus)
 find_package(octomap REQUIRED)
 
 add_subdirectory(modules/core)

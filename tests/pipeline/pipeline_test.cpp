@@ -1,11 +1,14 @@
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <fstream>
 
 #include "raslam/core/errors.hpp"
+#include "raslam/eval/absolute_trajectory_error.hpp"
 #include "raslam/eval/relation_metric.hpp"
 #include "raslam/io/carmen_reader.hpp"
 #include "raslam/io/trajectory_io.hpp"
+#include "raslam/io/victoria_park_reader.hpp"
 #include "raslam/pipeline/config.hpp"
 #include "raslam/pipeline/runner.hpp"
 #include "raslam/sim/simulator.hpp"
@@ -225,6 +228,40 @@ TEST(AcesEndToEnd, RaslamMeetsTheGoalWithAndWithoutOdometry) {
     EXPECT_LT(errors.translation_meters.mean, with_odometry ? 0.060 : 0.070)
         << (with_odometry ? "with" : "without") << " odometry";
   }
+}
+
+// Issue 4's goal: Victoria Park in mode raslam (odometry and tree detections, no grid) within
+// 4.0 m RMSE of GPS, scored with the speed gate alone (the residual gate also trims real error)
+// and with both gates; dead reckoning is far worse.
+TEST(VictoriaParkEndToEnd, RaslamMeetsTheGoalAgainstGps) {
+  std::string folder, gps_path;
+  RASLAM_REQUIRE_DATA("victoria_park", folder);
+  RASLAM_REQUIRE_DATA("victoria_park/original_mat/aa3_gpsx.txt.gz", gps_path);
+  std::vector<eval::PositionFix> fixes;
+  for (const io::VictoriaParkGpsFix& fix : io::ReadVictoriaParkGps(gps_path))
+    fixes.push_back({fix.time_seconds, fix.position_meters});
+  RunOptions options;
+  options.grid_enabled = false;
+  io::VictoriaParkReader reader(folder);
+  const RunSummary summary = pipeline::Run(reader, options);
+  EXPECT_EQ(summary.frames, 7230u);
+  ASSERT_TRUE(summary.features);
+  EXPECT_GT(summary.features->confirmed_count(), 100u);
+  eval::AbsoluteTrajectoryOptions speed_only;
+  speed_only.residual_gate_rounds = 0;
+  const auto slam = eval::EvaluateAbsoluteTrajectory(summary.laser_trajectory, fixes, speed_only);
+  const auto slam_gated = eval::EvaluateAbsoluteTrajectory(summary.laser_trajectory, fixes);
+  EXPECT_LT(slam.rmse_meters, 4.0);
+  EXPECT_LT(slam_gated.rmse_meters, 4.0);
+
+  RunOptions dead_reckoning = options;
+  dead_reckoning.mode = Mode::kIcp;  // no scans: every frame keeps the odometry increment
+  io::VictoriaParkReader reader_again(folder);
+  const RunSummary odometry = pipeline::Run(reader_again, dead_reckoning);
+  const auto odometry_errors = eval::EvaluateAbsoluteTrajectory(odometry.laser_trajectory, fixes, speed_only);
+  EXPECT_GT(odometry_errors.rmse_meters, 10.0 * slam.rmse_meters);
+  std::printf("Victoria Park ATE: raslam %.3f m (speed gate), %.3f m (both gates); dead reckoning %.3f m\n",
+              slam.rmse_meters, slam_gated.rmse_meters, odometry_errors.rmse_meters);
 }
 
 }  // namespace

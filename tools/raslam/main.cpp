@@ -35,7 +35,7 @@ constexpr const char* kUsage =
     "      LOG is a CARMEN log (--format carmen, the default) or the Victoria Park folder\n"
     "  raslam eval RELATIONS TRAJECTORY [--json]\n"
     "  raslam eval --gps GPS_FILE TRAJECTORY [--json]    (Victoria Park aa3_gpsx.txt[.gz])\n"
-    "  raslam demo [--out DIR] [--mode icp|icp+grid|raslam] [--no-odometry] [--config FILE]\n"
+    "  raslam demo [--out DIR] [--world building|park] [--mode icp|icp+grid|raslam] [--no-odometry] [--config FILE]\n"
     "  raslam config --defaults\n";
 
 /// A command line the tool cannot make sense of (exit status 2).
@@ -111,6 +111,11 @@ void WriteSummaryJson(JsonWriter& json, const pipeline::RunSummary& summary) {
       .Field("scans_with_odometry", summary.frames_with_odometry)
       .Field("failed_matches", summary.failed_matches)
       .Field("moving_object_points", summary.moving_object_points)
+      .Field("landmarks", summary.features ? summary.features->confirmed_count() : 0)
+      .Field("landmarks_tentative",
+             summary.features ? summary.features->landmarks().size() - summary.features->confirmed_count() : 0)
+      .Field("landmark_pairs", summary.features ? summary.features->pair_count() : 0)
+      .Field("feature_fusions", summary.features ? summary.features->fusions() : 0)
       .Field("corrections_attempted", summary.corrections_attempted)
       .Field("corrections_without_map_match", summary.corrections_without_map_match)
       .Field("median_effective_sample_size", summary.median_effective_sample_size)
@@ -347,9 +352,14 @@ int Demo(const Args& args) {
   const bool use_odometry = !args.Has("--no-odometry");
   const pipeline::RunOptions options = OptionsFrom(args);
 
+  const std::string world = args.Value("--world").value_or("building");
+  if (world != "building" && world != "park")
+    throw UsageError("unknown --world '" + world + "' (worlds: building, park)");
+  const bool park = world == "park";
   sim::SimulatorOptions sim_options;
   sim_options.with_odometry = use_odometry;
-  sim::Simulator simulator(sim::MakeDemoWorld(), sim::MakeDemoPath(), sim_options);
+  sim::Simulator simulator(park ? sim::MakeParkWorld() : sim::MakeDemoWorld(),
+                           park ? sim::MakeParkPath() : sim::MakeDemoPath(), sim_options);
   StagedOutputs outputs(out);
   Trajectory odometry;  // dead reckoning, to show what the matching adds
   const pipeline::RunSummary summary = pipeline::Run(simulator, options, [&](const Frame& frame, const pipeline::RunSummary&) {
@@ -365,7 +375,8 @@ int Demo(const Args& args) {
   outputs.Stage("report.json", [&](const std::string& path) { io::WriteFileAtomically(path, report); });
   outputs.Commit();
 
-  std::printf("raslam demo: a simulated building (walls, pillars, noisy laser%s), mode %s\n",
+  std::printf("raslam demo: a simulated %s (noisy laser%s), mode %s\n",
+              park ? "park (tree trunks, two walls)" : "building (walls, pillars)",
               use_odometry ? " and odometry" : ", no odometry", pipeline::ToString(options.mode).c_str());
   std::printf("%zu scans (%zu without a match), %.1f s of simulated time in %.2f s: %.0fx real time\n",
               summary.frames, summary.failed_matches, summary.log_duration_seconds, summary.wall_seconds,
@@ -394,7 +405,8 @@ int Dispatch(int argc, char** argv) {
   if (command == "run")
     return Run(Args(argc, argv, 2, {"--out", "--mode", "--config", "--format"}, {"--no-odometry", "--quiet"}));
   if (command == "eval") return Eval(Args(argc, argv, 2, {"--gps"}, {"--json"}));
-  if (command == "demo") return Demo(Args(argc, argv, 2, {"--out", "--mode", "--config"}, {"--no-odometry"}));
+  if (command == "demo")
+    return Demo(Args(argc, argv, 2, {"--out", "--mode", "--config", "--world"}, {"--no-odometry"}));
   if (command == "config") return Config(Args(argc, argv, 2, {}, {"--defaults"}));
   if (command == "--help" || command == "-h" || command == "help") {
     std::fputs(kUsage, stdout);

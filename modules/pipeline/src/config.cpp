@@ -35,6 +35,8 @@ std::vector<Binding> Bind(RunOptions& o) {
   auto& i = o.scan_match.icp;
   auto& m = o.submap;
   auto& d = o.moving_objects;
+  auto& f = o.features;
+  auto& fm = o.feature_map;
   auto& g = o.grid;
   auto& r = o.grid_refine;
   auto& l = o.localization;
@@ -70,6 +72,21 @@ std::vector<Binding> Bind(RunOptions& o) {
       {"scan_match.icp", "covariance_scale", &i.covariance_scale, "factor"},
       {"scan_match.icp", "min_translation_stddev_meters", &i.min_translation_stddev_meters, "m"},
       {"scan_match.icp", "min_rotation_stddev_radians", &i.min_rotation_stddev_radians, "rad"},
+      {"features", "enabled", &f.enabled, "bool"},
+      {"features.extractor", "max_range_meters", &f.extractor.max_range_meters, "m"},
+      {"features.extractor", "min_points", &f.extractor.min_points, "count"},
+      {"features.extractor", "min_radius_meters", &f.extractor.min_radius_meters, "m"},
+      {"features.extractor", "max_radius_meters", &f.extractor.max_radius_meters, "m"},
+      {"features.extractor", "max_rms_residual_meters", &f.extractor.max_rms_residual_meters, "m"},
+      {"features.extractor", "range_stddev_meters", &f.extractor.range_stddev_meters, "m"},
+      {"features.extractor", "bearing_stddev_radians", &f.extractor.bearing_stddev_radians, "rad"},
+      {"feature_map", "gate_chi_square", &fm.gate_chi_square, "chi-square, 2 dof"},
+      {"feature_map", "search_radius_meters", &fm.search_radius_meters, "m"},
+      {"feature_map", "confirm_observations", &fm.confirm_observations, "count"},
+      {"feature_map", "max_excess_misses", &fm.max_excess_misses, "count"},
+      {"feature_map", "view_range_meters", &fm.view_range_meters, "m"},
+      {"feature_map", "fusion_every_updates", &fm.fusion_every_updates, "count, 0 = never"},
+      {"feature_map", "max_pair_distance_meters", &fm.max_pair_distance_meters, "m"},
       {"moving_objects", "enabled", &d.enabled, "bool"},
       {"moving_objects", "max_free_probability", &d.max_free_probability, "probability"},
       {"moving_objects", "margin_cells", &d.margin_cells, "cells"},

@@ -125,6 +125,22 @@ void FeatureMapUpdateStage::ProcessFrame(Frame& frame) {
                     frame.robot_from_laser);
 }
 
+FeatureExtractionStage::FeatureExtractionStage(const FeatureExtractionOptions& options)
+    : Stage("feature_extraction"), options_(options), extractor_(options.extractor) {}
+
+void FeatureExtractionStage::ProcessFrame(Frame& frame) {
+  if (frame.scan.ranges_meters.empty()) return;  // the source's own detections stand
+  frame.features.clear();
+  if (!options_.enabled) return;
+  const Eigen::Matrix2d rotation = frame.robot_from_laser.rotation();
+  for (FeatureObservation tree : extractor_.Extract(frame.scan)) {
+    // The extractor works in the laser frame; range and bearing stay as the laser saw them.
+    tree.center_robot = frame.robot_from_laser * tree.center_robot;
+    tree.covariance = rotation * tree.covariance * rotation.transpose();
+    frame.features.push_back(tree);
+  }
+}
+
 MovingObjectFilterStage::MovingObjectFilterStage(std::shared_ptr<const grid::OccupancyGrid> grid,
                                                  const MovingObjectFilterOptions& options)
     : Stage("moving_object_filter"), grid_(std::move(grid)), options_(options) {

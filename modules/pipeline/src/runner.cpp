@@ -33,8 +33,9 @@ ModePipeline MakePipeline(const RunOptions& options) {
   if (options.mode == Mode::kRaslam) features = std::make_shared<ramf::FeatureMap>(options.feature_map);
   ModePipeline mode;
   Pipeline& pipeline = mode.pipeline;
-  pipeline.Add(std::make_unique<PreprocessStage>(options.preprocess))
-      .Add(std::make_unique<OdometryStage>(options.odometry_noise))
+  pipeline.Add(std::make_unique<PreprocessStage>(options.preprocess));
+  if (features) pipeline.Add(std::make_unique<FeatureExtractionStage>(options.features));
+  pipeline.Add(std::make_unique<OdometryStage>(options.odometry_noise))
       .Add(std::make_unique<ScanMatchStage>(options.scan_match, submap));
   if (grid) pipeline.Add(std::make_unique<MovingObjectFilterStage>(grid, options.moving_objects));
   if (options.mode == Mode::kIcpGrid && grid)

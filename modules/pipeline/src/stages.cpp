@@ -199,6 +199,7 @@ SubmapUpdateStage::SubmapUpdateStage(std::shared_ptr<registration::LocalSubmap> 
 }
 
 void SubmapUpdateStage::ProcessFrame(Frame& frame) {
+  if (frame.points_robot.empty()) return;  // a frame without scan points adds nothing to match
   submap_->Offer(frame.points_robot, frame.map_from_robot.mean);
 }
 

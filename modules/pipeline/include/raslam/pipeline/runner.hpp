@@ -35,6 +35,7 @@ struct RunOptions {
   grid::OccupancyGridOptions grid;
   grid::LikelihoodFieldMatcherOptions grid_refine;  ///< mode icp+grid
   LocalizationOptions localization;                  ///< mode raslam
+  FeatureExtractionOptions features;                 ///< mode raslam
   ramf::FeatureMapOptions feature_map;               ///< mode raslam
 };
 

@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "raslam/core/stage.hpp"
+#include "raslam/features/tree_extractor.hpp"
 #include "raslam/gpf/feature_likelihood_term.hpp"
 #include "raslam/gpf/gaussian_particle_filter.hpp"
 #include "raslam/gpf/grid_likelihood_term.hpp"
@@ -112,6 +113,31 @@ class SubmapUpdateStage : public Stage {
 
  private:
   std::shared_ptr<registration::LocalSubmap> submap_;
+};
+
+struct FeatureExtractionOptions {
+  /// Extract tree trunks from raw scans (mode raslam). Inputs that bring their own detections
+  /// (Victoria Park) are used as they come either way. Off by default: on ACES it found 6
+  /// landmarks (pillars), slowed the run from 107× to 71× real time and, without odometry, lost
+  /// the pose (2.32 m instead of 0.037 m); on the simulated park it did not yet beat the grid
+  /// alone (0.0049 against 0.0043 m).
+  bool enabled = false;
+  features::TreeExtractorOptions extractor;
+};
+
+/// DESIGN step 5's front end: the trunks of the frame's raw scan, moved into the robot frame
+/// (laser mounting applied to the centres and their covariances), into frame.features. A frame
+/// without raw ranges keeps the features its source gave it.
+class FeatureExtractionStage : public Stage {
+ public:
+  explicit FeatureExtractionStage(const FeatureExtractionOptions& options);
+
+ protected:
+  void ProcessFrame(Frame& frame) override;
+
+ private:
+  const FeatureExtractionOptions options_;
+  features::TreeExtractor extractor_;
 };
 
 struct MovingObjectFilterOptions {
