@@ -403,5 +403,25 @@ TEST(Exports, UnwritableFolderThrowsOutputError) {
   EXPECT_THROW(WritePgmYaml(grid, missing + "/map.pgm", missing + "/map.yaml"), OutputError);
 }
 
+// Without a grid: a white field around path and landmarks with 5 m of margin, at 0.2 m a pixel.
+TEST(MapExport, TrajectoryPngCoversPathAndLandmarks) {
+  const std::string dir = testing::MakeTempDir();
+  const std::vector<Pose2> path = {Pose2(0, 0, 0), Pose2(10, 0, 0), Pose2(10, 4, 0)};
+  const std::vector<PngLandmark> landmarks = {{Eigen::Vector2d(12.0, -2.0), 0.3}};
+  WriteTrajectoryPng(dir + "/map.png", path, landmarks);
+  const std::string png = ReadText(dir + "/map.png");
+  ASSERT_GT(png.size(), 33u);
+  EXPECT_EQ(png.substr(1, 3), "PNG");
+  const auto be32 = [&](std::size_t at) {
+    return (static_cast<unsigned>(static_cast<unsigned char>(png[at])) << 24) |
+           (static_cast<unsigned>(static_cast<unsigned char>(png[at + 1])) << 16) |
+           (static_cast<unsigned>(static_cast<unsigned char>(png[at + 2])) << 8) |
+           static_cast<unsigned>(static_cast<unsigned char>(png[at + 3]));
+  };
+  EXPECT_EQ(be32(16), 110u);  // x from −5 to 17 m, 0.2 m a pixel
+  EXPECT_EQ(be32(20), 80u);   // y from −7 to 9 m
+  EXPECT_THROW(WriteTrajectoryPng(dir + "/bad.png", path, landmarks, 0.0), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace raslam::grid

@@ -211,15 +211,24 @@ std::string ReportJson(const std::string& input, const pipeline::RunOptions& opt
 
 /// Stages map.pgm + map.yaml (ROS map_server), map.bt (OctoMap) and map.png (map and path).
 void StageMaps(StagedOutputs& outputs, const pipeline::RunSummary& summary) {
+  std::vector<grid::PngLandmark> landmarks;
   if (summary.features) {
     outputs.Stage("landmarks.csv",
                   [&](const std::string& path) { ramf::WriteLandmarksCsv(*summary.features, path); });
+    for (const ramf::Landmark& l : summary.features->landmarks())
+      if (l.confirmed()) landmarks.push_back({l.position, l.radius_meters});
   }
-  if (!summary.grid) return;  // an input without raw scans has no occupancy map
+  if (!summary.grid) {  // an input without raw scans has no occupancy map: path and landmarks
+    outputs.Stage("map.png", [&](const std::string& path) {
+      grid::WriteTrajectoryPng(path, summary.robot_path, landmarks);
+    });
+    return;
+  }
   const grid::OccupancyGrid& map = *summary.grid;
   grid::WritePgmYaml(map, outputs.Stage("map.pgm"), outputs.Stage("map.yaml"));
   outputs.Stage("map.bt", [&](const std::string& path) { grid::WriteBt(map, path); });
-  outputs.Stage("map.png", [&](const std::string& path) { grid::WritePng(path, map, summary.robot_path); });
+  outputs.Stage("map.png",
+                [&](const std::string& path) { grid::WritePng(path, map, summary.robot_path, landmarks); });
 }
 
 int Run(const Args& args) {
@@ -268,7 +277,7 @@ int Run(const Args& args) {
               RealTimeFactor(summary));
   std::printf("wrote %s/: trajectory.tum, report.json%s%s\n", out->c_str(),
               summary.features ? ", landmarks.csv" : "",
-              summary.grid ? ", map.pgm, map.yaml, map.bt, map.png" : "");
+              summary.grid ? ", map.pgm, map.yaml, map.bt, map.png" : ", map.png");
   return 0;
 }
 
@@ -388,8 +397,8 @@ int Demo(const Args& args) {
     std::printf("(odometry alone: translation %.4f m, rotation %.4f rad)\n",
                 dead_reckoning.translation_meters.mean, dead_reckoning.rotation_radians.mean);
   }
-  std::printf("outputs in %s/: trajectory.tum, ground_truth.tum, report.json, map.pgm, map.yaml, map.bt, map.png\n",
-              out.c_str());
+  std::printf("outputs in %s/: trajectory.tum, ground_truth.tum, report.json, map.pgm, map.yaml, map.bt, map.png%s\n",
+              out.c_str(), summary.features ? ", landmarks.csv" : "");
   return 0;
 }
 

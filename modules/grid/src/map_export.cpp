@@ -8,6 +8,8 @@
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <limits>
+#include <stdexcept>
 #include <system_error>
 
 #include "png_encoder.hpp"
@@ -340,6 +342,7 @@ struct Rgb {
 constexpr Rgb kFreeColor{255, 255, 255};
 constexpr Rgb kOccupiedColor{0, 0, 0};
 constexpr Rgb kUnknownColor{128, 128, 128};
+constexpr Rgb kLandmarkColor{0, 160, 0};
 constexpr Rgb kTrajectoryColor{255, 0, 0};
 
 class Canvas {
@@ -479,8 +482,75 @@ PngWindow ComputePngWindow(const OccupancyGrid& grid,
   return window;
 }
 
+namespace {
+
+// Draws the trajectory and the landmarks; `pixel_of` maps a map-frame point to (column, row).
+template <typename PixelOf>
+void DrawTrajectoryAndLandmarks(Canvas& canvas, const std::vector<Pose2>& trajectory,
+                                const std::vector<PngLandmark>& landmarks, double pixels_per_meter,
+                                int line_radius, double limit, PixelOf&& pixel_of) {
+  bool have_previous = false;
+  Eigen::Vector2i previous;
+  for (const Pose2& pose : trajectory) {
+    if (!(std::abs(pose.x()) < limit && std::abs(pose.y()) < limit)) {
+      have_previous = false;
+      continue;
+    }
+    const Eigen::Vector2i pixel = pixel_of(pose.translation());
+    const Eigen::Vector2i from = have_previous ? previous : pixel;
+    canvas.Line(from.x(), from.y(), pixel.x(), pixel.y(), line_radius, kTrajectoryColor);
+    previous = pixel;
+    have_previous = true;
+  }
+  for (const PngLandmark& landmark : landmarks) {
+    if (!(std::abs(landmark.position_meters.x()) < limit && std::abs(landmark.position_meters.y()) < limit))
+      continue;
+    const Eigen::Vector2i centre = pixel_of(landmark.position_meters);
+    const int r = std::max(2, static_cast<int>(std::lround(landmark.radius_meters * pixels_per_meter)));
+    for (int dy = -r; dy <= r; ++dy)
+      for (int dx = -r; dx <= r; ++dx)
+        if (dx * dx + dy * dy <= r * r) canvas.Set(centre.x() + dx, centre.y() + dy, kLandmarkColor);
+  }
+}
+
+}  // namespace
+
+void WriteTrajectoryPng(const std::string& path, const std::vector<Pose2>& trajectory,
+                        const std::vector<PngLandmark>& landmarks, double meters_per_pixel) {
+  if (!(meters_per_pixel > 0.0))
+    throw std::invalid_argument("WriteTrajectoryPng: meters_per_pixel must be > 0");
+  const double limit = 1e7;
+  Eigen::Vector2d low = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector2d high = -low;
+  const auto extend = [&](const Eigen::Vector2d& p) {
+    if (!(std::abs(p.x()) < limit && std::abs(p.y()) < limit)) return;
+    low = low.cwiseMin(p);
+    high = high.cwiseMax(p);
+  };
+  for (const Pose2& pose : trajectory) extend(pose.translation());
+  for (const PngLandmark& landmark : landmarks) extend(landmark.position_meters);
+  if (!(low.x() <= high.x())) low = high = Eigen::Vector2d::Zero();
+  low -= Eigen::Vector2d::Constant(5.0);
+  high += Eigen::Vector2d::Constant(5.0);
+  const Eigen::Vector2d extent = high - low;
+  meters_per_pixel = std::max(meters_per_pixel, extent.maxCoeff() / kPngMaxPixels);
+  const int width = static_cast<int>(std::ceil(extent.x() / meters_per_pixel));
+  const int height = static_cast<int>(std::ceil(extent.y() / meters_per_pixel));
+  Canvas canvas(width, height);
+  for (int row = 0; row < height; ++row)
+    for (int col = 0; col < width; ++col) canvas.Set(col, row, kFreeColor);
+  const auto pixel_of = [&](const Eigen::Vector2d& p) {
+    return Eigen::Vector2i(static_cast<int>(std::floor((p.x() - low.x()) / meters_per_pixel)),
+                           static_cast<int>(std::floor((high.y() - p.y()) / meters_per_pixel)));
+  };
+  DrawTrajectoryAndLandmarks(canvas, trajectory, landmarks, 1.0 / meters_per_pixel,
+                             1 + std::max(width, height) / 2000, limit, pixel_of);
+  io::WriteFileAtomically(path, internal::EncodePngRgb8(width, height, canvas.pixels()));
+}
+
 void WritePng(const std::string& path, const OccupancyGrid& grid,
-              const std::vector<Pose2>& trajectory_map_from_robot) {
+              const std::vector<Pose2>& trajectory_map_from_robot,
+              const std::vector<PngLandmark>& landmarks) {
   const PngWindow window = ComputePngWindow(grid, trajectory_map_from_robot);
   const CellBox& cells = window.cells;
   const int s = window.cells_per_pixel;
@@ -508,25 +578,13 @@ void WritePng(const std::string& path, const OccupancyGrid& grid,
 
   const int radius = 1 + std::max(window.width_pixels, window.height_pixels) / 2000;
   const double inverse_resolution = 1.0 / grid.resolution_meters();
-  const auto pixel_of = [&](const Pose2& pose) {
-    const double col = (pose.x() * inverse_resolution - cells.min_cx) / s;
-    const double row = (cells.max_cy() + 1 - pose.y() * inverse_resolution) / s;
+  const auto pixel_of = [&](const Eigen::Vector2d& p) {
+    const double col = (p.x() * inverse_resolution - cells.min_cx) / s;
+    const double row = (cells.max_cy() + 1 - p.y() * inverse_resolution) / s;
     return Eigen::Vector2i(static_cast<int>(std::floor(col)), static_cast<int>(std::floor(row)));
   };
-  const double limit = 32767.0 * grid.resolution_meters();
-  bool have_previous = false;
-  Eigen::Vector2i previous;
-  for (const Pose2& pose : trajectory_map_from_robot) {
-    if (!(std::abs(pose.x()) < limit && std::abs(pose.y()) < limit)) {
-      have_previous = false;
-      continue;
-    }
-    const Eigen::Vector2i pixel = pixel_of(pose);
-    const Eigen::Vector2i from = have_previous ? previous : pixel;
-    canvas.Line(from.x(), from.y(), pixel.x(), pixel.y(), radius, kTrajectoryColor);
-    previous = pixel;
-    have_previous = true;
-  }
+  DrawTrajectoryAndLandmarks(canvas, trajectory_map_from_robot, landmarks, inverse_resolution / s,
+                             radius, 32767.0 * grid.resolution_meters(), pixel_of);
   io::WriteFileAtomically(
       path, internal::EncodePngRgb8(window.width_pixels, window.height_pixels, canvas.pixels()));
 }

@@ -78,10 +78,23 @@ constexpr double kPngMarginMeters = 1.0;
 PngWindow ComputePngWindow(const OccupancyGrid& grid,
                            const std::vector<Pose2>& trajectory_map_from_robot);
 
+/// A point landmark to draw: a green disc of its radius (at least 2 pixels), map frame.
+struct PngLandmark {
+  Eigen::Vector2d position_meters = Eigen::Vector2d::Zero();
+  double radius_meters = 0.0;
+};
+
 /// Writes an 8-bit RGB PNG of the map over ComputePngWindow: free white, occupied black, unknown
 /// mid-grey (a subsampled pixel is occupied when any of its cells is, else free when any is),
-/// row 0 at the top = max y, with the trajectory as a red polyline.
+/// row 0 at the top = max y, with the trajectory as a red polyline and the landmarks in green.
 void WritePng(const std::string& path, const OccupancyGrid& grid,
-              const std::vector<Pose2>& trajectory_map_from_robot);
+              const std::vector<Pose2>& trajectory_map_from_robot,
+              const std::vector<PngLandmark>& landmarks = {});
+
+/// The same picture without an occupancy map (inputs without raw scans): a white field around
+/// the trajectory and the landmarks with a margin of 5 m, `meters_per_pixel` a pixel (coarser when
+/// a side would exceed kPngMaxPixels).
+void WriteTrajectoryPng(const std::string& path, const std::vector<Pose2>& trajectory_map_from_robot,
+                        const std::vector<PngLandmark>& landmarks, double meters_per_pixel = 0.2);
 
 }  // namespace raslam::grid
