@@ -26,6 +26,8 @@ FeatureMapOptions NoFusion() {
   FeatureMapOptions options;
   options.fusion_every_updates = 0;
   options.confirm_observations = 2;
+  options.min_pose_stddev_meters = 0.0;
+  options.min_pose_stddev_radians = 0.0;
   return options;
 }
 
@@ -58,6 +60,12 @@ TEST(FeatureMap, PoseUncertaintyEntersTheObservationNoise) {
   const Landmark& l = map.landmarks()[0];
   EXPECT_NEAR(l.covariance(0, 0), 0.01 * 0.01, 1e-12);
   EXPECT_NEAR(l.covariance(1, 1), 0.01 * 0.01 + 0.2 * 0.2, 1e-9);
+  // The floor of the pose uncertainty applies to an exact pose.
+  FeatureMapOptions floored = NoFusion();
+  floored.min_pose_stddev_meters = 0.02;
+  FeatureMap floored_map(floored);
+  floored_map.Update({Observe(20.0, 0.0, 0.01)}, {-1}, ExactPose(), Pose2());
+  EXPECT_NEAR(floored_map.landmarks()[0].covariance(0, 0), 0.01 * 0.01 + 0.02 * 0.02, 1e-12);
 }
 
 // Two landmarks 0.8 m apart; the observation is closest to the right one by Mahalanobis
@@ -111,17 +119,20 @@ TEST(FeatureMap, FusionSolvesTheWeightedLeastSquares) {
   EXPECT_EQ(map.fusions(), 1u);
 }
 
-// A landmark in view that keeps not being seen is removed; one behind the robot is not.
+// A landmark in view that keeps not being seen is removed; one behind the robot, or too far to
+// be detected (it subtends less than min_miss_angular_width_radians), is not.
 TEST(FeatureMap, RepeatedlyMissedLandmarksAreRemoved) {
   FeatureMapOptions options = NoFusion();
   options.max_excess_misses = 3;
   FeatureMap map(options);
-  map.Update({Observe(5.0, 0.0), Observe(-5.0, 0.0)}, {-1, -1}, ExactPose(), Pose2());
+  map.Update({Observe(5.0, 0.0), Observe(-5.0, 0.0), Observe(25.0, 0.0)}, {-1, -1, -1},
+             ExactPose(), Pose2());
   for (int i = 0; i < 3; ++i) map.Update({}, {}, ExactPose(), Pose2());
-  ASSERT_EQ(map.landmarks().size(), 2u);
+  ASSERT_EQ(map.landmarks().size(), 3u);
   map.Update({}, {}, ExactPose(), Pose2());
-  ASSERT_EQ(map.landmarks().size(), 1u);
+  ASSERT_EQ(map.landmarks().size(), 2u);
   EXPECT_EQ(map.landmarks()[0].position.x(), -5.0);
+  EXPECT_EQ(map.landmarks()[1].position.x(), 25.0);  // 0.2 m radius at 25 m: 0.016 rad wide
 }
 
 TEST(FeatureMap, LandmarksCsvHoldsTheConfirmedOnes) {

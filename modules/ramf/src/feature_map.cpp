@@ -38,6 +38,10 @@ FeatureMap::FeatureMap(const FeatureMapOptions& options) : options_(options), in
     throw std::invalid_argument("FeatureMapOptions.search_radius_meters must be > 0");
   if (options.confirm_observations < 1)
     throw std::invalid_argument("FeatureMapOptions.confirm_observations must be >= 1");
+  if (!(options.min_miss_angular_width_radians >= 0.0))
+    throw std::invalid_argument("FeatureMapOptions.min_miss_angular_width_radians must be >= 0");
+  if (!(options.min_pose_stddev_meters >= 0.0) || !(options.min_pose_stddev_radians >= 0.0))
+    throw std::invalid_argument("FeatureMapOptions.min_pose_stddev_* must be >= 0");
   if (!(options.view_range_meters > 0.0))
     throw std::invalid_argument("FeatureMapOptions.view_range_meters must be > 0");
   if (!(options.max_pair_distance_meters > 0.0))
@@ -77,8 +81,14 @@ void FeatureMap::ToMap(const FeatureObservation& o, const PoseGaussian& map_from
   Eigen::Matrix<double, 2, 3> jacobian;
   jacobian << Eigen::Matrix2d::Identity(),
       (Eigen::Matrix2d() << 0.0, -1.0, 1.0, 0.0).finished() * rotation * o.center_robot;
+  Eigen::Matrix3d pose_covariance = map_from_robot.covariance;
+  const double t2 = options_.min_pose_stddev_meters * options_.min_pose_stddev_meters;
+  const double r2 = options_.min_pose_stddev_radians * options_.min_pose_stddev_radians;
+  pose_covariance(0, 0) = std::max(pose_covariance(0, 0), t2);
+  pose_covariance(1, 1) = std::max(pose_covariance(1, 1), t2);
+  pose_covariance(2, 2) = std::max(pose_covariance(2, 2), r2);
   *covariance = rotation * o.covariance * rotation.transpose() +
-                jacobian * map_from_robot.covariance * jacobian.transpose();
+                jacobian * pose_covariance * jacobian.transpose();
 }
 
 std::vector<long> FeatureMap::Associate(const std::vector<FeatureObservation>& observations,
@@ -187,8 +197,10 @@ void FeatureMap::Update(const std::vector<FeatureObservation>& observations,
   for (std::size_t j = 0; j < existing; ++j) {
     if (seen[j]) continue;
     const Eigen::Vector2d in_laser = laser_from_map * landmarks_[j].position;
-    if (in_laser.x() <= 0.0 || in_laser.norm() > options_.view_range_meters) continue;
+    const double range = in_laser.norm();
+    if (in_laser.x() <= 0.0 || range > options_.view_range_meters) continue;
     Landmark& l = landmarks_[j];
+    if (2.0 * std::atan2(l.radius_meters, range) < options_.min_miss_angular_width_radians) continue;
     ++l.times_missed;
     if (l.times_missed >= l.times_seen + options_.max_excess_misses) removed.push_back(l.id);
   }

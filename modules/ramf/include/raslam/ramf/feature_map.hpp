@@ -25,10 +25,17 @@ struct FeatureMapOptions {
   /// A new landmark is tentative until seen this many times; tentative landmarks do not enter
   /// the filter's likelihood.
   std::size_t confirm_observations = 3;
-  /// A landmark inside the sensor's view (closer than view_range_meters, in front of the laser)
-  /// that is not seen this many times more than it has been seen, is removed.
+  /// A landmark inside the sensor's view (closer than view_range_meters, in front of the laser,
+  /// and wide enough to be detected: it subtends at least min_miss_angular_width_radians, about
+  /// 4 beams of 1°) that is not seen this many times more than it has been seen, is removed.
   std::size_t max_excess_misses = 5;
   double view_range_meters = 30.0;
+  double min_miss_angular_width_radians = 0.07;
+  /// Floor of the pose uncertainty that enters the observation noise (per axis): the filter's
+  /// P is its belief given a map it takes as exact, so it is smaller than the error the map and
+  /// the pose really share (metres, radians).
+  double min_pose_stddev_meters = 0.02;
+  double min_pose_stddev_radians = 0.005;
   /// Run the relative-absolute fusion every this many updates (0: never; also on request).
   std::size_t fusion_every_updates = 50;
   /// Pairs of landmarks farther apart than this are not kept in the relative map (m).
