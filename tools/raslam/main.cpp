@@ -34,7 +34,7 @@ constexpr const char* kUsage =
     "             [--config FILE] [--quiet]\n"
     "      LOG is a CARMEN log (--format carmen, the default) or the Victoria Park folder\n"
     "  raslam eval RELATIONS TRAJECTORY [--json]\n"
-    "  raslam eval --gps GPS_FILE TRAJECTORY [--json]    (Victoria Park aa3_gpsx.txt[.gz])\n"
+    "  raslam eval --gps GPS_FILE TRAJECTORY [--json] [--residual-gate-rounds N]    (Victoria Park aa3_gpsx.txt[.gz]; 0 rounds: the speed gate alone)\n"
     "  raslam demo [--out DIR] [--world building|park] [--mode icp|icp+grid|raslam] [--no-odometry] [--config FILE]\n"
     "  raslam config --defaults\n";
 
@@ -311,7 +311,17 @@ int EvalGps(const Args& args, const std::string& gps_path) {
     fixes.push_back({fix.time_seconds, fix.position_meters});
   }
   const auto trajectory = io::ReadTum(args.positionals()[0]);
-  const eval::AbsoluteTrajectoryErrors e = eval::EvaluateAbsoluteTrajectory(trajectory, fixes);
+  eval::AbsoluteTrajectoryOptions ate_options;
+  if (const auto rounds = args.Value("--residual-gate-rounds")) {
+    try {
+      std::size_t used = 0;
+      ate_options.residual_gate_rounds = std::stoi(*rounds, &used);
+      if (used != rounds->size() || ate_options.residual_gate_rounds < 0) throw std::invalid_argument("");
+    } catch (const std::exception&) {
+      throw UsageError("--residual-gate-rounds needs a count >= 0, not '" + *rounds + "'");
+    }
+  }
+  const eval::AbsoluteTrajectoryErrors e = eval::EvaluateAbsoluteTrajectory(trajectory, fixes, ate_options);
   if (args.Has("--json")) {
     JsonWriter json;
     json.BeginObject();
@@ -413,7 +423,7 @@ int Dispatch(int argc, char** argv) {
   const std::string command = argv[1];
   if (command == "run")
     return Run(Args(argc, argv, 2, {"--out", "--mode", "--config", "--format"}, {"--no-odometry", "--quiet"}));
-  if (command == "eval") return Eval(Args(argc, argv, 2, {"--gps"}, {"--json"}));
+  if (command == "eval") return Eval(Args(argc, argv, 2, {"--gps", "--residual-gate-rounds"}, {"--json"}));
   if (command == "demo")
     return Demo(Args(argc, argv, 2, {"--out", "--mode", "--config", "--world"}, {"--no-odometry"}));
   if (command == "config") return Config(Args(argc, argv, 2, {}, {"--defaults"}));

@@ -220,15 +220,26 @@ void FeatureMap::Update(const std::vector<FeatureObservation>& observations,
 
 int FeatureMap::Fuse() {
   if (pairs_.empty()) return 0;
-  std::map<long, std::size_t> slot;  // landmark id -> index into landmarks_
-  for (std::size_t j = 0; j < landmarks_.size(); ++j) slot[landmarks_[j].id] = j;
-  const std::size_t n = landmarks_.size();
+  // The confirmed landmarks take part (tentative ones may still be clutter); `members` maps a
+  // variable to its landmark.
+  std::map<long, std::size_t> slot;  // landmark id -> variable
+  std::vector<std::size_t> members;
+  for (std::size_t j = 0; j < landmarks_.size(); ++j) {
+    if (!landmarks_[j].confirmed()) continue;
+    slot[landmarks_[j].id] = members.size();
+    members.push_back(j);
+  }
+  const std::size_t n = members.size();
+  if (n < 2) return 0;
   std::vector<Eigen::Matrix2d, Eigen::aligned_allocator<Eigen::Matrix2d>> information(n);
-  for (std::size_t j = 0; j < n; ++j) information[j] = landmarks_[j].covariance.inverse();
-  Eigen::VectorXd p(2 * n);
-  for (std::size_t j = 0; j < n; ++j) p.segment<2>(2 * j) = landmarks_[j].position;
+  Eigen::VectorXd absolute(2 * n), p(2 * n);
+  for (std::size_t v = 0; v < n; ++v) {
+    information[v] = landmarks_[members[v]].covariance.inverse();
+    absolute.segment<2>(2 * v) = landmarks_[members[v]].position;
+  }
+  p = absolute;
   int iterations = 0;
-  for (; iterations < 10; ++iterations) {
+  for (; iterations < 5; ++iterations) {
     std::vector<Eigen::Triplet<double>> triplets;
     Eigen::VectorXd gradient = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(2 * n));
     const auto add_block = [&](std::size_t r, std::size_t c, const Eigen::Matrix2d& block) {
@@ -237,9 +248,9 @@ int FeatureMap::Fuse() {
           triplets.emplace_back(static_cast<int>(2 * r) + a, static_cast<int>(2 * c) + b, block(a, b));
     };
     // The absolute estimates: (pᵢ − aᵢ)ᵀ Σᵢ⁻¹ (pᵢ − aᵢ).
-    for (std::size_t j = 0; j < n; ++j) {
-      add_block(j, j, information[j]);
-      gradient.segment<2>(2 * j) += information[j] * (p.segment<2>(2 * j) - landmarks_[j].position);
+    for (std::size_t v = 0; v < n; ++v) {
+      add_block(v, v, information[v]);
+      gradient.segment<2>(2 * v) += information[v] * (p.segment<2>(2 * v) - absolute.segment<2>(2 * v));
     }
     // The relative distances: (|pᵢ − pⱼ| − dᵢⱼ)² / σᵢⱼ².
     for (const auto& [key, pair] : pairs_) {
@@ -270,7 +281,7 @@ int FeatureMap::Fuse() {
       break;
     }
   }
-  for (std::size_t j = 0; j < n; ++j) landmarks_[j].position = p.segment<2>(2 * j);
+  for (std::size_t v = 0; v < n; ++v) landmarks_[members[v]].position = p.segment<2>(2 * v);
   index_stale_ = true;
   ++fusions_;
   return iterations;

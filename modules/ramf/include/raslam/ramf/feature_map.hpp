@@ -36,8 +36,9 @@ struct FeatureMapOptions {
   /// the pose really share (metres, radians).
   double min_pose_stddev_meters = 0.02;
   double min_pose_stddev_radians = 0.005;
-  /// Run the relative-absolute fusion every this many updates (0: never; also on request).
-  std::size_t fusion_every_updates = 50;
+  /// Run the relative-absolute fusion (over the confirmed landmarks) every this many updates
+  /// (0: never; also on request). Victoria Park: every 50 took 17 of 18 s of the run.
+  std::size_t fusion_every_updates = 500;
   /// Pairs of landmarks farther apart than this are not kept in the relative map (m).
   double max_pair_distance_meters = 40.0;
 };
