@@ -117,10 +117,10 @@ class SubmapUpdateStage : public Stage {
 
 struct FeatureExtractionOptions {
   /// Extract tree trunks from raw scans (mode raslam). Inputs that bring their own detections
-  /// (Victoria Park) are used as they come either way. Off by default: on ACES it found 6
-  /// landmarks (pillars), slowed the run from 107× to 71× real time and, without odometry, lost
-  /// the pose (2.32 m instead of 0.037 m); on the simulated park it did not yet beat the grid
-  /// alone (0.0049 against 0.0043 m).
+  /// (Victoria Park) are used as they come either way. Off by default: on the simulated park,
+  /// made for it, the feature term does not yet beat the grid alone (0.0048 against 0.0043 m
+  /// with odometry); on ACES it finds about 70 landmarks and changes little (0.0391 against
+  /// 0.0399 m with odometry, 0.0366 against 0.0372 m without).
   bool enabled = false;
   features::TreeExtractorOptions extractor;
 };
