@@ -50,6 +50,17 @@ TEST(FeatureMap, AbsoluteFilterIsTheKalmanUpdate) {
   EXPECT_TRUE(l.confirmed());
 }
 
+// With a floor, many sightings do not shrink a landmark's variance below it.
+TEST(FeatureMap, LandmarkVarianceHasItsFloor) {
+  FeatureMapOptions options = NoFusion();
+  options.min_landmark_stddev_meters = 0.03;
+  FeatureMap map(options);
+  map.Update({Observe(5.0, 0.0, 0.01)}, {-1}, ExactPose(), Pose2());
+  for (int i = 0; i < 20; ++i) map.Update({Observe(5.0, 0.0, 0.01)}, {0}, ExactPose(), Pose2());
+  EXPECT_NEAR(map.landmarks()[0].covariance(0, 0), 0.03 * 0.03, 1e-12);
+  EXPECT_NEAR(map.landmarks()[0].covariance(1, 1), 0.03 * 0.03, 1e-12);
+}
+
 // The pose's uncertainty enters the observation noise: an uncertain heading spreads a far
 // landmark across the line of sight (σ ≈ range · σθ).
 TEST(FeatureMap, PoseUncertaintyEntersTheObservationNoise) {

@@ -86,6 +86,7 @@ std::vector<Binding> Bind(RunOptions& o) {
       {"feature_map", "max_excess_misses", &fm.max_excess_misses, "count"},
       {"feature_map", "view_range_meters", &fm.view_range_meters, "m"},
       {"feature_map", "min_pose_stddev_meters", &fm.min_pose_stddev_meters, "m"},
+      {"feature_map", "min_landmark_stddev_meters", &fm.min_landmark_stddev_meters, "m"},
       {"feature_map", "min_pose_stddev_radians", &fm.min_pose_stddev_radians, "rad"},
       {"feature_map", "min_miss_angular_width_radians", &fm.min_miss_angular_width_radians, "rad"},
       {"feature_map", "fusion_every_updates", &fm.fusion_every_updates, "count, 0 = never"},

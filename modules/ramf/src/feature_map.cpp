@@ -152,6 +152,9 @@ void FeatureMap::Update(const std::vector<FeatureObservation>& observations,
       l.position += gain * (z - l.position);
       l.covariance = (Eigen::Matrix2d::Identity() - gain) * l.covariance;
       l.covariance = 0.5 * (l.covariance + l.covariance.transpose()).eval();
+      const double floor = options_.min_landmark_stddev_meters * options_.min_landmark_stddev_meters;
+      l.covariance(0, 0) = std::max(l.covariance(0, 0), floor);
+      l.covariance(1, 1) = std::max(l.covariance(1, 1), floor);
       ++l.times_seen;
       l.radius_meters += (o.radius_meters - l.radius_meters) / static_cast<double>(l.times_seen);
       if (l.times_seen >= options_.confirm_observations) l.confirmed_ = true;

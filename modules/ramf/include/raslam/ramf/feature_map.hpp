@@ -36,6 +36,12 @@ struct FeatureMapOptions {
   /// the pose really share (metres, radians).
   double min_pose_stddev_meters = 0.02;
   double min_pose_stddev_radians = 0.005;
+  /// Floor of a landmark's position uncertainty (per axis, metres): repeated sightings are not
+  /// independent (the detector's error depends on the viewpoint), so the EKF's variance would
+  /// otherwise shrink without bound and the feature term would overrule everything else.
+  /// 0 = none. On the simulated park 0.04 m moved the error from 0.0048 to 0.0042 m with
+  /// odometry (features off: 0.0043) and from 0.0058 to 0.0054 m without (off: 0.0053).
+  double min_landmark_stddev_meters = 0.0;
   /// Run the relative-absolute fusion (over the confirmed landmarks) every this many updates
   /// (0: never; also on request). Victoria Park: every 50 took 17 of 18 s of the run.
   std::size_t fusion_every_updates = 500;
