@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "raslam/core/errors.hpp"
+#include "line_reader.hpp"
 #include "text_fields.hpp"
 
 namespace raslam::io {
@@ -25,15 +26,9 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr long long kMaxReadings = 100000;
-constexpr std::size_t kChunkBytes = 4096;  // one gzgets call; longer lines take several
-constexpr unsigned kGzBufferBytes = 128 * 1024;
 
 using internal::IsSpace;
-
-// Control bytes other than whitespace never occur in a text log.
-bool IsBinary(unsigned char c) {
-  return (c < 0x20 && c != '\t' && c != '\n' && c != '\r' && c != '\v' && c != '\f') || c == 0x7f;
-}
+using internal::LineReader;
 
 std::string Format(const char* format, ...) __attribute__((format(printf, 1, 2)));
 std::string Format(const char* format, ...) {
@@ -46,86 +41,6 @@ std::string Format(const char* format, ...) {
 }
 
 // Reads a gzip or plain text file line by line through zlib.
-class LineReader {
- public:
-  LineReader(std::string path, std::size_t max_line_bytes)
-      : path_(std::move(path)), max_line_bytes_(max_line_bytes) {
-    errno = 0;
-    file_ = gzopen(path_.c_str(), "rb");
-    if (file_ == nullptr) {
-      throw InputError(path_, 0,
-                       std::string("cannot open: ") +
-                           (errno != 0 ? std::strerror(errno) : "out of memory"));
-    }
-    gzbuffer(file_, kGzBufferBytes);
-  }
-  ~LineReader() { gzclose(file_); }
-  LineReader(const LineReader&) = delete;
-  LineReader& operator=(const LineReader&) = delete;
-
-  /// Reads the next line, without its line end, into line(); returns false at the end of the file.
-  bool ReadLine() {
-    line_.clear();
-    bool read_any = false;
-    for (;;) {
-      // gzgets ends what it copied with one NUL; the non-zero filling after it shows where the data
-      // ends even when the data holds NUL bytes itself.
-      std::memset(chunk_.data(), 1, chunk_.size());
-      if (gzgets(file_, chunk_.data(), static_cast<int>(chunk_.size())) == nullptr) {
-        CheckStream();
-        break;
-      }
-      read_any = true;
-      const auto* end = static_cast<const char*>(memrchr(chunk_.data(), '\0', chunk_.size()));
-      const std::size_t copied = static_cast<std::size_t>(end - chunk_.data());
-      const bool line_end = copied > 0 && chunk_[copied - 1] == '\n';
-      const std::size_t size = line_end ? copied - 1 : copied;
-      for (std::size_t i = 0; i < size; ++i) {
-        if (IsBinary(static_cast<unsigned char>(chunk_[i]))) {
-          throw InputError(path_, line_number_ + 1,
-                           Format("binary data: byte 0x%02x at column %zu",
-                                  static_cast<unsigned char>(chunk_[i]), line_.size() + i + 1));
-        }
-      }
-      if (line_.size() + size > max_line_bytes_) {
-        throw InputError(path_, line_number_ + 1,
-                         Format("line longer than %zu bytes", max_line_bytes_));
-      }
-      line_.append(chunk_.data(), size);
-      if (line_end) break;
-      if (copied < chunk_.size() - 1) {  // a short read without a line end: the end of the data
-        CheckStream();
-        break;
-      }
-    }
-    if (!read_any) return false;
-    ++line_number_;
-    return true;
-  }
-
-  const std::string& line() const { return line_; }
-  std::size_t line_number() const { return line_number_; }
-
- private:
-  // At the end of the data: a truncated or corrupt gzip stream, or a failed read, is an error.
-  void CheckStream() {
-    int code = Z_OK;
-    const char* message = gzerror(file_, &code);
-    if (code == Z_OK || code == Z_STREAM_END) return;
-    if (code == Z_ERRNO) {
-      throw InputError(path_, line_number_ == 0 ? 0 : line_number_ + 1,
-                       std::string("cannot read: ") + std::strerror(errno));
-    }
-    throw InputError(path_, line_number_ + 1, std::string("corrupt gzip data: ") + message);
-  }
-
-  std::string path_;
-  std::size_t max_line_bytes_;
-  gzFile file_ = nullptr;
-  std::array<char, kChunkBytes> chunk_{};
-  std::string line_;
-  std::size_t line_number_ = 0;
-};
 
 enum class NumberStatus { kOk, kNotANumber, kNotFinite, kOutOfRange };
 

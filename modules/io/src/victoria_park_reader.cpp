@@ -20,6 +20,7 @@
 #include <Eigen/Core>
 
 #include "raslam/core/errors.hpp"
+#include "line_reader.hpp"
 #include "text_fields.hpp"
 
 namespace raslam::io {
@@ -30,7 +31,6 @@ constexpr const char* kDeadReckoningFile = "original_mat/aa3_dr.txt.gz";
 constexpr const char* kInputsFile = "derived/rfsslam_inputs.dat.gz";
 constexpr const char* kMeasurementsFile = "derived/rfsslam_measurements.dat.gz";
 constexpr std::size_t kMaxLineBytes = 1 << 16;  // the longest real line has 120 bytes
-constexpr unsigned kReadBytes = 64 * 1024;
 // rfsslam_inputs.dat rounds aa3_dr to 3 decimals (seconds, m/s) and 4 (rad); the slack covers
 // the binary representation of the printed numbers.
 constexpr double kInputsTimeToleranceMillis = 0.5 + 1e-6;
@@ -39,96 +39,16 @@ constexpr double kInputsSteeringTolerance = 0.5e-4 + 1e-9;
 // A time in seconds is on the millisecond grid when it is this close to it.
 constexpr double kMillisTolerance = 1e-3;
 
-// Splits a gzip or plain text file into lines (without their line end).
-class GzLines {
- public:
-  explicit GzLines(std::string path) : path_(std::move(path)), buffer_(kReadBytes) {
-    errno = 0;
-    file_ = gzopen(path_.c_str(), "rb");
-    if (file_ == nullptr) {
-      throw InputError(path_, 0,
-                       std::string("cannot open: ") +
-                           (errno != 0 ? std::strerror(errno) : "out of memory"));
-    }
-  }
-  ~GzLines() { gzclose(file_); }
-  GzLines(const GzLines&) = delete;
-  GzLines& operator=(const GzLines&) = delete;
-
-  /// The next line into `line`; false at the end of the file.
-  bool Next(std::string* line) {
-    line->clear();
-    bool have_bytes = false;
-    for (;;) {
-      if (begin_ == end_ && !Fill()) {
-        if (!have_bytes) return false;
-        ++line_number_;
-        return true;  // the last line has no line end
-      }
-      have_bytes = true;
-      const char* start = buffer_.data() + begin_;
-      const auto* newline = static_cast<const char*>(std::memchr(start, '\n', end_ - begin_));
-      const std::size_t size = newline != nullptr ? static_cast<std::size_t>(newline - start)
-                                                  : end_ - begin_;
-      if (line->size() + size > kMaxLineBytes) {
-        throw InputError(path_, line_number_ + 1,
-                         "line longer than " + std::to_string(kMaxLineBytes) + " bytes");
-      }
-      line->append(start, size);
-      begin_ += size;
-      if (newline != nullptr) {
-        ++begin_;
-        ++line_number_;
-        return true;
-      }
-    }
-  }
-
-  const std::string& path() const { return path_; }
-  std::size_t line_number() const { return line_number_; }
-
- private:
-  bool Fill() {
-    const int read = gzread(file_, buffer_.data(), kReadBytes);
-    int code = Z_OK;
-    const char* message = gzerror(file_, &code);
-    if (read < 0 || (code != Z_OK && code != Z_STREAM_END)) {
-      if (code == Z_ERRNO) {
-        throw InputError(path_, 0, std::string("cannot read: ") + std::strerror(errno));
-      }
-      throw InputError(path_, line_number_ + 1, std::string("corrupt gzip data: ") + message);
-    }
-    begin_ = 0;
-    end_ = static_cast<std::size_t>(read);
-    return end_ > 0;
-  }
-
-  std::string path_;
-  gzFile file_ = nullptr;
-  std::vector<char> buffer_;
-  std::size_t begin_ = 0;
-  std::size_t end_ = 0;
-  std::size_t line_number_ = 0;
-};
-
 // Whitespace-separated records of a fixed field count; '#' lines and blank lines are skipped.
 class Records {
  public:
   Records(std::string path, std::size_t fields, const char* format)
-      : lines_(std::move(path)), fields_(fields), format_(format) {}
+      : lines_(std::move(path), kMaxLineBytes), fields_(fields), format_(format) {}
 
   /// The next record into operator[]; false at the end of the file.
   bool Next() {
-    while (lines_.Next(&line_)) {
-      for (std::size_t i = 0; i < line_.size(); ++i) {
-        const auto c = static_cast<unsigned char>(line_[i]);
-        if ((c < 0x20 && !internal::IsSpace(static_cast<char>(c))) || c == 0x7f) {
-          char text[64];
-          std::snprintf(text, sizeof text, "binary data: byte 0x%02x at column %zu", c, i + 1);
-          Fail(text);
-        }
-      }
-      internal::SplitFields(line_, &tokens_);
+    while (lines_.ReadLine()) {
+      internal::SplitFields(lines_.line(), &tokens_);
       if (tokens_.empty() || tokens_[0][0] == '#') continue;
       if (tokens_.size() != fields_) {
         Fail("expected " + std::to_string(fields_) + " fields (" + format_ + "), found " +
@@ -187,10 +107,9 @@ class Records {
   std::size_t records() const { return records_; }
 
  private:
-  GzLines lines_;
+  internal::LineReader lines_;
   std::size_t fields_;
   const char* format_;
-  std::string line_;
   std::vector<std::string_view> tokens_;
   std::size_t records_ = 0;
 };
