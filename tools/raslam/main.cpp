@@ -395,7 +395,7 @@ int Demo(const Args& args) {
   outputs.Commit();
 
   std::printf("raslam demo: a simulated %s (noisy laser%s), mode %s\n",
-              park ? "park (tree trunks, two walls)" : "building (walls, pillars)",
+              park ? "park of tree trunks and two walls" : "building of walls and pillars",
               use_odometry ? " and odometry" : ", no odometry", pipeline::ToString(options.mode).c_str());
   std::printf("%zu scans (%zu without a match), %.1f s of simulated time in %.2f s: %.0fx real time\n",
               summary.frames, summary.failed_matches, summary.log_duration_seconds, summary.wall_seconds,
