@@ -7,17 +7,9 @@
 #include <Eigen/LU>
 
 namespace raslam::gpf {
-namespace {
-
-Eigen::Matrix2d Rotation(double theta) {
-  const double c = std::cos(theta), s = std::sin(theta);
-  return (Eigen::Matrix2d() << c, -s, s, c).finished();
-}
-
-}  // namespace
 
 double FeatureLikelihoodTerm::ComputeLogLikelihood(const Pose2& map_from_robot) const {
-  const Eigen::Matrix2d rotation = Rotation(map_from_robot.theta());
+  const Eigen::Matrix2d rotation = map_from_robot.rotation();
   double log_likelihood = 0.0;
   for (const FeatureMatch& m : matches_) {
     const Eigen::Vector2d innovation =
@@ -38,7 +30,7 @@ PoseGaussian FeatureLikelihoodTerm::Mode(const PoseGaussian& prior, int iteratio
   Eigen::Vector3d x = prior.mean.vector();
   Eigen::Matrix3d hessian = prior_information;
   for (int step = 0; step < iterations; ++step) {
-    const Eigen::Matrix2d rotation = Rotation(x.z());
+    const Eigen::Matrix2d rotation = Pose2(0.0, 0.0, x.z()).rotation();
     const Eigen::Matrix2d d_rotation = (Eigen::Matrix2d() << 0.0, -1.0, 1.0, 0.0).finished() * rotation;
     Eigen::Vector3d r_prior(x.x() - prior.mean.x(), x.y() - prior.mean.y(),
                             NormalizeAngle(x.z() - prior.mean.theta()));

@@ -65,6 +65,7 @@ void GpfStage::ProcessFrame(Frame& frame) {
   // moves it to the mode of prior × that term (a Laplace approximation of the posterior).
   PoseGaussian proposal = RegisteredPose(frame);
   PoseGaussian search_prior = prior;
+  feature_term_.SetMatches({});  // no frame inherits the matches of the one before
   if (features_ && !frame.features.empty()) {
     frame.feature_associations = features_->Associate(frame.features, prior);
     gpf::FeatureLikelihoodTerm::Matches matches;

@@ -17,11 +17,6 @@
 namespace raslam::ramf {
 namespace {
 
-Eigen::Matrix2d Rotation(double theta) {
-  const double c = std::cos(theta), s = std::sin(theta);
-  return (Eigen::Matrix2d() << c, -s, s, c).finished();
-}
-
 std::pair<long, long> PairKey(long a, long b) { return a < b ? std::make_pair(a, b) : std::make_pair(b, a); }
 
 }  // namespace
@@ -75,7 +70,7 @@ void FeatureMap::RebuildIndex() const {
 void FeatureMap::ToMap(const FeatureObservation& o, const PoseGaussian& map_from_robot,
                        Eigen::Vector2d* position, Eigen::Matrix2d* covariance) const {
   const Pose2& x = map_from_robot.mean;
-  const Eigen::Matrix2d rotation = Rotation(x.theta());
+  const Eigen::Matrix2d rotation = x.rotation();
   *position = rotation * o.center_robot + x.translation();
   // ∂(R o + t)/∂(x, y, θ) = [I | R' o], R' = dR/dθ.
   Eigen::Matrix<double, 2, 3> jacobian;
