@@ -301,6 +301,7 @@ TEST_P(TreeExtractorOnSimulatedScans, CovarianceCoversTheSpreadOfTheCentre) {
     const int kScans = 400;
     int found = 0;
     double radius_sum = 0.0, radius_squares = 0.0, center_squares = 0.0, nees_sum = 0.0;
+    double given_squares = 0.0, given_nees_sum = 0.0;  // the centre given the true radius
     for (int k = 0; k < kScans; ++k) {
       const std::vector<FeatureObservation> trees =
           extractor.Extract(Simulate(world, options.range_stddev_meters, bearing_stddev, rng));
@@ -313,14 +314,23 @@ TEST_P(TreeExtractorOnSimulatedScans, CovarianceCoversTheSpreadOfTheCentre) {
       radius_squares += radius_error * radius_error;
       center_squares += error.squaredNorm();
       nees_sum += Mahalanobis2(error, tree->covariance);
+      const FeatureObservation given = GivenRadius(*tree, radius, 0.0);
+      given_squares += (given.center_robot - center).squaredNorm();
+      given_nees_sum += Mahalanobis2(given.center_robot - center, given.covariance);
     }
     const double bias = radius_sum / found, radius_rms = std::sqrt(radius_squares / found);
     const double center_rms = std::sqrt(center_squares / found), nees = nees_sum / found;
+    const double given_rms = std::sqrt(given_squares / found), given_nees = given_nees_sum / found;
     std::printf("[ measured ] %d beams, trunk r=0.2 at 5 m, range noise 1 cm, bearing noise %.2f "
                 "deg, %d scans: found %d, radius bias %+.4f m RMS %.4f m, centre RMS %.4f m, "
-                "mean squared Mahalanobis %.2f\n",
+                "mean squared Mahalanobis %.2f; given the radius: centre RMS %.4f m, %.2f\n",
                 GetParam().beams, bearing_stddev / kDegree, kScans, found, bias, radius_rms,
-                center_rms, nees);
+                center_rms, nees, given_rms, given_nees);
+    // Given the radius (a landmark's, averaged over many sightings) the centre is much sharper,
+    // and its conditional covariance still covers the spread.
+    EXPECT_LT(given_rms, 0.6 * center_rms) << "bearing noise " << bearing_stddev;
+    EXPECT_GT(given_nees, 1.0) << "bearing noise " << bearing_stddev;
+    EXPECT_LT(given_nees, 2.6) << "bearing noise " << bearing_stddev;
     EXPECT_GE(found, 0.95 * kScans) << "bearing noise " << bearing_stddev;
     EXPECT_LT(std::abs(bias), 0.005) << "bearing noise " << bearing_stddev;
     EXPECT_LT(radius_rms, 0.02) << "bearing noise " << bearing_stddev;

@@ -133,6 +133,36 @@ TEST(GridModes, RaslamSameSeedSameTrajectory) {
   }
 }
 
+// Issue 4: on the simulated park (90 trunks of radius 0.1-0.5 m and two walls), raslam with
+// trunks extracted from the raw scans beats it without them, with and without odometry, for
+// several noise draws of the simulator. The extractor and the feature map run on raw scans
+// against exact truth here.
+TEST(FeatureModes, TreesFromRawScansImproveRaslamOnTheSimulatedPark) {
+  for (const std::uint32_t seed : {42u, 7u, 1234u}) {
+    for (const bool with_odometry : {true, false}) {
+      sim::SimulatorOptions sim_options;
+      sim_options.with_odometry = with_odometry;
+      sim_options.seed = seed;
+      double error[2] = {0.0, 0.0};
+      std::size_t landmarks = 0;
+      for (const bool features : {false, true}) {
+        RunOptions options;
+        options.mode = Mode::kRaslam;
+        options.features.enabled = features;
+        sim::Simulator simulator(sim::MakeParkWorld(), sim::MakeParkPath(), sim_options);
+        const RunSummary summary = pipeline::Run(simulator, options);
+        const auto relations = sim::RelationsFromTruth(simulator.ground_truth());
+        error[features] = eval::EvaluateRelations(relations, summary.laser_trajectory).translation_meters.mean;
+        if (features) landmarks = summary.features ? summary.features->confirmed_count() : 0;
+      }
+      std::printf("[ measured ] park, seed %u, %s odometry: features off %.5f m, on %.5f m, %zu landmarks\n",
+                  seed, with_odometry ? "with" : "without", error[0], error[1], landmarks);
+      EXPECT_LT(error[1], error[0]) << "seed " << seed << (with_odometry ? " with" : " without") << " odometry";
+      EXPECT_GT(landmarks, 60u) << "of the park's 90 trunks";
+    }
+  }
+}
+
 TEST(Config, DefaultsRoundTripThroughYaml) {
   RunOptions changed;
   changed.scan_match.icp.max_iterations = 17;

@@ -50,6 +50,55 @@ TEST(FeatureMap, AbsoluteFilterIsTheKalmanUpdate) {
   EXPECT_TRUE(l.confirmed());
 }
 
+// A detection whose radius variance and centre-radius covariance are given, as the tree
+// extractor reports them.
+FeatureObservation ObserveWithRadius(double x, double radius, double radius_variance,
+                                     double center_radius_covariance) {
+  FeatureObservation o = Observe(x, 0.0, 0.02, radius);
+  o.radius_variance = radius_variance;
+  o.center_radius_covariance = Eigen::Vector2d(center_radius_covariance, 0.0);
+  return o;
+}
+
+// The landmark's radius is the inverse-variance mean of the detections', and an associated
+// detection is used with its centre conditioned on that radius. Hand-computed: the second
+// detection (radius 0.23, variance 3e-4, centre-radius covariance 2e-4) is moved by
+// 2e-4 / (3e-4 + 1e-4) × (0.2 − 0.23) = −0.015 m, from 5.015 m back to 5.0 m, so the landmark
+// does not move; its radius moves by 1e-4 / (1e-4 + 3e-4) × 0.03 = 0.0075 m.
+TEST(FeatureMap, RadiusIsTheInverseVarianceMeanAndSharpensTheCentre) {
+  FeatureMap map(NoFusion());
+  map.Update({ObserveWithRadius(5.0, 0.2, 1e-4, 0.5e-4)}, {-1}, ExactPose(), Pose2());
+  const FeatureObservation second = ObserveWithRadius(5.015, 0.23, 3e-4, 2e-4);
+  const FeatureObservation used = FeatureMap::AsObservationOf(second, map.landmarks()[0]);
+  EXPECT_NEAR(used.center_robot.x(), 5.0, 1e-12);
+  EXPECT_NEAR(used.covariance(0, 0), 0.02 * 0.02 - 2e-4 * 2e-4 / 4e-4, 1e-15);
+  map.Update({second}, {0}, ExactPose(), Pose2());
+  const Landmark& l = map.landmarks()[0];
+  EXPECT_NEAR(l.position.x(), 5.0, 1e-12);
+  EXPECT_NEAR(l.radius_meters, 0.2075, 1e-12);
+  EXPECT_NEAR(l.radius_variance, 0.75e-4, 1e-15);
+}
+
+// A round trunk's radii agree within their noise: no shape variance. An object whose fitted
+// radius changes with the viewpoint (a door frame, a table leg) earns a shape variance near the
+// spread of its radii, and its radius then sharpens the centre much less.
+TEST(FeatureMap, RadiiThatDisagreeBeyondTheirNoiseEarnAShapeVariance) {
+  FeatureMap round(NoFusion()), square(NoFusion());
+  round.Update({ObserveWithRadius(5.0, 0.2, 1e-4, 0.5e-4)}, {-1}, ExactPose(), Pose2());
+  square.Update({ObserveWithRadius(5.0, 0.2, 1e-4, 0.5e-4)}, {-1}, ExactPose(), Pose2());
+  for (int i = 0; i < 20; ++i) {
+    round.Update({ObserveWithRadius(5.0, i % 2 == 0 ? 0.205 : 0.195, 1e-4, 0.5e-4)}, {0}, ExactPose(), Pose2());
+    square.Update({ObserveWithRadius(5.0, i % 2 == 0 ? 0.25 : 0.15, 1e-4, 0.5e-4)}, {0}, ExactPose(), Pose2());
+  }
+  EXPECT_EQ(round.landmarks()[0].radius_shape_variance(), 0.0);
+  EXPECT_GT(square.landmarks()[0].radius_shape_variance(), 0.5 * 0.05 * 0.05);
+  const FeatureObservation probe = ObserveWithRadius(5.0, 0.3, 1e-4, 0.5e-4);
+  const double round_shift = 5.0 - FeatureMap::AsObservationOf(probe, round.landmarks()[0]).center_robot.x();
+  const double square_shift = 5.0 - FeatureMap::AsObservationOf(probe, square.landmarks()[0]).center_robot.x();
+  EXPECT_GT(round_shift, 0.03);
+  EXPECT_LT(square_shift, 0.1 * round_shift);
+}
+
 // With a floor, many sightings do not shrink a landmark's variance below it.
 TEST(FeatureMap, LandmarkVarianceHasItsFloor) {
   FeatureMapOptions options = NoFusion();

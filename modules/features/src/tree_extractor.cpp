@@ -313,7 +313,10 @@ SegmentVerdict ClassifySegment(const TreeExtractorOptions& options,
   tree.range_meters = center_range;
   tree.bearing_radians = std::atan2(circle.center.y(), circle.center.x());
   tree.radius_meters = circle.radius;
-  tree.covariance = CircleCovariance(inliers, fit, options).topLeftCorner<2, 2>();
+  const Eigen::Matrix3d covariance = CircleCovariance(inliers, fit, options);
+  tree.covariance = covariance.topLeftCorner<2, 2>();
+  tree.radius_variance = covariance(2, 2);
+  tree.center_radius_covariance = covariance.topRightCorner<2, 1>();
   return SegmentVerdict::kTree;
 }
 

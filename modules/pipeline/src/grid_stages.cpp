@@ -61,42 +61,46 @@ void GpfStage::ProcessFrame(Frame& frame) {
   if (!frame.previous_map_from_robot) return;  // the first pose is the map origin, exactly
   const PoseGaussian prior = filter_.Predict(*frame.previous_map_from_robot, frame.increment);
   std::vector<const gpf::LikelihoodTerm*> terms;
-  // The proposal starts as the registered pose with u_k's uncertainty; each term that can
-  // moves it to the mode of prior × that term (a Laplace approximation of the posterior).
+  // The proposal starts as the registered pose with u_k's uncertainty. The grid term moves it to
+  // the mode of prior × grid (a Laplace approximation: Gauss-Newton mode, inverse Hessian); the
+  // feature term then moves that to the mode of prior × grid × features. Features come second
+  // so that they are associated at the grid's pose, with its much smaller uncertainty: gated at
+  // the prior alone (1 m/s without odometry) a wrong association pulled the pose by metres.
   PoseGaussian proposal = RegisteredPose(frame);
-  PoseGaussian search_prior = prior;
+  PoseGaussian belief = prior;  // the posterior of the terms applied so far
+  grid::LikelihoodFieldMatch mode;
+  if (grid_term_) {
+    grid_term_->SetScan(frame.points_robot);
+    mode = proposer_.Match(*grid_, grid_term_->points(), proposal.mean, &prior);
+    if (mode.accepted) {
+      proposal.mean = mode.map_from_robot;
+      proposal.covariance = mode.information.inverse();
+      belief = proposal;
+    }
+    terms.push_back(grid_term_.get());
+  }
   feature_term_.SetMatches({});  // no frame inherits the matches of the one before
   if (features_ && !frame.features.empty()) {
-    frame.feature_associations = features_->Associate(frame.features, prior);
+    frame.feature_associations = features_->Associate(frame.features, belief);
     gpf::FeatureLikelihoodTerm::Matches matches;
     for (std::size_t i = 0; i < frame.features.size(); ++i) {
       const long a = frame.feature_associations[i];
       if (a < 0) continue;
       const ramf::Landmark& landmark = features_->landmarks()[static_cast<std::size_t>(a)];
       if (!landmark.confirmed()) continue;
+      const FeatureObservation o = ramf::FeatureMap::AsObservationOf(frame.features[i], landmark);
       gpf::FeatureMatch m;
-      m.observed_robot = frame.features[i].center_robot;
-      m.observation_covariance = frame.features[i].covariance;
+      m.observed_robot = o.center_robot;
+      m.observation_covariance = o.covariance;
       m.landmark_map = landmark.position;
       m.landmark_covariance = landmark.covariance;
       matches.push_back(m);
     }
     feature_term_.SetMatches(std::move(matches));
     if (!feature_term_.matches().empty()) {
-      search_prior = feature_term_.Mode(prior);
-      proposal = search_prior;
+      proposal = feature_term_.Mode(belief);
       terms.push_back(&feature_term_);
     }
-  }
-  grid::LikelihoodFieldMatch mode;
-  if (grid_term_) {
-    grid_term_->SetScan(frame.points_robot);
-    mode = proposer_.Match(*grid_, grid_term_->points(), proposal.mean, &search_prior);
-    if (mode.accepted) {
-      proposal.mean = mode.map_from_robot;
-      proposal.covariance = mode.information.inverse();
-    }
-    terms.push_back(grid_term_.get());
   }
   const gpf::UpdateResult update = filter_.Update(prior, proposal, terms);
   frame.map_from_robot = update.posterior;
@@ -138,6 +142,7 @@ void FeatureExtractionStage::ProcessFrame(Frame& frame) {
     // The extractor works in the laser frame; range and bearing stay as the laser saw them.
     tree.center_robot = frame.robot_from_laser * tree.center_robot;
     tree.covariance = rotation * tree.covariance * rotation.transpose();
+    tree.center_radius_covariance = rotation * tree.center_radius_covariance;
     frame.features.push_back(tree);
   }
 }

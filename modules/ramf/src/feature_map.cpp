@@ -86,6 +86,18 @@ void FeatureMap::ToMap(const FeatureObservation& o, const PoseGaussian& map_from
                 jacobian * pose_covariance * jacobian.transpose();
 }
 
+double Landmark::radius_shape_variance() const {
+  if (radius_updates_ == 0) return 0.0;
+  return std::max(0.0, (radius_squared_innovations_ - radius_predicted_variances_) /
+                           static_cast<double>(radius_updates_));
+}
+
+FeatureObservation FeatureMap::AsObservationOf(const FeatureObservation& o, const Landmark& landmark) {
+  if (!(landmark.radius_variance > 0.0)) return o;
+  return GivenRadius(o, landmark.radius_meters,
+                     landmark.radius_variance + landmark.radius_shape_variance());
+}
+
 std::vector<long> FeatureMap::Associate(const std::vector<FeatureObservation>& observations,
                                         const PoseGaussian& map_from_robot) const {
   std::vector<long> result(observations.size(), -1);
@@ -109,6 +121,8 @@ std::vector<long> FeatureMap::Associate(const std::vector<FeatureObservation>& o
                                flann::SearchParams(flann::FLANN_CHECKS_UNLIMITED));
     for (const std::size_t j : indices[0]) {
       const Landmark& l = landmarks_[j];
+      // Each candidate is tested with the centre its own radius implies.
+      ToMap(AsObservationOf(observations[i], l), map_from_robot, &z, &z_covariance);
       const Eigen::Vector2d innovation = z - l.position;
       const double d2 = innovation.dot((z_covariance + l.covariance).ldlt().solve(innovation));
       if (d2 <= options_.gate_chi_square) gated.emplace_back(d2, i, j);
@@ -132,14 +146,17 @@ void FeatureMap::Update(const std::vector<FeatureObservation>& observations,
   std::vector<bool> seen(landmarks_.size(), false);
   std::vector<std::pair<long, std::size_t>> seen_ids;  // landmark id, observation index
   const std::size_t existing = landmarks_.size();
+  // Each observation as used: with its centre sharpened by its landmark's radius.
+  std::vector<FeatureObservation> used(observations);
   for (std::size_t i = 0; i < observations.size(); ++i) {
     const FeatureObservation& o = observations[i];
-    Eigen::Vector2d z;
-    Eigen::Matrix2d r;
-    ToMap(o, map_from_robot, &z, &r);
     const long a = associations[i];
     if (a >= static_cast<long>(existing))
       throw std::invalid_argument("FeatureMap::Update: association out of range");
+    if (a >= 0) used[i] = AsObservationOf(o, landmarks_[static_cast<std::size_t>(a)]);
+    Eigen::Vector2d z;
+    Eigen::Matrix2d r;
+    ToMap(used[i], map_from_robot, &z, &r);
     if (a >= 0) {
       // AMF: the observation measures the landmark position directly (H = I).
       Landmark& l = landmarks_[static_cast<std::size_t>(a)];
@@ -151,7 +168,18 @@ void FeatureMap::Update(const std::vector<FeatureObservation>& observations,
       l.covariance(0, 0) = std::max(l.covariance(0, 0), floor);
       l.covariance(1, 1) = std::max(l.covariance(1, 1), floor);
       ++l.times_seen;
-      l.radius_meters += (o.radius_meters - l.radius_meters) / static_cast<double>(l.times_seen);
+      if (l.radius_variance > 0.0 && o.radius_variance > 0.0) {
+        const double innovation = o.radius_meters - l.radius_meters;
+        const double noise = o.radius_variance + l.radius_shape_variance();
+        l.radius_squared_innovations_ += innovation * innovation;
+        l.radius_predicted_variances_ += o.radius_variance + l.radius_variance;
+        ++l.radius_updates_;
+        const double radius_gain = l.radius_variance / (l.radius_variance + noise);
+        l.radius_meters += radius_gain * innovation;
+        l.radius_variance *= 1.0 - radius_gain;
+      } else {
+        l.radius_meters += (o.radius_meters - l.radius_meters) / static_cast<double>(l.times_seen);
+      }
       if (l.times_seen >= options_.confirm_observations) l.confirmed_ = true;
       seen[static_cast<std::size_t>(a)] = true;
       seen_ids.emplace_back(l.id, i);
@@ -161,6 +189,7 @@ void FeatureMap::Update(const std::vector<FeatureObservation>& observations,
       l.position = z;
       l.covariance = r;
       l.radius_meters = o.radius_meters;
+      l.radius_variance = o.radius_variance;
       l.times_seen = 1;
       l.confirmed_ = options_.confirm_observations <= 1;
       landmarks_.push_back(l);
@@ -170,8 +199,8 @@ void FeatureMap::Update(const std::vector<FeatureObservation>& observations,
   // RMF: every pair seen together measures its distance, in the robot frame.
   for (std::size_t p = 0; p < seen_ids.size(); ++p) {
     for (std::size_t q = p + 1; q < seen_ids.size(); ++q) {
-      const FeatureObservation& a = observations[seen_ids[p].second];
-      const FeatureObservation& b = observations[seen_ids[q].second];
+      const FeatureObservation& a = used[seen_ids[p].second];
+      const FeatureObservation& b = used[seen_ids[q].second];
       const Eigen::Vector2d d = b.center_robot - a.center_robot;
       const double distance = d.norm();
       if (!(distance > 1e-6) || distance > options_.max_pair_distance_meters) continue;

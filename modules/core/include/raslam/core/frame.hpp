@@ -48,7 +48,21 @@ struct FeatureObservation {
   double radius_meters = 0.0;
   /// Covariance of center_robot (m²), from the range and bearing noise of the detection.
   Eigen::Matrix2d covariance = Eigen::Matrix2d::Identity();
+  /// Variance of radius_meters (m²); 0 when the source gives none (then the radius is not used
+  /// to sharpen the centre).
+  double radius_variance = 0.0;
+  /// Covariance of center_robot with radius_meters (m²). A circle fitted to the near side of a
+  /// trunk trades radius against the centre's range: a smaller circle sits nearer the laser.
+  Eigen::Vector2d center_radius_covariance = Eigen::Vector2d::Zero();
 };
+
+/// The observation `o` of a circle whose radius is known to be `radius_meters` with variance
+/// `radius_variance`: the centre conditioned on the radius (a Gaussian on centre and radius),
+///   c' = c + k (r − ρ),  Σ' = Σ − k Σ_cρᵀ,  k = Σ_cρ / (σ_ρ² + var(r)),
+/// which to first order is the fit with the radius fixed. `o` unchanged when it carries no
+/// radius variance.
+FeatureObservation GivenRadius(const FeatureObservation& o, double radius_meters,
+                               double radius_variance);
 
 /// What the map-based correction (grid refinement or the particle filter) did with this frame.
 struct CorrectionSummary {

@@ -117,11 +117,11 @@ class SubmapUpdateStage : public Stage {
 
 struct FeatureExtractionOptions {
   /// Extract tree trunks from raw scans (mode raslam). Inputs that bring their own detections
-  /// (Victoria Park) are used as they come either way. Off by default: on the simulated park,
-  /// made for it, the feature term does not yet beat the grid alone (0.0048 against 0.0043 m
-  /// with odometry); on ACES it finds about 70 landmarks and changes little (0.0391 against
-  /// 0.0399 m with odometry, 0.0366 against 0.0372 m without).
-  bool enabled = false;
+  /// (Victoria Park) are used as they come either way. On the simulated park the feature term
+  /// cuts the relation error by 8-20 % against the grid alone (three noise draws, with and
+  /// without odometry); indoors it finds pillars, door frames and furniture legs (about 70 on
+  /// ACES, 55 on Intel) and changes the error little (BENCHMARKS.md).
+  bool enabled = true;
   features::TreeExtractorOptions extractor;
 };
 
@@ -199,10 +199,12 @@ struct LocalizationOptions {
 };
 
 /// Mode raslam (DESIGN step 3): the Gaussian particle filter. Prior: the previous posterior
-/// composed with u_k by sampling; proposal: the mode of prior × likelihood (Gauss-Newton from the
-/// registered pose: first the feature term, then the grid term from there) with the inverse
-/// Hessian, or the registered pose with u_k's covariance when neither applies; weights: the
-/// grid's endpoint likelihood and the features' innovations. Either the grid or the feature map
+/// composed with u_k by sampling; proposal: the mode of prior × likelihood with the inverse
+/// Hessian (first prior × grid by Gauss-Newton from the registered pose; then the features,
+/// associated at that mode and its covariance, by an iterated EKF update of it), or the
+/// registered pose with u_k's covariance when neither applies; weights: the grid's endpoint
+/// likelihood and the features' innovations, each feature's centre conditioned on its
+/// landmark's radius (ramf::FeatureMap::AsObservationOf). Either the grid or the feature map
 /// may be null (no raw scans; no features). Writes frame.map_from_robot = N(x̂_k, P_k) and
 /// frame.feature_associations.
 class GpfStage : public Stage {

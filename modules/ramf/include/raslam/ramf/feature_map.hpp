@@ -53,7 +53,15 @@ struct Landmark {
   long id = 0;
   Eigen::Vector2d position = Eigen::Vector2d::Zero();      ///< map frame (m)
   Eigen::Matrix2d covariance = Eigen::Matrix2d::Identity();  ///< (m²)
-  double radius_meters = 0.0;  ///< mean of the observed radii
+  /// The observed radii weighted by their inverse variances, or their plain mean when the
+  /// observations carry no radius variance (then radius_variance stays 0).
+  double radius_meters = 0.0;
+  double radius_variance = 0.0;  ///< (m²)
+  /// How far the observed radii stray beyond their own noise (m²): the mean squared radius
+  /// innovation minus its predicted variance, at least 0. A round trunk shows ~0; a door frame
+  /// or a table leg fitted as a circle changes its radius with the viewpoint. It is added to the
+  /// radius variance wherever the radius sharpens a centre.
+  double radius_shape_variance() const;
   std::size_t times_seen = 0;
   std::size_t times_missed = 0;
   bool confirmed() const { return confirmed_; }
@@ -61,6 +69,9 @@ struct Landmark {
  private:
   friend class FeatureMap;
   bool confirmed_ = false;
+  double radius_squared_innovations_ = 0.0;  ///< Σ (ρ − r)² over the radius updates
+  double radius_predicted_variances_ = 0.0;  ///< Σ (σ_ρ² + σ_r²) over the same
+  std::size_t radius_updates_ = 0;
 };
 
 /// The relative-absolute map filter (RAMF) of DESIGN step 5 over point landmarks (tree trunks):
@@ -101,6 +112,12 @@ class FeatureMap {
   void Update(const std::vector<FeatureObservation>& observations,
               const std::vector<long>& associations, const PoseGaussian& map_from_robot,
               const Pose2& robot_from_laser);
+
+  /// `o` as an observation of `landmark`: its centre conditioned on the landmark's radius
+  /// (GivenRadius) when both carry a radius variance, else `o` itself. The radius of one
+  /// detection is poorly known and trades against the centre's range; the landmark's, averaged
+  /// over many detections, pins it. Associate, Update and the filter's feature term use this.
+  static FeatureObservation AsObservationOf(const FeatureObservation& o, const Landmark& landmark);
 
   /// The relative-absolute fusion now; returns the number of Gauss-Newton iterations.
   int Fuse();
