@@ -18,7 +18,7 @@
 #include <vector>
 
 #include "raslam/core/errors.hpp"
-#include "line_reader.hpp"
+#include "raslam/io/line_reader.hpp"
 #include "text_fields.hpp"
 
 namespace raslam::io {
@@ -28,7 +28,6 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr long long kMaxReadings = 100000;
 
 using internal::IsSpace;
-using internal::LineReader;
 
 std::string Format(const char* format, ...) __attribute__((format(printf, 1, 2)));
 std::string Format(const char* format, ...) {

@@ -1,4 +1,6 @@
-#include "line_reader.hpp"
+#include "raslam/io/line_reader.hpp"
+
+#include <zlib.h>
 
 #include <cerrno>
 #include <cstdio>
@@ -7,7 +9,7 @@
 
 #include "raslam/core/errors.hpp"
 
-namespace raslam::io::internal {
+namespace raslam::io {
 namespace {
 
 constexpr unsigned kGzBufferBytes = 128 * 1024;
@@ -88,4 +90,4 @@ void LineReader::CheckStream() {
   throw InputError(path_, line_number_ + 1, std::string("corrupt gzip data: ") + message);
 }
 
-}  // namespace raslam::io::internal
+}  // namespace raslam::io

@@ -20,7 +20,7 @@
 #include <Eigen/Core>
 
 #include "raslam/core/errors.hpp"
-#include "line_reader.hpp"
+#include "raslam/io/line_reader.hpp"
 #include "text_fields.hpp"
 
 namespace raslam::io {
@@ -107,7 +107,7 @@ class Records {
   std::size_t records() const { return records_; }
 
  private:
-  internal::LineReader lines_;
+  LineReader lines_;
   std::size_t fields_;
   const char* format_;
   std::vector<std::string_view> tokens_;

@@ -1,14 +1,15 @@
 #pragma once
 
-// Private to io: the lines of a gzip or plain text file, for the log and data readers.
-
-#include <zlib.h>
+// The lines of a gzip or plain text file, for the log and data readers (CARMEN, Victoria Park,
+// g2o pose graphs).
 
 #include <array>
 #include <cstddef>
 #include <string>
 
-namespace raslam::io::internal {
+struct gzFile_s;  // zlib's file handle; zlib stays out of this header
+
+namespace raslam::io {
 
 /// Reads a gzip-compressed or plain text file (zlib reads both) line by line. Errors are
 /// InputErrors naming the file and line: a file that cannot be opened or read, a truncated or
@@ -35,10 +36,10 @@ class LineReader {
 
   std::string path_;
   std::size_t max_line_bytes_;
-  gzFile file_ = nullptr;
+  gzFile_s* file_ = nullptr;
   std::array<char, kChunkBytes> chunk_{};
   std::string line_;
   std::size_t line_number_ = 0;
 };
 
-}  // namespace raslam::io::internal
+}  // namespace raslam::io
