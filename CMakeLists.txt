@@ -32,6 +32,7 @@ add_subdirectory(modules/grid)
 add_subdirectory(modules/gpf)
 add_subdirectory(modules/ramf)
 add_subdirectory(modules/eval)
+add_subdirectory(modules/loop_closure)
 add_subdirectory(modules/pipeline)
 
 # Umbrella target: everything, through <raslam/raslam.hpp>.
@@ -45,7 +46,8 @@ target_link_libraries(raslam INTERFACE
   raslam::grid
   raslam::gpf
   raslam::features
-  raslam::ramf)
+  raslam::ramf
+  raslam::loop_closure)
 install(TARGETS raslam EXPORT raslamTargets)
 install(DIRECTORY include/raslam DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
