@@ -23,6 +23,7 @@
 #include "raslam/pipeline/config.hpp"
 #include "raslam/pipeline/runner.hpp"
 #include "raslam/sim/simulator.hpp"
+#include "optimize_command.hpp"
 #include "staged_outputs.hpp"
 
 namespace raslam::tool {
@@ -37,6 +38,11 @@ constexpr const char* kUsage =
     "  raslam eval --gps GPS_FILE TRAJECTORY [--json] [--residual-gate-rounds N]    (Victoria Park aa3_gpsx.txt[.gz]; 0 rounds: the speed gate alone)\n"
     "  raslam demo [--out DIR] [--world building|park] [--mode icp|icp+grid|raslam] [--no-odometry] [--config FILE]\n"
     "  raslam config --defaults\n";
+
+void PrintUsage(std::FILE* out) {
+  std::fputs(kUsage, out);
+  std::fputs(kOptimizeUsage, out);
+}
 
 /// A command line the tool cannot make sense of (exit status 2).
 struct UsageError : std::runtime_error {
@@ -427,8 +433,15 @@ int Dispatch(int argc, char** argv) {
   if (command == "demo")
     return Demo(Args(argc, argv, 2, {"--out", "--mode", "--config", "--world"}, {"--no-odometry"}));
   if (command == "config") return Config(Args(argc, argv, 2, {}, {"--defaults"}));
+  if (command == "optimize") {
+    try {
+      return OptimizeCommand(argc, argv, 2);
+    } catch (const OptimizeUsageError& e) {
+      throw UsageError(e.what());
+    }
+  }
   if (command == "--help" || command == "-h" || command == "help") {
-    std::fputs(kUsage, stdout);
+    PrintUsage(stdout);
     return 0;
   }
   throw UsageError("unknown command '" + command + "'");
@@ -441,7 +454,8 @@ int main(int argc, char** argv) {
   try {
     return raslam::tool::Dispatch(argc, argv);
   } catch (const raslam::tool::UsageError& e) {
-    std::fprintf(stderr, "raslam: usage error: %s\n%s", e.what(), raslam::tool::kUsage);
+    std::fprintf(stderr, "raslam: usage error: %s\n", e.what());
+    raslam::tool::PrintUsage(stderr);
     return 2;
   } catch (const std::exception& e) {
     // InputError and OutputError read "FILE:LINE: what happened"; option errors name the field.
