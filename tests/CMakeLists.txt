@@ -31,6 +31,7 @@ add_subdirectory(features)
 add_subdirectory(grid)
 add_subdirectory(ramf)
 add_subdirectory(gpf)
+add_subdirectory(loop_closure)
 add_subdirectory(pipeline)
 add_subdirectory(tools)
 

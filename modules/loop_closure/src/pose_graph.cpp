@@ -14,6 +14,8 @@ namespace raslam::loop_closure {
 namespace {
 
 constexpr std::size_t kFixed = std::numeric_limits<std::size_t>::max();
+// A step that moves no coordinate by more than this (metres, radians) ends the iterations.
+constexpr double kNegligibleStep = 1e-10;
 
 // IRLS weight ρ'(s) of the kernel at s = eᵀ I e.
 double RobustWeight(RobustKernel kernel, double width, double chi_square) {
@@ -354,6 +356,9 @@ OptimizationResult Optimize(PoseGraph& graph, const OptimizerOptions& options) {
       }
       continue;
     }
+    // A step below round-off of the coordinates: at the minimum (χ² near 0 when the measurements
+    // agree exactly, where the relative fall is all noise).
+    const bool negligible_step = step.lpNorm<Eigen::Infinity>() <= kNegligibleStep;
     const std::vector<Pose2> previous = graph.poses;
     ApplyStep(equations, step, &graph);
     const double new_cost = RobustChiSquare(graph, options.kernel, options.kernel_width);
@@ -362,6 +367,11 @@ OptimizationResult Optimize(PoseGraph& graph, const OptimizerOptions& options) {
       // with D the damping (the model of Σ eᵀIe is χ² + 2bᵀδ + δᵀHδ, and (H + D)δ = −b).
       const double predicted = step.dot(equations.damping().cwiseProduct(step) - equations.gradient());
       const double rho = predicted > 0.0 ? (cost - new_cost) / predicted : -1.0;
+      if (negligible_step && std::isfinite(new_cost) && new_cost <= cost * (1.0 + 1e-12)) {
+        cost = equations.Linearize(graph, options);
+        result.converged = true;
+        break;
+      }
       if (rho <= 0.0 || !std::isfinite(new_cost)) {
         graph.poses = previous;
         lambda *= nu;
@@ -383,7 +393,7 @@ OptimizationResult Optimize(PoseGraph& graph, const OptimizerOptions& options) {
     }
     const double fall = cost - new_cost;
     cost = equations.Linearize(graph, options);
-    if (std::abs(fall) <= options.relative_chi_square_tolerance * std::max(cost + fall, 0.0)) {
+    if (negligible_step || std::abs(fall) <= options.relative_chi_square_tolerance * std::max(cost + fall, 0.0)) {
       result.converged = true;
       break;
     }

@@ -88,7 +88,8 @@ struct OptimizationResult {
   double initial_robust_chi_square = 0.0;  ///< the minimised cost (RobustChiSquare) before
   double final_robust_chi_square = 0.0;    ///< and after
   int iterations = 0;  ///< linear systems solved
-  /// The cost stopped falling by more than the tolerance (or there was nothing to optimise).
+  /// The cost stopped falling by more than the tolerance, or a step moved no coordinate by more
+  /// than 1e-10 m or rad (or there was nothing to optimise).
   /// False when max_iterations ran out or the linear system could not be solved.
   bool converged = false;
   /// The normal equations were not positive definite (a vertex not tied to the fixed one, or a

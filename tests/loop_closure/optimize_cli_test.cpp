@@ -1,0 +1,93 @@
+// `raslam optimize` run as a user would: exit codes, messages, the written graph.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "raslam/loop_closure/g2o_io.hpp"
+#include "raslam/loop_closure/initialization.hpp"
+#include "synthetic_graph.hpp"
+#include "test_support.hpp"
+
+namespace raslam::loop_closure {
+namespace {
+
+struct Outcome {
+  int status = -1;
+  std::string out;
+  std::string err;
+};
+
+Outcome RunTool(const std::string& arguments) {
+  const std::string dir = ::raslam::testing::MakeTempDir();
+  const std::string command = "'" + ::raslam::testing::BinDir() + "/raslam' " + arguments + " >'" + dir +
+                              "/out' 2>'" + dir + "/err' </dev/null";
+  const int raw = std::system(command.c_str());
+  Outcome outcome;
+  outcome.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  outcome.out = ::raslam::testing::ReadText(dir + "/out");
+  outcome.err = ::raslam::testing::ReadText(dir + "/err");
+  return outcome;
+}
+
+std::string NoisyGraphFile() {
+  testing::SyntheticOptions synthetic;
+  synthetic.translation_stddev_meters = 0.02;
+  synthetic.rotation_stddev_radians = 0.01;
+  auto world = testing::MakeSquareLaps(synthetic);
+  const std::string path = ::raslam::testing::MakeTempDir() + "/in.g2o";
+  WriteG2o(path, world.graph);
+  return path;
+}
+
+TEST(OptimizeCli, WritesTheOptimisedGraphAndReportsChiSquare) {
+  const std::string in = NoisyGraphFile();
+  const std::string out = ::raslam::testing::MakeTempDir() + "/out.g2o";
+  const Outcome o = RunTool("optimize '" + in + "' --out '" + out + "' --init chain --json");
+  ASSERT_EQ(o.status, 0) << o.err;
+  for (const char* key : {"\"chi_square_initial\"", "\"chi_square_final\"", "\"iterations\"", "\"wall_seconds\"",
+                          "\"converged\": true", "\"initialization\": \"chain\""})
+    EXPECT_NE(o.out.find(key), std::string::npos) << key << " in\n" << o.out;
+  const G2oFile written = ReadG2o(out);
+  G2oFile input = ReadG2o(in);
+  InitializeChain(input.graph);
+  EXPECT_LT(ChiSquare(written.graph), ChiSquare(input.graph));
+  const OptimizationResult again = Optimize(input.graph);
+  EXPECT_NEAR(ChiSquare(written.graph), again.final_chi_square, 1e-6 * again.final_chi_square);
+}
+
+TEST(OptimizeCli, PrintsChiSquareBeforeAndAfter) {
+  const std::string in = NoisyGraphFile();
+  const Outcome o = RunTool("optimize '" + in + "' --out '" + ::raslam::testing::MakeTempDir() + "/o.g2o' --kernel huber");
+  ASSERT_EQ(o.status, 0) << o.err;
+  EXPECT_NE(o.out.find("initialisation lago"), std::string::npos) << o.out;
+  EXPECT_NE(o.out.find("converged"), std::string::npos) << o.out;
+  EXPECT_NE(o.out.find("kernel huber"), std::string::npos) << o.out;
+}
+
+TEST(OptimizeCli, MissingOutIsAUsageError) {
+  const Outcome o = RunTool("optimize '" + NoisyGraphFile() + "'");
+  EXPECT_EQ(o.status, 2);
+  EXPECT_NE(o.err.find("--out"), std::string::npos) << o.err;
+}
+
+TEST(OptimizeCli, UnknownKernelIsAUsageError) {
+  const Outcome o = RunTool("optimize '" + NoisyGraphFile() + "' --out x.g2o --kernel tukey");
+  EXPECT_EQ(o.status, 2);
+  EXPECT_NE(o.err.find("tukey"), std::string::npos) << o.err;
+}
+
+TEST(OptimizeCli, MalformedGraphIsAnErrorNamingFileAndLineAndWritesNothing) {
+  const std::string in = ::raslam::testing::WriteText("bad.g2o", "VERTEX_SE2 0 0 0 0\nEDGE_SE2 0 1 oops\n");
+  const std::string dir = ::raslam::testing::MakeTempDir();
+  const Outcome o = RunTool("optimize '" + in + "' --out '" + dir + "/out.g2o'");
+  EXPECT_EQ(o.status, 1);
+  EXPECT_NE(o.err.find(in + ":2:"), std::string::npos) << o.err;
+  EXPECT_TRUE(::raslam::testing::ReadText(dir + "/out.g2o").empty());
+}
+
+}  // namespace
+}  // namespace raslam::loop_closure
