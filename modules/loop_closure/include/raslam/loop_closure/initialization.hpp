@@ -1,12 +1,16 @@
 #pragma once
 
 // Initial guesses for a pose graph. The optimizer converges to the local minimum nearest its start,
-// and the SE(2) cost is not convex in the orientations: an edge whose rotation error is beyond ±π
-// wraps and pulls the wrong way. On MIT (Killian Court) the odometry chain drifts by more than π
-// in heading around the large loops, so loop edges start with wrapped rotation errors and
-// Levenberg-Marquardt from the file's poses stalls at χ² ≈ 771 instead of 41.16. LAGO's linear
-// orientation estimate (Carlone et al., ICRA 2013) resolves each loop's 2π ambiguity first and
-// starts every one of the reference graphs in the basin of the optimum.
+// and the SE(2) cost is not convex in the orientations: the error's angle is wrapped to (-π, π],
+// so a loop edge whose start rotation error is off by more than π from the one at the optimum is
+// pulled towards the wrong 2π cycle. On MIT (Killian Court) the file's poses are the chained
+// odometry, whose heading drifts from the optimum's by up to 6.2 rad (a full turn); 7 of its 20
+// loop edges start with a rotation error more than π/2 away from the optimum's, and Gauss-Newton or
+// Levenberg-Marquardt from there settle at χ² = 770.66 instead of 41.16. A breadth-first spanning
+// tree (short paths through the loop edges, little drift) already starts in the right basin; LAGO's
+// linear orientation estimate (Carlone et al., ICRA 2013) resolves each loop's 2π ambiguity against
+// that tree and then spreads the loop error by least squares, the best start on all five reference
+// graphs (bench/posegraphs), so it is the default of `raslam optimize`.
 
 #include <string>
 
