@@ -2,3 +2,4 @@ raslam_add_gtest(loop_closure_test
   SOURCES pose_graph_test.cpp initialization_test.cpp g2o_io_test.cpp posegraph_data_test.cpp optimize_cli_test.cpp
   LIBRARIES raslam::loop_closure ZLIB::ZLIB)
 add_dependencies(loop_closure_test raslam_cli)
+raslam_add_gtest(loop_closer_test SOURCES loop_closer_test.cpp LIBRARIES raslam::loop_closure raslam::sim)

@@ -20,6 +20,7 @@
 #include "raslam/io/carmen_reader.hpp"
 #include "raslam/io/trajectory_io.hpp"
 #include "raslam/io/victoria_park_reader.hpp"
+#include "raslam/loop_closure/g2o_io.hpp"
 #include "raslam/pipeline/config.hpp"
 #include "raslam/pipeline/runner.hpp"
 #include "raslam/sim/simulator.hpp"
@@ -31,12 +32,12 @@ namespace {
 
 constexpr const char* kUsage =
     "usage:\n"
-    "  raslam run LOG --out DIR [--format carmen|victoria-park] [--mode icp|icp+grid|raslam] [--no-odometry]\n"
+    "  raslam run LOG --out DIR [--format carmen|victoria-park] [--mode icp|icp+grid|raslam|raslam+lc] [--no-odometry]\n"
     "             [--config FILE] [--quiet]\n"
     "      LOG is a CARMEN log (--format carmen, the default) or the Victoria Park folder\n"
     "  raslam eval RELATIONS TRAJECTORY [--json]\n"
     "  raslam eval --gps GPS_FILE TRAJECTORY [--json] [--residual-gate-rounds N]    (Victoria Park aa3_gpsx.txt[.gz]; 0 rounds: the speed gate alone)\n"
-    "  raslam demo [--out DIR] [--world building|park] [--mode icp|icp+grid|raslam] [--no-odometry] [--config FILE]\n"
+    "  raslam demo [--out DIR] [--world building|park] [--mode icp|icp+grid|raslam|raslam+lc] [--no-odometry] [--config FILE]\n"
     "  raslam config --defaults\n";
 
 void PrintUsage(std::FILE* out) {
@@ -122,6 +123,11 @@ void WriteSummaryJson(JsonWriter& json, const pipeline::RunSummary& summary) {
              summary.features ? summary.features->landmarks().size() - summary.features->confirmed_count() : 0)
       .Field("landmark_pairs", summary.features ? summary.features->pair_count() : 0)
       .Field("feature_fusions", summary.features ? summary.features->fusions() : 0)
+      .Field("keyframes", summary.loop_closer ? summary.loop_closer->keyframes().size() : 0)
+      .Field("loop_candidates", summary.loop_closer ? summary.loop_closer->proposed() : 0)
+      .Field("loop_edges", summary.loop_closer ? summary.loop_closer->loop_edges().size() : 0)
+      .Field("loop_rejected", summary.loop_closer ? summary.loop_closer->rejected() : 0)
+      .Field("graph_optimizations", summary.loop_closer ? summary.loop_closer->optimizations() : 0)
       .Field("corrections_attempted", summary.corrections_attempted)
       .Field("corrections_without_map_match", summary.corrections_without_map_match)
       .Field("median_effective_sample_size", summary.median_effective_sample_size)
@@ -230,11 +236,21 @@ void StageMaps(StagedOutputs& outputs, const pipeline::RunSummary& summary) {
     });
     return;
   }
+  std::vector<grid::PngSegment> loops;
+  if (summary.loop_closer) {
+    const loop_closure::LoopCloser& closer = *summary.loop_closer;
+    outputs.Stage("graph.g2o", [&](const std::string& path) { loop_closure::WriteG2o(path, closer.graph()); });
+    for (const std::size_t e : closer.loop_edges()) {
+      const loop_closure::PoseEdge& edge = closer.graph().edges[e];
+      loops.push_back({closer.graph().poses[edge.from].translation(), closer.graph().poses[edge.to].translation()});
+    }
+  }
   const grid::OccupancyGrid& map = *summary.grid;
   grid::WritePgmYaml(map, outputs.Stage("map.pgm"), outputs.Stage("map.yaml"));
   outputs.Stage("map.bt", [&](const std::string& path) { grid::WriteBt(map, path); });
-  outputs.Stage("map.png",
-                [&](const std::string& path) { grid::WritePng(path, map, summary.robot_path, landmarks); });
+  outputs.Stage("map.png", [&](const std::string& path) {
+    grid::WritePng(path, map, summary.robot_path, landmarks, loops);
+  });
 }
 
 int Run(const Args& args) {
@@ -281,8 +297,15 @@ int Run(const Args& args) {
   std::printf("%zu scans (%zu without a match), %.1f s of log in %.2f s: %.0fx real time\n", summary.frames,
               summary.failed_matches, summary.log_duration_seconds, summary.wall_seconds,
               RealTimeFactor(summary));
-  std::printf("wrote %s/: trajectory.tum, report.json%s%s\n", out->c_str(),
-              summary.features ? ", landmarks.csv" : "",
+  if (summary.loop_closer) {
+    const loop_closure::LoopCloser& closer = *summary.loop_closer;
+    std::printf("loop closure: %zu keyframes, %zu candidates verified, %zu loop edges kept, %zu rejected, "
+                "%zu optimizations\n",
+                closer.keyframes().size(), closer.proposed(), closer.loop_edges().size(), closer.rejected(),
+                closer.optimizations());
+  }
+  std::printf("wrote %s/: trajectory.tum, report.json%s%s%s\n", out->c_str(),
+              summary.features ? ", landmarks.csv" : "", summary.loop_closer ? ", graph.g2o" : "",
               summary.grid ? ", map.pgm, map.yaml, map.bt, map.png" : ", map.png");
   return 0;
 }
@@ -413,8 +436,8 @@ int Demo(const Args& args) {
     std::printf("(odometry alone: translation %.4f m, rotation %.4f rad)\n",
                 dead_reckoning.translation_meters.mean, dead_reckoning.rotation_radians.mean);
   }
-  std::printf("outputs in %s/: trajectory.tum, ground_truth.tum, report.json, map.pgm, map.yaml, map.bt, map.png%s\n",
-              out.c_str(), summary.features ? ", landmarks.csv" : "");
+  std::printf("outputs in %s/: trajectory.tum, ground_truth.tum, report.json, map.pgm, map.yaml, map.bt, map.png%s%s\n",
+              out.c_str(), summary.features ? ", landmarks.csv" : "", summary.loop_closer ? ", graph.g2o" : "");
   return 0;
 }
 

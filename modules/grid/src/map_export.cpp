@@ -344,6 +344,7 @@ constexpr Rgb kOccupiedColor{0, 0, 0};
 constexpr Rgb kUnknownColor{128, 128, 128};
 constexpr Rgb kLandmarkColor{0, 160, 0};
 constexpr Rgb kTrajectoryColor{255, 0, 0};
+constexpr Rgb kSegmentColor{0, 90, 255};
 
 class Canvas {
  public:
@@ -488,7 +489,8 @@ namespace {
 template <typename PixelOf>
 void DrawTrajectoryAndLandmarks(Canvas& canvas, const std::vector<Pose2>& trajectory,
                                 const std::vector<PngLandmark>& landmarks, double pixels_per_meter,
-                                int line_radius, double limit, PixelOf&& pixel_of) {
+                                int line_radius, double limit, PixelOf&& pixel_of,
+                                const std::vector<PngSegment>& segments = {}) {
   bool have_previous = false;
   Eigen::Vector2i previous;
   for (const Pose2& pose : trajectory) {
@@ -501,6 +503,12 @@ void DrawTrajectoryAndLandmarks(Canvas& canvas, const std::vector<Pose2>& trajec
     canvas.Line(from.x(), from.y(), pixel.x(), pixel.y(), line_radius, kTrajectoryColor);
     previous = pixel;
     have_previous = true;
+  }
+  const auto inside = [&](const Eigen::Vector2d& p) { return std::abs(p.x()) < limit && std::abs(p.y()) < limit; };
+  for (const PngSegment& segment : segments) {
+    if (!inside(segment.from) || !inside(segment.to)) continue;
+    const Eigen::Vector2i a = pixel_of(segment.from), b = pixel_of(segment.to);
+    canvas.Line(a.x(), a.y(), b.x(), b.y(), std::max(0, line_radius - 1), kSegmentColor);
   }
   for (const PngLandmark& landmark : landmarks) {
     if (!(std::abs(landmark.position_meters.x()) < limit && std::abs(landmark.position_meters.y()) < limit))
@@ -550,7 +558,7 @@ void WriteTrajectoryPng(const std::string& path, const std::vector<Pose2>& traje
 
 void WritePng(const std::string& path, const OccupancyGrid& grid,
               const std::vector<Pose2>& trajectory_map_from_robot,
-              const std::vector<PngLandmark>& landmarks) {
+              const std::vector<PngLandmark>& landmarks, const std::vector<PngSegment>& segments) {
   const PngWindow window = ComputePngWindow(grid, trajectory_map_from_robot);
   const CellBox& cells = window.cells;
   const int s = window.cells_per_pixel;
@@ -584,7 +592,7 @@ void WritePng(const std::string& path, const OccupancyGrid& grid,
     return Eigen::Vector2i(static_cast<int>(std::floor(col)), static_cast<int>(std::floor(row)));
   };
   DrawTrajectoryAndLandmarks(canvas, trajectory_map_from_robot, landmarks, inverse_resolution / s,
-                             radius, 32767.0 * grid.resolution_meters(), pixel_of);
+                             radius, 32767.0 * grid.resolution_meters(), pixel_of, segments);
   io::WriteFileAtomically(
       path, internal::EncodePngRgb8(window.width_pixels, window.height_pixels, canvas.pixels()));
 }

@@ -177,6 +177,18 @@ OccupancyGrid::OccupancyGrid(const OccupancyGridOptions& options)
   max_origin_cells_ = (kKeyOffset - 1) - margin_cells_ - kBlockCells - reach_cells;
 }
 
+void OccupancyGrid::Clear() {
+  tree_->clear();
+  Arrays& a = *arrays_;
+  std::fill(a.log_odds.begin(), a.log_odds.end(), 0.0f);
+  std::fill(a.flags.begin(), a.flags.end(), std::uint8_t{0});
+  std::fill(a.distance_meters.begin(), a.distance_meters.end(), max_distance_meters_);
+  std::fill(a.block_nodes.begin(), a.block_nodes.end(), nullptr);  // the tree deleted them
+  known_ = CellBox{};
+  scans_inserted_ = 0;
+  occupied_cells_ = 0;
+}
+
 OccupancyGrid::~OccupancyGrid() = default;
 OccupancyGrid::OccupancyGrid(OccupancyGrid&&) noexcept = default;
 

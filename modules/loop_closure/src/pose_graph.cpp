@@ -368,7 +368,6 @@ OptimizationResult Optimize(PoseGraph& graph, const OptimizerOptions& options) {
       const double predicted = step.dot(equations.damping().cwiseProduct(step) - equations.gradient());
       const double rho = predicted > 0.0 ? (cost - new_cost) / predicted : -1.0;
       if (negligible_step && std::isfinite(new_cost) && new_cost <= cost * (1.0 + 1e-12)) {
-        cost = equations.Linearize(graph, options);
         result.converged = true;
         break;
       }
@@ -388,6 +387,8 @@ OptimizationResult Optimize(PoseGraph& graph, const OptimizerOptions& options) {
         }
         continue;
       }
+      // Nielsen's update (Madsen, Nielsen & Tingleff 2004, "Methods for non-linear least squares
+      // problems", Sec. 3.2): shrink λ by up to 3 after a good step, grow it by ν, 2ν, ... on failures.
       lambda *= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3));
       nu = 2.0;
     }

@@ -40,6 +40,7 @@ std::vector<Binding> Bind(RunOptions& o) {
   auto& g = o.grid;
   auto& r = o.grid_refine;
   auto& l = o.localization;
+  auto& c = o.loop_closure;
   return {
       {"preprocess", "min_range_meters", &p.min_range_meters, "m"},
       {"preprocess", "max_range_meters", &p.max_range_meters, "m"},
@@ -132,6 +133,30 @@ std::vector<Binding> Bind(RunOptions& o) {
       {"localization.refine", "min_points", &l.refine.min_points, "count"},
       {"localization.refine", "max_correction_meters", &l.refine.max_correction_meters, "m"},
       {"localization.refine", "max_correction_radians", &l.refine.max_correction_radians, "rad"},
+      {"loop_closure", "keyframe_distance_meters", &c.keyframe_distance_meters, "m"},
+      {"loop_closure", "keyframe_rotation_radians", &c.keyframe_rotation_radians, "rad"},
+      {"loop_closure", "search_radius_meters", &c.search_radius_meters, "m"},
+      {"loop_closure", "drift_per_meter", &c.drift_per_meter, "m/m"},
+      {"loop_closure", "max_search_radius_meters", &c.max_search_radius_meters, "m"},
+      {"loop_closure", "min_path_separation_meters", &c.min_path_separation_meters, "m"},
+      {"loop_closure", "submap_half_keyframes", &c.submap_half_keyframes, "count"},
+      {"loop_closure", "max_candidates", &c.max_candidates, "count"},
+      {"loop_closure", "search_every_keyframes", &c.search_every_keyframes, "count"},
+      {"loop_closure", "heading_offsets_radians", &c.heading_offsets_radians, "rad"},
+      {"loop_closure", "position_offsets_meters", &c.position_offsets_meters, "m"},
+      {"loop_closure", "agreement_meters", &c.agreement_meters, "m"},
+      {"loop_closure", "agreement_radians", &c.agreement_radians, "rad"},
+      {"loop_closure", "loop_information_scale", &c.loop_information_scale, "factor"},
+      {"loop_closure", "max_loop_chi_square", &c.max_loop_chi_square, "chi-square, 3 dof"},
+      {"loop_closure", "rebuild_shift_meters", &c.rebuild_shift_meters, "m"},
+      {"loop_closure", "rebuild_shift_radians", &c.rebuild_shift_radians, "rad"},
+      {"loop_closure.icp", "coarse_correspondence_distance_meters", &c.icp.coarse_correspondence_distance_meters, "m, 0 = off"},
+      {"loop_closure.icp", "max_correspondence_distance_meters", &c.icp.max_correspondence_distance_meters, "m"},
+      {"loop_closure.icp", "inlier_distance_meters", &c.icp.inlier_distance_meters, "m"},
+      {"loop_closure.icp", "min_inlier_fraction", &c.icp.min_inlier_fraction, "fraction"},
+      {"loop_closure.icp", "max_fitness_square_meters", &c.icp.max_fitness_square_meters, "m^2"},
+      {"loop_closure.optimizer", "kernel_width", &c.optimizer.kernel_width, "Mahalanobis distance"},
+      {"loop_closure.optimizer", "max_iterations", &c.optimizer.max_iterations, "count"},
   };
 }
 

@@ -193,4 +193,53 @@ void GridUpdateStage::ProcessFrame(Frame& frame) {
   grid_->InsertScan(scan, frame.map_from_laser());
 }
 
+LoopClosureStage::LoopClosureStage(std::shared_ptr<loop_closure::LoopCloser> closer,
+                                   std::shared_ptr<grid::OccupancyGrid> grid,
+                                   std::shared_ptr<ramf::FeatureMap> features,
+                                   std::shared_ptr<registration::LocalSubmap> submap)
+    : Stage("loop_closure"),
+      closer_(std::move(closer)),
+      grid_(std::move(grid)),
+      features_(std::move(features)),
+      submap_(std::move(submap)) {
+  if (!closer_) throw std::invalid_argument("LoopClosureStage needs a loop closer");
+  if (!submap_) throw std::invalid_argument("LoopClosureStage needs the local submap");
+}
+
+void LoopClosureStage::ProcessFrame(Frame& frame) {
+  const loop_closure::LoopClosureEvent event = closer_->Update(frame);
+  const std::size_t keyframe = closer_->KeyframeOf(frame.index);
+  if (features_) {
+    // A landmark seen in this frame now follows this frame's keyframe.
+    for (const ramf::Landmark& l : features_->landmarks()) {
+      LandmarkAnchor& anchor = landmark_anchors_[l.id];
+      if (anchor.times_seen != l.times_seen) anchor = {l.times_seen, keyframe};
+    }
+  }
+  if (!event.optimized) return;
+
+  const Eigen::Matrix2d rotation = event.correction.rotation();
+  frame.map_from_robot.mean = event.correction * frame.map_from_robot.mean;
+  frame.map_from_robot.covariance.topLeftCorner<2, 2>() =
+      rotation * frame.map_from_robot.covariance.topLeftCorner<2, 2>() * rotation.transpose();
+  frame.map_from_robot.covariance.topRightCorner<2, 1>() =
+      rotation * frame.map_from_robot.covariance.topRightCorner<2, 1>();
+  frame.map_from_robot.covariance.bottomLeftCorner<1, 2>() =
+      frame.map_from_robot.covariance.topRightCorner<2, 1>().transpose();
+  submap_->Transform(event.correction);
+  if (features_) {
+    for (std::size_t i = 0; i < features_->landmarks().size(); ++i) {
+      const auto anchor = landmark_anchors_.find(features_->landmarks()[i].id);
+      if (anchor == landmark_anchors_.end()) continue;
+      features_->MoveLandmark(i, event.keyframe_corrections[anchor->second.keyframe]);
+    }
+    features_->Fuse();
+  }
+  if (grid_ && event.rebuild_maps) {
+    grid_->Clear();
+    for (const loop_closure::Keyframe& k : closer_->keyframes())
+      grid_->InsertScan(k.scan, k.map_from_robot * k.robot_from_laser);
+  }
+}
+
 }  // namespace raslam::pipeline

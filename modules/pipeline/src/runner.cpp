@@ -10,7 +10,8 @@ Mode ParseMode(const std::string& name) {
   if (name == "icp") return Mode::kIcp;
   if (name == "icp+grid") return Mode::kIcpGrid;
   if (name == "raslam") return Mode::kRaslam;
-  throw std::invalid_argument("unknown mode '" + name + "' (modes: icp, icp+grid, raslam)");
+  if (name == "raslam+lc") return Mode::kRaslamLc;
+  throw std::invalid_argument("unknown mode '" + name + "' (modes: icp, icp+grid, raslam, raslam+lc)");
 }
 
 std::string ToString(Mode mode) {
@@ -21,6 +22,8 @@ std::string ToString(Mode mode) {
       return "icp+grid";
     case Mode::kRaslam:
       return "raslam";
+    case Mode::kRaslamLc:
+      return "raslam+lc";
   }
   return "unknown";
 }
@@ -30,7 +33,9 @@ ModePipeline MakePipeline(const RunOptions& options) {
   std::shared_ptr<grid::OccupancyGrid> grid;
   if (options.grid_enabled) grid = std::make_shared<grid::OccupancyGrid>(options.grid);
   std::shared_ptr<ramf::FeatureMap> features;
-  if (options.mode == Mode::kRaslam) features = std::make_shared<ramf::FeatureMap>(options.feature_map);
+  if (UsesFilter(options.mode)) features = std::make_shared<ramf::FeatureMap>(options.feature_map);
+  std::shared_ptr<loop_closure::LoopCloser> closer;
+  if (options.mode == Mode::kRaslamLc) closer = std::make_shared<loop_closure::LoopCloser>(options.loop_closure);
   ModePipeline mode;
   Pipeline& pipeline = mode.pipeline;
   pipeline.Add(std::make_unique<PreprocessStage>(options.preprocess));
@@ -40,13 +45,15 @@ ModePipeline MakePipeline(const RunOptions& options) {
   if (grid) pipeline.Add(std::make_unique<MovingObjectFilterStage>(grid, options.moving_objects));
   if (options.mode == Mode::kIcpGrid && grid)
     pipeline.Add(std::make_unique<GridRefineStage>(grid, options.grid_refine));
-  if (options.mode == Mode::kRaslam)
+  if (UsesFilter(options.mode))
     pipeline.Add(std::make_unique<GpfStage>(grid, features, options.localization));
   if (grid) pipeline.Add(std::make_unique<GridUpdateStage>(grid));
   if (features) pipeline.Add(std::make_unique<FeatureMapUpdateStage>(features));
   pipeline.Add(std::make_unique<SubmapUpdateStage>(submap));
+  if (closer) pipeline.Add(std::make_unique<LoopClosureStage>(closer, grid, features, submap));
   mode.grid = grid;
   mode.features = features;
+  mode.loop_closer = closer;
   return mode;
 }
 
@@ -90,9 +97,19 @@ RunSummary Run(FrameSource& source, const RunOptions& options, const Progress& p
     std::nth_element(effective_sample_sizes.begin(), middle, effective_sample_sizes.end());
     summary.median_effective_sample_size = *middle;
   }
+  if (mode.loop_closer) {
+    // Every pose follows the optimized graph: the laser keeps its mounting on the robot.
+    const std::vector<Pose2> corrected = mode.loop_closer->CorrectedPath();
+    for (std::size_t i = 0; i < corrected.size() && i < summary.robot_path.size(); ++i) {
+      const Pose2 robot_from_laser = Between(summary.robot_path[i], summary.laser_trajectory[i].pose);
+      summary.robot_path[i] = corrected[i];
+      summary.laser_trajectory[i].pose = corrected[i] * robot_from_laser;
+    }
+  }
   summary.timings = pipeline.Timings();
   summary.grid = mode.grid;
   summary.features = mode.features;
+  summary.loop_closer = mode.loop_closer;
   return summary;
 }
 

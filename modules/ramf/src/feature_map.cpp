@@ -245,6 +245,15 @@ void FeatureMap::Update(const std::vector<FeatureObservation>& observations,
   if (options_.fusion_every_updates > 0 && updates_ % options_.fusion_every_updates == 0) Fuse();
 }
 
+void FeatureMap::MoveLandmark(std::size_t index, const Pose2& correction) {
+  if (index >= landmarks_.size()) throw std::out_of_range("FeatureMap::MoveLandmark: no such landmark");
+  Landmark& l = landmarks_[index];
+  const Eigen::Matrix2d rotation = correction.rotation();
+  l.position = correction * l.position;
+  l.covariance = rotation * l.covariance * rotation.transpose();
+  index_stale_ = true;
+}
+
 int FeatureMap::Fuse() {
   if (pairs_.empty()) return 0;
   // The confirmed landmarks take part (tentative ones may still be clutter); `members` maps a

@@ -28,6 +28,12 @@ bool LocalSubmap::Offer(const Points& points_robot, const Pose2& map_from_robot)
   return true;
 }
 
+void LocalSubmap::Transform(const Pose2& correction) {
+  if (scans_.empty()) return;
+  for (Scan& scan : scans_) scan.map_from_robot = correction * scan.map_from_robot;
+  Rebuild();
+}
+
 void LocalSubmap::Rebuild() {
   // A fresh cloud, so a matcher still holding the previous one keeps a consistent target.
   auto cloud = std::make_shared<Cloud>();

@@ -84,12 +84,20 @@ struct PngLandmark {
   double radius_meters = 0.0;
 };
 
+/// A straight segment to draw in blue (a loop edge between two keyframes), map frame.
+struct PngSegment {
+  Eigen::Vector2d from = Eigen::Vector2d::Zero();
+  Eigen::Vector2d to = Eigen::Vector2d::Zero();
+};
+
 /// Writes an 8-bit RGB PNG of the map over ComputePngWindow: free white, occupied black, unknown
 /// mid-grey (a subsampled pixel is occupied when any of its cells is, else free when any is),
-/// row 0 at the top = max y, with the trajectory as a red polyline and the landmarks in green.
+/// row 0 at the top = max y, with the trajectory as a red polyline, the landmarks in green and
+/// the segments in blue.
 void WritePng(const std::string& path, const OccupancyGrid& grid,
               const std::vector<Pose2>& trajectory_map_from_robot,
-              const std::vector<PngLandmark>& landmarks = {});
+              const std::vector<PngLandmark>& landmarks = {},
+              const std::vector<PngSegment>& segments = {});
 
 /// The same picture without an occupancy map (inputs without raw scans): a white field around
 /// the trajectory and the landmarks with a margin of 5 m, `meters_per_pixel` a pixel (coarser when

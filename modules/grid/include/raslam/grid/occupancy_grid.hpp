@@ -82,6 +82,9 @@ class OccupancyGrid {
   /// Throws std::invalid_argument for a non-finite pose or scan angles, std::out_of_range when the
   /// laser is closer than max_range_meters to the edge of the representable square.
   void InsertScan(const LaserScan& scan, const Pose2& map_from_laser);
+  /// Forgets every scan: all cells unknown again, the OcTree empty (the window's memory is kept
+  /// for the scans that follow). Loop closure rebuilds the map this way from corrected poses.
+  void Clear();
 
   double resolution_meters() const { return options_.resolution_meters; }
   /// The cell holding `point_map` (floor(p / r), as OcTree::coordToKey). The point must be finite

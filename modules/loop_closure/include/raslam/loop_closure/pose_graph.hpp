@@ -72,7 +72,8 @@ struct OptimizerOptions {
   RobustKernel kernel = RobustKernel::kNone;
   /// The kernel's width in units of the edge's Mahalanobis distance √(eᵀ I e); > 0.
   double kernel_width = 1.0;
-  int max_iterations = 100;  ///< linearisations (>= 0); an LM step retried with a larger λ counts once more
+  /// Linear systems solved at most (>= 0); an LM step retried with a larger λ counts as one more.
+  int max_iterations = 100;
   /// Stop when χ² falls by less than this fraction in an iteration (>= 0). With a kernel, the
   /// robust cost is the one tested.
   double relative_chi_square_tolerance = 1e-9;
@@ -89,7 +90,8 @@ struct OptimizationResult {
   double final_robust_chi_square = 0.0;    ///< and after
   int iterations = 0;  ///< linear systems solved
   /// The cost stopped falling by more than the tolerance, or a step moved no coordinate by more
-  /// than 1e-10 m or rad (or there was nothing to optimise).
+  /// than 1e-10 m or rad, or (LM) no damping up to λ = 1e16 found a step that lowers the cost (or
+  /// there was nothing to optimise).
   /// False when max_iterations ran out or the linear system could not be solved.
   bool converged = false;
   /// The normal equations were not positive definite (a vertex not tied to the fixed one, or a

@@ -14,10 +14,14 @@ namespace raslam::pipeline {
 /// The tool's modes (DESIGN: the paper's conditions). `icp`: registration only; `icp+grid`:
 /// registration, then a correction against the occupancy grid; `raslam`: registration, the
 /// Gaussian particle filter on the grid and feature likelihoods, grid and feature map updates.
-/// Every mode builds the grid unless RunOptions::grid_enabled is false.
-enum class Mode { kIcp, kIcpGrid, kRaslam };
+/// `raslam+lc`: raslam with loop closure (keyframe pose graph, Lu-Milios alignment). Every mode
+/// builds the grid unless RunOptions::grid_enabled is false.
+enum class Mode { kIcp, kIcpGrid, kRaslam, kRaslamLc };
 
-/// "icp", "icp+grid", "raslam"; throws std::invalid_argument naming the unknown mode.
+/// Modes raslam and raslam+lc: the particle filter and the feature map.
+inline bool UsesFilter(Mode mode) { return mode == Mode::kRaslam || mode == Mode::kRaslamLc; }
+
+/// "icp", "icp+grid", "raslam", "raslam+lc"; throws std::invalid_argument naming the unknown mode.
 Mode ParseMode(const std::string& name);
 std::string ToString(Mode mode);
 
@@ -37,6 +41,7 @@ struct RunOptions {
   LocalizationOptions localization;                  ///< mode raslam
   FeatureExtractionOptions features;                 ///< mode raslam
   ramf::FeatureMapOptions feature_map;               ///< mode raslam
+  loop_closure::LoopCloserOptions loop_closure;      ///< mode raslam+lc
 };
 
 /// A mode's stages and the map they build.
@@ -44,6 +49,7 @@ struct ModePipeline {
   Pipeline pipeline;
   std::shared_ptr<const grid::OccupancyGrid> grid;       ///< null when grid_enabled is false
   std::shared_ptr<const ramf::FeatureMap> features;      ///< mode raslam; null otherwise
+  std::shared_ptr<const loop_closure::LoopCloser> loop_closer;  ///< mode raslam+lc; null otherwise
 };
 
 /// The stages of `options.mode`, in order. Throws std::invalid_argument on invalid options.
@@ -69,6 +75,9 @@ struct RunSummary {
   std::vector<Pose2> robot_path;       ///< map_from_robot of every frame, for the map picture
   std::shared_ptr<const grid::OccupancyGrid> grid;  ///< the occupancy map at the end, or null
   std::shared_ptr<const ramf::FeatureMap> features;  ///< the landmark map (mode raslam), or null
+  /// Mode raslam+lc: the keyframes and the pose graph (laser_trajectory and robot_path already
+  /// follow it), or null.
+  std::shared_ptr<const loop_closure::LoopCloser> loop_closer;
   std::vector<StageTiming> timings;
 };
 

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <deque>
+#include <map>
 #include <memory>
 #include <utility>
 #include <optional>
@@ -12,6 +13,7 @@
 #include "raslam/gpf/grid_likelihood_term.hpp"
 #include "raslam/grid/likelihood_field_matcher.hpp"
 #include "raslam/grid/occupancy_grid.hpp"
+#include "raslam/loop_closure/loop_closer.hpp"
 #include "raslam/ramf/feature_map.hpp"
 #include "raslam/registration/icp_scan_matcher.hpp"
 #include "raslam/registration/local_submap.hpp"
@@ -248,6 +250,33 @@ class GridUpdateStage : public Stage {
 
  private:
   std::shared_ptr<grid::OccupancyGrid> grid_;
+};
+
+/// DESIGN step 6: hands the frame at its final pose to the loop closer. After an optimization
+/// it moves what the pipeline keeps in the map frame onto the optimized graph: the frame's own
+/// belief and the scan matcher's local submap (by the current keyframe's correction), each
+/// landmark (by the correction of the keyframe it was last seen from; then the RAMF fusion) and
+/// the occupancy grid (rebuilt from the keyframes' scans at their corrected poses, not from
+/// every scan). Grid and feature map may be null.
+class LoopClosureStage : public Stage {
+ public:
+  LoopClosureStage(std::shared_ptr<loop_closure::LoopCloser> closer,
+                   std::shared_ptr<grid::OccupancyGrid> grid, std::shared_ptr<ramf::FeatureMap> features,
+                   std::shared_ptr<registration::LocalSubmap> submap);
+
+ protected:
+  void ProcessFrame(Frame& frame) override;
+
+ private:
+  struct LandmarkAnchor {
+    std::size_t times_seen = 0;
+    std::size_t keyframe = 0;
+  };
+  std::shared_ptr<loop_closure::LoopCloser> closer_;
+  std::shared_ptr<grid::OccupancyGrid> grid_;
+  std::shared_ptr<ramf::FeatureMap> features_;
+  std::shared_ptr<registration::LocalSubmap> submap_;
+  std::map<long, LandmarkAnchor> landmark_anchors_;  ///< by landmark id
 };
 
 }  // namespace raslam::pipeline

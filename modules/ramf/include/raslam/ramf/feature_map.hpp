@@ -119,6 +119,11 @@ class FeatureMap {
   /// over many detections, pins it. Associate, Update and the filter's feature term use this.
   static FeatureObservation AsObservationOf(const FeatureObservation& o, const Landmark& landmark);
 
+  /// Moves landmark `index` (into landmarks()) rigidly by `correction` (position ← correction ·
+  /// position, covariance rotated with it): after a loop closure each landmark follows the
+  /// keyframe it was last seen from. The pair distances are unchanged by a rigid move.
+  void MoveLandmark(std::size_t index, const Pose2& correction);
+
   /// The relative-absolute fusion now; returns the number of Gauss-Newton iterations.
   int Fuse();
 

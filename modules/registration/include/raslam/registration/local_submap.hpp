@@ -33,6 +33,10 @@ class LocalSubmap {
   /// Offers a scan (points in the robot frame) at its final pose; returns true when it joined.
   bool Offer(const Points& points_robot, const Pose2& map_from_robot);
 
+  /// Moves every scan of the submap by `correction` (map_from_robot ← correction ·
+  /// map_from_robot): after a loop closure the recent path moves with the current pose.
+  void Transform(const Pose2& correction);
+
   bool empty() const { return scans_.empty(); }
   /// All points of the submap in the map frame; rebuilt only when a scan joined.
   Cloud::ConstPtr cloud() const { return cloud_; }

@@ -1,0 +1,355 @@
+#include "raslam/loop_closure/loop_closer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+
+namespace raslam::loop_closure {
+namespace {
+
+void Require(bool ok, const char* field, const char* condition) {
+  if (!ok) throw std::invalid_argument(std::string("LoopCloserOptions.") + field + " must be " + condition);
+}
+
+// The covariance of g2o's edge error t2v(Z⁻¹ X) for a relative pose whose plain coordinates
+// (x, y in the frame of `from`, θ) have covariance `c`: the translation part rotated into Z's
+// own frame.
+Eigen::Matrix3d ErrorCovariance(const Pose2& measurement, const Eigen::Matrix3d& c) {
+  Eigen::Matrix3d j = Eigen::Matrix3d::Identity();
+  j.topLeftCorner<2, 2>() = measurement.rotation().transpose();
+  return j * c * j.transpose();
+}
+
+Eigen::Matrix3d Information(const Eigen::Matrix3d& covariance) {
+  Eigen::Matrix3d c = 0.5 * (covariance + covariance.transpose());
+  // Floors keep the information finite: 1 mm and 0.001 rad.
+  c(0, 0) = std::max(c(0, 0), 1e-6);
+  c(1, 1) = std::max(c(1, 1), 1e-6);
+  c(2, 2) = std::max(c(2, 2), 1e-6);
+  Eigen::Matrix3d information = c.inverse();
+  return 0.5 * (information + information.transpose());
+}
+
+registration::IcpScanMatcher::Cloud::Ptr ToCloud(
+    const std::vector<Eigen::Vector2f, Eigen::aligned_allocator<Eigen::Vector2f>>& points,
+    const Pose2& target_from_points, registration::IcpScanMatcher::Cloud::Ptr cloud) {
+  const Eigen::Matrix2f rotation = target_from_points.rotation().cast<float>();
+  const Eigen::Vector2f translation = target_from_points.translation().cast<float>();
+  for (const Eigen::Vector2f& p : points) {
+    const Eigen::Vector2f q = rotation * p + translation;
+    cloud->points.emplace_back(q.x(), q.y(), 0.0f);
+  }
+  cloud->width = static_cast<std::uint32_t>(cloud->points.size());
+  cloud->height = 1;
+  cloud->is_dense = true;
+  return cloud;
+}
+
+}  // namespace
+
+registration::IcpOptions LoopCloserOptions::StrictIcp() {
+  registration::IcpOptions icp;
+  // The initial guess of a loop can be metres off: a wide first gate, then the usual one.
+  icp.coarse_correspondence_distance_meters = 1.5;
+  icp.max_correspondence_distance_meters = 0.3;
+  icp.max_iterations = 40;
+  // Stricter acceptance than frame-to-frame matching: most of the scan must lie on the old map.
+  icp.inlier_distance_meters = 0.1;
+  icp.min_inlier_fraction = 0.6;
+  icp.max_fitness_square_meters = 0.003;
+  return icp;
+}
+
+OptimizerOptions LoopCloserOptions::RobustOptimizer() {
+  OptimizerOptions optimizer;
+  optimizer.algorithm = Algorithm::kLevenbergMarquardt;
+  optimizer.kernel = RobustKernel::kCauchy;
+  optimizer.kernel_width = 3.0;  // Mahalanobis units: a consistent edge has √χ² ≈ √3
+  optimizer.max_iterations = 30;
+  optimizer.relative_chi_square_tolerance = 1e-6;
+  return optimizer;
+}
+
+LoopCloser::LoopCloser(const LoopCloserOptions& options) : options_(options) {
+  const LoopCloserOptions& o = options_;
+  Require(o.keyframe_distance_meters > 0.0, "keyframe_distance_meters", "> 0");
+  Require(o.keyframe_rotation_radians > 0.0, "keyframe_rotation_radians", "> 0");
+  Require(o.search_radius_meters > 0.0, "search_radius_meters", "> 0");
+  Require(o.drift_per_meter >= 0.0, "drift_per_meter", ">= 0");
+  Require(o.max_search_radius_meters >= o.search_radius_meters, "max_search_radius_meters",
+          ">= search_radius_meters");
+  Require(o.min_path_separation_meters >= 0.0, "min_path_separation_meters", ">= 0");
+  Require(o.max_candidates >= 1, "max_candidates", ">= 1");
+  Require(o.search_every_keyframes >= 1, "search_every_keyframes", ">= 1");
+  Require(o.heading_offsets_radians >= 0.0, "heading_offsets_radians", ">= 0");
+  Require(o.position_offsets_meters >= 0.0, "position_offsets_meters", ">= 0");
+  Require(o.agreement_meters > 0.0, "agreement_meters", "> 0");
+  Require(o.agreement_radians > 0.0, "agreement_radians", "> 0");
+  Require(o.loop_information_scale > 0.0, "loop_information_scale", "> 0");
+  Require(o.max_loop_chi_square > 0.0, "max_loop_chi_square", "> 0");
+  Require(o.rebuild_shift_meters >= 0.0, "rebuild_shift_meters", ">= 0");
+  Require(o.rebuild_shift_radians >= 0.0, "rebuild_shift_radians", ">= 0");
+  matcher_ = std::make_unique<registration::IcpScanMatcher>(o.icp);
+}
+
+LoopCloser::~LoopCloser() = default;
+
+LoopClosureEvent LoopCloser::Update(const Frame& frame) {
+  LoopClosureEvent event;
+  const Pose2& pose = frame.map_from_robot.mean;
+  if (anchors_.size() != frame.index) {
+    throw std::invalid_argument("LoopCloser::Update: frame " + std::to_string(frame.index) +
+                                " out of order (expected " + std::to_string(anchors_.size()) + ")");
+  }
+  const auto add_keyframe = [&]() {
+    Keyframe k;
+    k.frame_index = frame.index;
+    k.map_from_robot = pose;
+    k.map_from_robot_at_rebuild = pose;
+    k.scan = frame.scan;
+    k.robot_from_laser = frame.robot_from_laser;
+    k.points_robot = frame.points_robot;
+    k.path_meters = path_meters_;
+    keyframes_.push_back(std::move(k));
+    graph_.AddVertex(static_cast<long>(keyframes_.size() - 1), pose);
+    covariance_since_keyframe_.setZero();
+    event.keyframe_added = true;
+  };
+  if (keyframes_.empty()) {
+    add_keyframe();
+    graph_.fixed_vertex = 0;
+    anchors_.push_back({0, Pose2()});
+    last_pose_ = pose;
+    return event;
+  }
+
+  path_meters_ += Between(last_pose_, pose).translation().norm();
+  last_pose_ = pose;
+  // The relative uncertainty since the keyframe grows with each increment's (in the increment's
+  // frame; to first order the sum of the rotated covariances).
+  {
+    const Keyframe& k = keyframes_.back();
+    const Pose2 keyframe_from_previous = Between(k.map_from_robot, pose) * frame.increment.mean.inverse();
+    Eigen::Matrix3d rotate = Eigen::Matrix3d::Identity();
+    rotate.topLeftCorner<2, 2>() = keyframe_from_previous.rotation();
+    Eigen::Matrix3d d_previous, d_increment;
+    ComposeJacobians(keyframe_from_previous, frame.increment.mean, &d_previous, &d_increment);
+    covariance_since_keyframe_ = d_previous * covariance_since_keyframe_ * d_previous.transpose() +
+                                 d_increment * frame.increment.covariance * d_increment.transpose();
+  }
+  const Pose2 keyframe_from_robot = Between(keyframes_.back().map_from_robot, pose);
+  const bool far = keyframe_from_robot.translation().norm() >= options_.keyframe_distance_meters ||
+                   std::abs(keyframe_from_robot.theta()) >= options_.keyframe_rotation_radians;
+  if (!far) {
+    anchors_.push_back({keyframes_.size() - 1, keyframe_from_robot});
+    return event;
+  }
+
+  // A new keyframe, tied to the previous one by the sequential edge.
+  const std::size_t previous = keyframes_.size() - 1;
+  const Eigen::Matrix3d sequential_covariance = covariance_since_keyframe_;
+  add_keyframe();
+  const std::size_t current = keyframes_.size() - 1;
+  graph_.AddEdge(previous, current, keyframe_from_robot,
+                 Information(ErrorCovariance(keyframe_from_robot, sequential_covariance)));
+  anchors_.push_back({current, Pose2()});
+
+  ++keyframes_since_loop_;
+  if (recent_loop_ && keyframes_since_loop_ < options_.search_every_keyframes) return event;
+  recent_loop_ = false;
+
+  // Candidates: far enough behind along the path, near enough in space for the drift since.
+  const Keyframe& now = keyframes_[current];
+  std::vector<std::pair<double, std::size_t>> near;
+  for (std::size_t c = 0; c < current; ++c) {
+    const Keyframe& k = keyframes_[c];
+    const double separation = now.path_meters - k.path_meters;
+    if (separation < options_.min_path_separation_meters) break;  // keyframes are in path order
+    const double radius = std::min(options_.max_search_radius_meters,
+                                   options_.search_radius_meters + 3.0 * options_.drift_per_meter * separation);
+    const double distance = (k.map_from_robot.translation() - now.map_from_robot.translation()).norm();
+    if (distance <= radius) near.emplace_back(distance, c);
+  }
+  std::sort(near.begin(), near.end());
+  std::vector<std::size_t> chosen;
+  for (const auto& [distance, c] : near) {
+    if (chosen.size() >= options_.max_candidates) break;
+    // Candidates from different visits: not within one submap of a chosen one.
+    const bool overlaps = std::any_of(chosen.begin(), chosen.end(), [&](std::size_t other) {
+      const std::size_t gap = other > c ? other - c : c - other;
+      return gap <= 2 * options_.submap_half_keyframes;
+    });
+    if (!overlaps) chosen.push_back(c);
+  }
+  const std::size_t first_new_edge = graph_.edges.size();
+  const double chi_square_before = ChiSquare(graph_);
+  for (const std::size_t c : chosen) {
+    ++event.proposed;
+    ++proposed_;
+    if (TryLoop(c)) ++event.accepted;
+  }
+  if (event.accepted == 0) {
+    event.rejected = event.proposed;
+    rejected_ += event.proposed;
+    return event;
+  }
+
+  std::vector<Pose2> before(keyframes_.size());
+  for (std::size_t k = 0; k < keyframes_.size(); ++k) before[k] = keyframes_[k].map_from_robot;
+  if (!OptimizeAndCheck(first_new_edge, chi_square_before)) {
+    event.accepted = 0;
+    event.rejected = event.proposed;
+    rejected_ += event.proposed;
+    return event;
+  }
+  event.keyframe_corrections.resize(keyframes_.size());
+  for (std::size_t k = 0; k < keyframes_.size(); ++k)
+    event.keyframe_corrections[k] = keyframes_[k].map_from_robot * before[k].inverse();
+  // The loop edges of this keyframe that survived the consistency check.
+  event.accepted = static_cast<std::size_t>(std::count_if(
+      loop_edges_.begin(), loop_edges_.end(), [&](std::size_t e) { return graph_.edges[e].to == current; }));
+  event.rejected = event.proposed - event.accepted;
+  accepted_ += event.accepted;
+  rejected_ += event.rejected;
+  event.optimized = true;
+  event.correction = event.keyframe_corrections[current];
+  for (const Keyframe& k : keyframes_) {
+    const Pose2 shift = Between(k.map_from_robot_at_rebuild, k.map_from_robot);
+    if (shift.translation().norm() > options_.rebuild_shift_meters ||
+        std::abs(shift.theta()) > options_.rebuild_shift_radians) {
+      event.rebuild_maps = true;
+      break;
+    }
+  }
+  if (event.rebuild_maps)
+    for (Keyframe& k : keyframes_) k.map_from_robot_at_rebuild = k.map_from_robot;
+  keyframes_since_loop_ = 0;
+  recent_loop_ = true;
+  return event;
+}
+
+bool LoopCloser::TryLoop(std::size_t candidate) {
+  const std::size_t current = keyframes_.size() - 1;
+  const Keyframe& target_keyframe = keyframes_[candidate];
+  const std::size_t first = candidate >= options_.submap_half_keyframes ? candidate - options_.submap_half_keyframes : 0;
+  const std::size_t last = std::min(candidate + options_.submap_half_keyframes, current - 1);
+  auto target = std::make_shared<registration::IcpScanMatcher::Cloud>();
+  for (std::size_t k = first; k <= last; ++k) {
+    const Keyframe& member = keyframes_[k];
+    // Only keyframes of the same visit: far behind the current one along the path.
+    if (keyframes_[current].path_meters - member.path_meters < options_.min_path_separation_meters) continue;
+    ToCloud(member.points_robot, Between(target_keyframe.map_from_robot, member.map_from_robot), target);
+  }
+  auto source = std::make_shared<registration::IcpScanMatcher::Cloud>();
+  ToCloud(keyframes_[current].points_robot, Pose2(), source);
+  if (target->empty() || source->empty()) return false;
+  matcher_->setInputTarget(target);
+
+  const Pose2 guess = Between(target_keyframe.map_from_robot, keyframes_[current].map_from_robot);
+  const double h = options_.heading_offsets_radians, d = options_.position_offsets_meters;
+  // Starts in the current keyframe's frame: the guess, turned, and moved ahead/behind/sideways.
+  const Pose2 offsets[] = {Pose2(), Pose2(0.0, 0.0, -h), Pose2(0.0, 0.0, h), Pose2(d, 0.0, 0.0),
+                           Pose2(-d, 0.0, 0.0), Pose2(0.0, d, 0.0), Pose2(0.0, -d, 0.0)};
+  std::vector<registration::MatchResult> accepted;
+  for (const Pose2& offset : offsets) {
+    const registration::MatchResult result = matcher_->Match(source, guess * offset);
+    if (result.accepted) accepted.push_back(result);
+  }
+  if (accepted.empty()) return false;
+  const registration::MatchResult best = *std::max_element(
+      accepted.begin(), accepted.end(),
+      [](const registration::MatchResult& a, const registration::MatchResult& b) { return a.inlier_fraction < b.inlier_fraction; });
+  for (const registration::MatchResult& other : accepted) {
+    const Pose2 difference = Between(best.target_from_source, other.target_from_source);
+    if (difference.translation().norm() > options_.agreement_meters ||
+        std::abs(difference.theta()) > options_.agreement_radians) {
+      return false;  // ambiguous: the starts disagree
+    }
+  }
+  const Eigen::Matrix3d information =
+      options_.loop_information_scale *
+      Information(ErrorCovariance(best.target_from_source, best.covariance));
+  graph_.AddEdge(candidate, current, best.target_from_source, information);
+  loop_edges_.push_back(graph_.edges.size() - 1);
+  return true;
+}
+
+bool LoopCloser::OptimizeAndCheck(std::size_t first_new_edge, double chi_square_before) {
+  const std::vector<Pose2> saved = graph_.poses;
+  const std::size_t new_edges = graph_.edges.size() - first_new_edge;
+  Optimize(graph_, options_.optimizer);
+  ++optimizations_;
+  // What the new loop edges cost the rest of the graph: the χ² they add at the optimum. A true
+  // loop adds about its own innovation's χ² (3 dof); a false one bends the graph and adds much
+  // more, even where the robust kernel lets the bent graph fit it.
+  if (new_edges > 0 &&
+      ChiSquare(graph_) - chi_square_before > options_.max_loop_chi_square * static_cast<double>(new_edges)) {
+    graph_.edges.resize(first_new_edge);
+    loop_edges_.erase(std::remove_if(loop_edges_.begin(), loop_edges_.end(),
+                                     [&](std::size_t e) { return e >= first_new_edge; }),
+                      loop_edges_.end());
+    graph_.poses = saved;
+    return false;
+  }
+  for (int round = 0; round < 3; ++round) {
+    // Loop edges that disagree with the rest of the graph after the optimization go.
+    std::vector<bool> drop(graph_.edges.size(), false);
+    bool any = false;
+    for (const std::size_t e : loop_edges_) {
+      if (EdgeChiSquare(graph_, graph_.edges[e]) > options_.max_loop_chi_square) {
+        drop[e] = true;
+        any = true;
+      }
+    }
+    if (!any) break;
+    decltype(graph_.edges) kept_edges;
+    std::vector<std::size_t> kept_loops;
+    std::vector<bool> is_loop(graph_.edges.size(), false);
+    for (const std::size_t e : loop_edges_) is_loop[e] = true;
+    for (std::size_t e = 0; e < graph_.edges.size(); ++e) {
+      if (drop[e]) continue;
+      if (is_loop[e]) kept_loops.push_back(kept_edges.size());
+      kept_edges.push_back(graph_.edges[e]);
+    }
+    graph_.edges = std::move(kept_edges);
+    loop_edges_ = std::move(kept_loops);
+    Optimize(graph_, options_.optimizer);
+    ++optimizations_;
+  }
+  for (std::size_t k = 0; k < keyframes_.size(); ++k) keyframes_[k].map_from_robot = graph_.poses[k];
+  return true;
+}
+
+bool LoopCloser::AddLoopEdge(std::size_t from, std::size_t to, const Pose2& measurement,
+                             const Eigen::Matrix3d& information) {
+  if (from >= keyframes_.size() || to >= keyframes_.size() || from == to)
+    throw std::out_of_range("LoopCloser::AddLoopEdge: no keyframe pair " + std::to_string(from) + ", " +
+                            std::to_string(to));
+  const std::size_t first_new_edge = graph_.edges.size();
+  const double chi_square_before = ChiSquare(graph_);
+  graph_.AddEdge(from, to, measurement, information);
+  loop_edges_.push_back(graph_.edges.size() - 1);
+  ++proposed_;
+  OptimizeAndCheck(first_new_edge, chi_square_before);
+  const bool kept = std::any_of(loop_edges_.begin(), loop_edges_.end(), [&](std::size_t e) {
+    const PoseEdge& edge = graph_.edges[e];
+    return edge.from == from && edge.to == to && edge.measurement.x() == measurement.x() &&
+           edge.measurement.y() == measurement.y() && edge.measurement.theta() == measurement.theta();
+  });
+  if (!kept) ++rejected_;
+  return kept;
+}
+
+std::vector<Pose2> LoopCloser::CorrectedPath() const {
+  std::vector<Pose2> path;
+  path.reserve(anchors_.size());
+  for (const Anchor& a : anchors_) path.push_back(keyframes_[a.keyframe].map_from_robot * a.keyframe_from_robot);
+  return path;
+}
+
+}  // namespace raslam::loop_closure
