@@ -11,6 +11,8 @@
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 
+#include "block_ordering.hpp"
+
 namespace raslam::loop_closure {
 namespace {
 
@@ -92,7 +94,7 @@ using Triplets = std::vector<Eigen::Triplet<double>>;
 Eigen::VectorXd SolveSymmetric(int n, const Triplets& triplets, const Eigen::VectorXd& rhs, const char* what) {
   SparseMatrix h(n, n);
   h.setFromTriplets(triplets.begin(), triplets.end());
-  Eigen::SimplicialLDLT<SparseMatrix> solver(h);
+  Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::NaturalOrdering<int>> solver(h);
   if (solver.info() != Eigen::Success)
     throw std::invalid_argument(std::string("LAGO initialisation: the ") + what + " system is singular");
   return solver.solve(rhs);
@@ -146,10 +148,17 @@ void InitializeLago(PoseGraph& graph) {
     tree_theta[v] = tree_theta[parent] + (edge.from == parent ? 1.0 : -1.0) * edge.measurement.theta();
   }
 
+  // Unknowns numbered in a fill-reducing order of the poses (both systems have the graph's pattern).
   std::vector<int> variable(graph.size(), -1);
   int count = 0;
   for (std::size_t v = 0; v < graph.size(); ++v)
     if (v != fixed) variable[v] = count++;
+  std::vector<std::pair<int, int>> pairs;
+  for (const PoseEdge& edge : graph.edges)
+    if (variable[edge.from] >= 0 && variable[edge.to] >= 0) pairs.emplace_back(variable[edge.from], variable[edge.to]);
+  const std::vector<int> position = internal::MinimumDegreeOrder(static_cast<std::size_t>(count), pairs);
+  for (int& i : variable)
+    if (i >= 0) i = position[i];
 
   // 1. Orientations: minimise Σ w (θⱼ − θᵢ − δᵢⱼ)², δᵢⱼ = θ_z + 2πk unwrapped against the tree.
   Triplets triplets;

@@ -10,6 +10,8 @@
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 
+#include "block_ordering.hpp"
+
 namespace raslam::loop_closure {
 namespace {
 
@@ -54,6 +56,16 @@ class NormalEquations {
     for (std::size_t v = 0; v < graph.size(); ++v)
       if (v != graph.fixed_vertex) variable_[v] = count++;
     const int n = static_cast<int>(3 * count);
+    // Number the unknowns in a fill-reducing order of the poses, so the factorisation needs none.
+    std::vector<std::pair<int, int>> pairs;
+    pairs.reserve(graph.edges.size());
+    for (const PoseEdge& edge : graph.edges) {
+      const std::size_t a = variable_[edge.from], b = variable_[edge.to];
+      if (a != kFixed && b != kFixed) pairs.emplace_back(static_cast<int>(a), static_cast<int>(b));
+    }
+    const std::vector<int> position = internal::MinimumDegreeOrder(count, pairs);
+    for (std::size_t& v : variable_)
+      if (v != kFixed) v = static_cast<std::size_t>(position[v]);
 
     // Block rows of each block column, sorted and unique.
     std::vector<std::vector<std::size_t>> rows(count);
@@ -213,7 +225,7 @@ class NormalEquations {
   std::vector<double> undamped_diagonal_;  // empty until the first Damp after a Linearize
   Eigen::VectorXd damping_;
   std::vector<EdgeBlocks> edge_blocks_;
-  Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::AMDOrdering<int>> solver_;
+  Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::NaturalOrdering<int>> solver_;
   bool analyzed_ = false;
 };
 
