@@ -80,6 +80,13 @@ TEST(OptimizeCli, UnknownKernelIsAUsageError) {
   EXPECT_NE(o.err.find("tukey"), std::string::npos) << o.err;
 }
 
+TEST(OptimizeCli, InitFileWithoutVerticesIsAUsageError) {
+  const std::string in = ::raslam::testing::WriteText("edges.g2o", "EDGE_SE2 0 1 1 0 0 1 0 0 1 0 1\n");
+  const Outcome o = RunTool("optimize '" + in + "' --out '" + ::raslam::testing::MakeTempDir() + "/o.g2o' --init file");
+  EXPECT_EQ(o.status, 2);
+  EXPECT_NE(o.err.find("no VERTEX_SE2"), std::string::npos) << o.err;
+}
+
 TEST(OptimizeCli, MalformedGraphIsAnErrorNamingFileAndLineAndWritesNothing) {
   const std::string in = ::raslam::testing::WriteText("bad.g2o", "VERTEX_SE2 0 0 0 0\nEDGE_SE2 0 1 oops\n");
   const std::string dir = ::raslam::testing::MakeTempDir();
