@@ -133,6 +133,32 @@ TEST(GridModes, RaslamSameSeedSameTrajectory) {
   }
 }
 
+// Issue 5: mode raslam+lc on the simulated building (its path drives the corridor loop and
+// comes back through the hall): loops are found and kept, every frame gets a pose from the
+// graph, and the run is as accurate as raslam within 10 %.
+TEST(LoopClosureMode, OnTheSimulatedBuildingClosesLoopsAndStaysAsAccurate) {
+  for (const bool with_odometry : {true, false}) {
+    RunOptions raslam_options, lc_options;
+    raslam_options.mode = Mode::kRaslam;
+    lc_options.mode = Mode::kRaslamLc;
+    const SimulatedRun raslam = RunDemo(with_odometry, raslam_options);
+    const SimulatedRun lc = RunDemo(with_odometry, lc_options);
+    const auto relations = sim::RelationsFromTruth(lc.truth);
+    const double raslam_error = eval::EvaluateRelations(relations, raslam.summary.laser_trajectory).translation_meters.mean;
+    const double lc_error = eval::EvaluateRelations(relations, lc.summary.laser_trajectory).translation_meters.mean;
+    ASSERT_TRUE(lc.summary.loop_closer);
+    const loop_closure::LoopCloser& closer = *lc.summary.loop_closer;
+    std::printf("[ measured ] demo %s odometry: raslam %.5f m, raslam+lc %.5f m; %zu keyframes, %zu candidates, "
+                "%zu loop edges kept\n",
+                with_odometry ? "with" : "without", raslam_error, lc_error, closer.keyframes().size(),
+                closer.proposed(), closer.loop_edges().size());
+    EXPECT_GE(closer.loop_edges().size(), 10u);
+    EXPECT_EQ(lc.summary.laser_trajectory.size(), lc.summary.frames);
+    EXPECT_LT(lc_error, 1.1 * raslam_error) << (with_odometry ? "with" : "without") << " odometry";
+    EXPECT_FALSE(raslam.summary.loop_closer);
+  }
+}
+
 // Issue 4: on the simulated park (90 trunks of radius 0.1-0.5 m and two walls), raslam with
 // trunks extracted from the raw scans beats it without them, with and without odometry, for
 // several noise draws of the simulator. The extractor and the feature map run on raw scans
@@ -221,7 +247,9 @@ TEST(Mode, ParsesKnownAndRejectsUnknown) {
   EXPECT_EQ(ParseMode("icp"), Mode::kIcp);
   EXPECT_EQ(ParseMode("icp+grid"), Mode::kIcpGrid);
   EXPECT_EQ(ParseMode("raslam"), Mode::kRaslam);
-  for (const Mode mode : {Mode::kIcp, Mode::kIcpGrid, Mode::kRaslam}) EXPECT_EQ(ParseMode(ToString(mode)), mode);
+  EXPECT_EQ(ParseMode("raslam+lc"), Mode::kRaslamLc);
+  for (const Mode mode : {Mode::kIcp, Mode::kIcpGrid, Mode::kRaslam, Mode::kRaslamLc})
+    EXPECT_EQ(ParseMode(ToString(mode)), mode);
   EXPECT_THROW(ParseMode("gmapping"), std::invalid_argument);
 }
 
@@ -241,6 +269,30 @@ TEST(AcesEndToEnd, IcpWithOdometryBeatsPublishedScanMatching) {
 
 // Issue 3's goal: mode raslam on ACES at or below GMapping's published 0.060 m with odometry and
 // 0.070 m without. The bounds are the goal itself, not the measured values (BENCHMARKS.md).
+// Issue 5: ACES in mode raslam+lc. The issue's goals are 0.035 m with odometry and 0.045 m
+// without; measured 0.0374 and 0.0376 m, so the test holds what is reached (0.040 m with
+// odometry, short of the goal; BENCHMARKS.md says why) and the goal without.
+TEST(AcesEndToEnd, RaslamLcWithAndWithoutOdometry) {
+  std::string log, relations_path;
+  RASLAM_REQUIRE_DATA("aces/aces.clf.gz", log);
+  RASLAM_REQUIRE_DATA("aces/aces.relations", relations_path);
+  const auto relations = io::ReadRelations(relations_path);
+  for (const bool with_odometry : {true, false}) {
+    io::CarmenReaderOptions reader_options;
+    reader_options.use_odometry = with_odometry;
+    io::CarmenReader reader(log, reader_options);
+    RunOptions options;
+    options.mode = Mode::kRaslamLc;
+    const RunSummary summary = pipeline::Run(reader, options);
+    const auto errors = eval::EvaluateRelations(relations, summary.laser_trajectory);
+    EXPECT_EQ(errors.relations_used, 1279u);
+    ASSERT_TRUE(summary.loop_closer);
+    EXPECT_GT(summary.loop_closer->loop_edges().size(), 50u);
+    EXPECT_LT(errors.translation_meters.mean, with_odometry ? 0.040 : 0.045)
+        << (with_odometry ? "with" : "without") << " odometry";
+  }
+}
+
 TEST(AcesEndToEnd, RaslamMeetsTheGoalWithAndWithoutOdometry) {
   std::string log, relations_path;
   RASLAM_REQUIRE_DATA("aces/aces.clf.gz", log);

@@ -116,7 +116,7 @@ LoopClosureEvent LoopCloser::Update(const Frame& frame) {
     k.points_robot = frame.points_robot;
     k.path_meters = path_meters_;
     keyframes_.push_back(std::move(k));
-    graph_.AddVertex(static_cast<long>(keyframes_.size() - 1), pose);
+    graph_.AddVertex(static_cast<long>(frame.index), pose);  // g2o ids: the scan index
     covariance_since_keyframe_.setZero();
     event.keyframe_added = true;
   };
@@ -155,6 +155,7 @@ LoopClosureEvent LoopCloser::Update(const Frame& frame) {
   const Eigen::Matrix3d sequential_covariance = covariance_since_keyframe_;
   add_keyframe();
   const std::size_t current = keyframes_.size() - 1;
+  keyframes_[current].previous_from_this = keyframe_from_robot;
   graph_.AddEdge(previous, current, keyframe_from_robot,
                  Information(ErrorCovariance(keyframe_from_robot, sequential_covariance)));
   anchors_.push_back({current, Pose2()});
@@ -260,7 +261,10 @@ bool LoopCloser::TryLoop(std::size_t candidate) {
     const registration::MatchResult result = matcher_->Match(source, guess * offset);
     if (result.accepted) accepted.push_back(result);
   }
-  if (accepted.empty()) return false;
+  if (accepted.empty()) {
+    ++rejected_no_match_;
+    return false;
+  }
   const registration::MatchResult best = *std::max_element(
       accepted.begin(), accepted.end(),
       [](const registration::MatchResult& a, const registration::MatchResult& b) { return a.inlier_fraction < b.inlier_fraction; });
@@ -268,6 +272,7 @@ bool LoopCloser::TryLoop(std::size_t candidate) {
     const Pose2 difference = Between(best.target_from_source, other.target_from_source);
     if (difference.translation().norm() > options_.agreement_meters ||
         std::abs(difference.theta()) > options_.agreement_radians) {
+      ++rejected_ambiguous_;
       return false;  // ambiguous: the starts disagree
     }
   }
@@ -294,6 +299,7 @@ bool LoopCloser::OptimizeAndCheck(std::size_t first_new_edge, double chi_square_
                                      [&](std::size_t e) { return e >= first_new_edge; }),
                       loop_edges_.end());
     graph_.poses = saved;
+    rejected_inconsistent_ += new_edges;
     return false;
   }
   for (int round = 0; round < 3; ++round) {
@@ -307,6 +313,7 @@ bool LoopCloser::OptimizeAndCheck(std::size_t first_new_edge, double chi_square_
       }
     }
     if (!any) break;
+    rejected_inconsistent_ += static_cast<std::size_t>(std::count(drop.begin(), drop.end(), true));
     decltype(graph_.edges) kept_edges;
     std::vector<std::size_t> kept_loops;
     std::vector<bool> is_loop(graph_.edges.size(), false);
@@ -348,7 +355,21 @@ bool LoopCloser::AddLoopEdge(std::size_t from, std::size_t to, const Pose2& meas
 std::vector<Pose2> LoopCloser::CorrectedPath() const {
   std::vector<Pose2> path;
   path.reserve(anchors_.size());
-  for (const Anchor& a : anchors_) path.push_back(keyframes_[a.keyframe].map_from_robot * a.keyframe_from_robot);
+  for (std::size_t i = 0; i < anchors_.size(); ++i) {
+    const Anchor& a = anchors_[i];
+    const Keyframe& k = keyframes_[a.keyframe];
+    const Pose2 from_this = k.map_from_robot * a.keyframe_from_robot;
+    if (a.keyframe + 1 >= keyframes_.size() || k.frame_index == i) {
+      path.push_back(from_this);
+      continue;
+    }
+    const Keyframe& next = keyframes_[a.keyframe + 1];
+    const Pose2 from_next = next.map_from_robot * Between(next.previous_from_this, a.keyframe_from_robot);
+    const double f = static_cast<double>(i - k.frame_index) / static_cast<double>(next.frame_index - k.frame_index);
+    const double theta = from_this.theta() + f * NormalizeAngle(from_next.theta() - from_this.theta());
+    const Eigen::Vector2d t = (1.0 - f) * from_this.translation() + f * from_next.translation();
+    path.emplace_back(t.x(), t.y(), NormalizeAngle(theta));
+  }
   return path;
 }
 

@@ -83,6 +83,9 @@ struct Keyframe {
   Pose2 robot_from_laser;
   std::vector<Eigen::Vector2f, Eigen::aligned_allocator<Eigen::Vector2f>> points_robot;
   Pose2 map_from_robot_at_rebuild;  ///< where the maps last placed this keyframe's scan
+  /// This keyframe in the frame of the one before, as the front end measured it (the sequential
+  /// edge's measurement); identity for the first.
+  Pose2 previous_from_this;
   double path_meters = 0.0;  ///< driven path from the start to this keyframe
 };
 
@@ -113,7 +116,11 @@ class LoopCloser {
   bool AddLoopEdge(std::size_t from, std::size_t to, const Pose2& measurement,
                    const Eigen::Matrix3d& information);
 
-  /// Every frame's map_from_robot as the graph now places it (keyframe pose · relative pose).
+  /// Every frame's map_from_robot as the graph now places it. A frame between keyframes k and
+  /// k + 1 is placed relative to both (k's pose · its pose relative to k, and k + 1's pose · its
+  /// pose relative to k + 1 through the sequential measurement) and interpolated by its position
+  /// between them, so the optimization's correction changes smoothly along the path instead of
+  /// jumping at every keyframe.
   std::vector<Pose2> CorrectedPath() const;
   const Keyframes& keyframes() const { return keyframes_; }
   /// The keyframe a frame's pose is kept relative to.
@@ -124,6 +131,11 @@ class LoopCloser {
   std::size_t proposed() const { return proposed_; }
   std::size_t accepted() const { return accepted_; }
   std::size_t rejected() const { return rejected_; }
+  /// Why candidates were rejected: no start of the ICP was accepted; the accepted starts
+  /// disagreed; the edge failed the consistency check (when added, or later).
+  std::size_t rejected_no_match() const { return rejected_no_match_; }
+  std::size_t rejected_ambiguous() const { return rejected_ambiguous_; }
+  std::size_t rejected_inconsistent() const { return rejected_inconsistent_; }
   std::size_t optimizations() const { return optimizations_; }
   const LoopCloserOptions& options() const { return options_; }
 
@@ -151,6 +163,7 @@ class LoopCloser {
   std::size_t keyframes_since_loop_ = 0;
   bool recent_loop_ = false;
   std::size_t proposed_ = 0, accepted_ = 0, rejected_ = 0, optimizations_ = 0;
+  std::size_t rejected_no_match_ = 0, rejected_ambiguous_ = 0, rejected_inconsistent_ = 0;
   std::unique_ptr<registration::IcpScanMatcher> matcher_;
 };
 
