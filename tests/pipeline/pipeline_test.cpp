@@ -267,47 +267,52 @@ TEST(AcesEndToEnd, IcpWithOdometryBeatsPublishedScanMatching) {
   EXPECT_LT(errors.translation_meters.mean, 0.173);
 }
 
-// Issue 3's goal: mode raslam on ACES at or below GMapping's published 0.060 m with odometry and
-// 0.070 m without. The bounds are the goal itself, not the measured values (BENCHMARKS.md).
-// Issue 5: ACES in mode raslam+lc. The issue's goals are 0.035 m with odometry and 0.045 m
-// without; measured 0.0374 and 0.0376 m, so the test holds what is reached (0.040 m with
-// odometry, short of the goal; BENCHMARKS.md says why) and the goal without.
-TEST(AcesEndToEnd, RaslamLcWithAndWithoutOdometry) {
-  std::string log, relations_path;
-  RASLAM_REQUIRE_DATA("aces/aces.clf.gz", log);
-  RASLAM_REQUIRE_DATA("aces/aces.relations", relations_path);
-  const auto relations = io::ReadRelations(relations_path);
-  for (const bool with_odometry : {true, false}) {
-    io::CarmenReaderOptions reader_options;
-    reader_options.use_odometry = with_odometry;
-    io::CarmenReader reader(log, reader_options);
-    RunOptions options;
-    options.mode = Mode::kRaslamLc;
-    const RunSummary summary = pipeline::Run(reader, options);
-    const auto errors = eval::EvaluateRelations(relations, summary.laser_trajectory);
-    EXPECT_EQ(errors.relations_used, 1279u);
-    ASSERT_TRUE(summary.loop_closer);
-    EXPECT_GT(summary.loop_closer->loop_edges().size(), 50u);
-    EXPECT_LT(errors.translation_meters.mean, with_odometry ? 0.040 : 0.045)
-        << (with_odometry ? "with" : "without") << " odometry";
-  }
+// ACES in `mode`, with or without odometry, scored against its relations.
+struct AcesRun {
+  RunSummary summary;
+  eval::RelationErrors errors;
+};
+AcesRun RunAces(const std::string& log, const std::vector<Relation>& relations, Mode mode, bool with_odometry) {
+  io::CarmenReaderOptions reader_options;
+  reader_options.use_odometry = with_odometry;
+  io::CarmenReader reader(log, reader_options);
+  RunOptions options;
+  options.mode = mode;
+  AcesRun run;
+  run.summary = pipeline::Run(reader, options);
+  run.errors = eval::EvaluateRelations(relations, run.summary.laser_trajectory);
+  return run;
 }
 
+// Issue 3's goal: mode raslam on ACES at or below GMapping's published 0.060 m with odometry and
+// 0.070 m without. The bounds are the goal itself, not the measured values (BENCHMARKS.md).
 TEST(AcesEndToEnd, RaslamMeetsTheGoalWithAndWithoutOdometry) {
   std::string log, relations_path;
   RASLAM_REQUIRE_DATA("aces/aces.clf.gz", log);
   RASLAM_REQUIRE_DATA("aces/aces.relations", relations_path);
   const auto relations = io::ReadRelations(relations_path);
   for (const bool with_odometry : {true, false}) {
-    io::CarmenReaderOptions reader_options;
-    reader_options.use_odometry = with_odometry;
-    io::CarmenReader reader(log, reader_options);
-    RunOptions options;
-    options.mode = Mode::kRaslam;
-    const RunSummary summary = pipeline::Run(reader, options);
-    const auto errors = eval::EvaluateRelations(relations, summary.laser_trajectory);
-    EXPECT_EQ(errors.relations_used, 1279u);
-    EXPECT_LT(errors.translation_meters.mean, with_odometry ? 0.060 : 0.070)
+    const AcesRun run = RunAces(log, relations, Mode::kRaslam, with_odometry);
+    EXPECT_EQ(run.errors.relations_used, 1279u);
+    EXPECT_LT(run.errors.translation_meters.mean, with_odometry ? 0.060 : 0.070)
+        << (with_odometry ? "with" : "without") << " odometry";
+  }
+}
+
+// Issue 5: ACES in mode raslam+lc. The issue's goals are 0.035 m with odometry and 0.045 m
+// without; measured 0.0374 and 0.0376 m, so the test holds what is reached with odometry
+// (0.040 m, short of the goal; BENCHMARKS.md says why) and the goal without.
+TEST(AcesEndToEnd, RaslamLcWithAndWithoutOdometry) {
+  std::string log, relations_path;
+  RASLAM_REQUIRE_DATA("aces/aces.clf.gz", log);
+  RASLAM_REQUIRE_DATA("aces/aces.relations", relations_path);
+  const auto relations = io::ReadRelations(relations_path);
+  for (const bool with_odometry : {true, false}) {
+    const AcesRun run = RunAces(log, relations, Mode::kRaslamLc, with_odometry);
+    EXPECT_EQ(run.errors.relations_used, 1279u);
+    ASSERT_TRUE(run.summary.loop_closer);
+    EXPECT_GT(run.summary.loop_closer->loop_edges().size(), 50u);
+    EXPECT_LT(run.errors.translation_meters.mean, with_odometry ? 0.040 : 0.045)
         << (with_odometry ? "with" : "without") << " odometry";
   }
 }

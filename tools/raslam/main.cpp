@@ -131,6 +131,8 @@ void WriteSummaryJson(JsonWriter& json, const pipeline::RunSummary& summary) {
       .Field("loop_rejected_ambiguous", summary.loop_closer ? summary.loop_closer->rejected_ambiguous() : 0)
       .Field("loop_rejected_inconsistent", summary.loop_closer ? summary.loop_closer->rejected_inconsistent() : 0)
       .Field("graph_optimizations", summary.loop_closer ? summary.loop_closer->optimizations() : 0)
+      .Field("loop_verification_seconds", summary.loop_closer ? summary.loop_closer->verification_seconds() : 0.0)
+      .Field("graph_optimization_seconds", summary.loop_closer ? summary.loop_closer->optimization_seconds() : 0.0)
       .Field("corrections_attempted", summary.corrections_attempted)
       .Field("corrections_without_map_match", summary.corrections_without_map_match)
       .Field("median_effective_sample_size", summary.median_effective_sample_size)

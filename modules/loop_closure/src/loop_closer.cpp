@@ -1,7 +1,9 @@
 #include "raslam/loop_closure/loop_closer.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <iterator>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -35,13 +37,15 @@ Eigen::Matrix3d Information(const Eigen::Matrix3d& covariance) {
   return 0.5 * (information + information.transpose());
 }
 
+// Appends every k-th point (at most max_points of them) moved into the target frame.
 registration::IcpScanMatcher::Cloud::Ptr ToCloud(
     const std::vector<Eigen::Vector2f, Eigen::aligned_allocator<Eigen::Vector2f>>& points,
-    const Pose2& target_from_points, registration::IcpScanMatcher::Cloud::Ptr cloud) {
+    const Pose2& target_from_points, std::size_t max_points, registration::IcpScanMatcher::Cloud::Ptr cloud) {
   const Eigen::Matrix2f rotation = target_from_points.rotation().cast<float>();
   const Eigen::Vector2f translation = target_from_points.translation().cast<float>();
-  for (const Eigen::Vector2f& p : points) {
-    const Eigen::Vector2f q = rotation * p + translation;
+  const std::size_t stride = std::max<std::size_t>(1, (points.size() + max_points - 1) / max_points);
+  for (std::size_t i = 0; i < points.size(); i += stride) {
+    const Eigen::Vector2f q = rotation * points[i] + translation;
     cloud->points.emplace_back(q.x(), q.y(), 0.0f);
   }
   cloud->width = static_cast<std::uint32_t>(cloud->points.size());
@@ -85,6 +89,7 @@ LoopCloser::LoopCloser(const LoopCloserOptions& options) : options_(options) {
           ">= search_radius_meters");
   Require(o.min_path_separation_meters >= 0.0, "min_path_separation_meters", ">= 0");
   Require(o.max_candidates >= 1, "max_candidates", ">= 1");
+  Require(o.max_points_per_scan >= 1, "max_points_per_scan", ">= 1");
   Require(o.search_every_keyframes >= 1, "search_every_keyframes", ">= 1");
   Require(o.heading_offsets_radians >= 0.0, "heading_offsets_radians", ">= 0");
   Require(o.position_offsets_meters >= 0.0, "position_offsets_meters", ">= 0");
@@ -160,9 +165,9 @@ LoopClosureEvent LoopCloser::Update(const Frame& frame) {
                  Information(ErrorCovariance(keyframe_from_robot, sequential_covariance)));
   anchors_.push_back({current, Pose2()});
 
-  ++keyframes_since_loop_;
-  if (recent_loop_ && keyframes_since_loop_ < options_.search_every_keyframes) return event;
-  recent_loop_ = false;
+  ++keyframes_since_search_;
+  if (keyframes_since_search_ < options_.search_every_keyframes) return event;
+  keyframes_since_search_ = 0;
 
   // Candidates: far enough behind along the path, near enough in space for the drift since.
   const Keyframe& now = keyframes_[current];
@@ -189,11 +194,14 @@ LoopClosureEvent LoopCloser::Update(const Frame& frame) {
   }
   const std::size_t first_new_edge = graph_.edges.size();
   const double chi_square_before = ChiSquare(graph_);
+  const auto verification_start = std::chrono::steady_clock::now();
   for (const std::size_t c : chosen) {
     ++event.proposed;
     ++proposed_;
     if (TryLoop(c)) ++event.accepted;
   }
+  verification_seconds_ +=
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - verification_start).count();
   if (event.accepted == 0) {
     event.rejected = event.proposed;
     rejected_ += event.proposed;
@@ -229,8 +237,6 @@ LoopClosureEvent LoopCloser::Update(const Frame& frame) {
   }
   if (event.rebuild_maps)
     for (Keyframe& k : keyframes_) k.map_from_robot_at_rebuild = k.map_from_robot;
-  keyframes_since_loop_ = 0;
-  recent_loop_ = true;
   return event;
 }
 
@@ -244,10 +250,11 @@ bool LoopCloser::TryLoop(std::size_t candidate) {
     const Keyframe& member = keyframes_[k];
     // Only keyframes of the same visit: far behind the current one along the path.
     if (keyframes_[current].path_meters - member.path_meters < options_.min_path_separation_meters) continue;
-    ToCloud(member.points_robot, Between(target_keyframe.map_from_robot, member.map_from_robot), target);
+    ToCloud(member.points_robot, Between(target_keyframe.map_from_robot, member.map_from_robot),
+            options_.max_points_per_scan, target);
   }
   auto source = std::make_shared<registration::IcpScanMatcher::Cloud>();
-  ToCloud(keyframes_[current].points_robot, Pose2(), source);
+  ToCloud(keyframes_[current].points_robot, Pose2(), options_.max_points_per_scan, source);
   if (target->empty() || source->empty()) return false;
   matcher_->setInputTarget(target);
 
@@ -257,8 +264,11 @@ bool LoopCloser::TryLoop(std::size_t candidate) {
   const Pose2 offsets[] = {Pose2(), Pose2(0.0, 0.0, -h), Pose2(0.0, 0.0, h), Pose2(d, 0.0, 0.0),
                            Pose2(-d, 0.0, 0.0), Pose2(0.0, d, 0.0), Pose2(0.0, -d, 0.0)};
   std::vector<registration::MatchResult> accepted;
-  for (const Pose2& offset : offsets) {
-    const registration::MatchResult result = matcher_->Match(source, guess * offset);
+  for (std::size_t i = 0; i < std::size(offsets); ++i) {
+    // Most candidates do not match at all: when neither the guess nor the turned starts are
+    // accepted, the shifted ones are not tried (they only test an accepted match's agreement).
+    if (i == 3 && accepted.empty()) break;
+    const registration::MatchResult result = matcher_->Match(source, guess * offsets[i]);
     if (result.accepted) accepted.push_back(result);
   }
   if (accepted.empty()) {
@@ -285,6 +295,12 @@ bool LoopCloser::TryLoop(std::size_t candidate) {
 }
 
 bool LoopCloser::OptimizeAndCheck(std::size_t first_new_edge, double chi_square_before) {
+  const auto start = std::chrono::steady_clock::now();
+  struct AddTime {
+    double& total;
+    std::chrono::steady_clock::time_point start;
+    ~AddTime() { total += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); }
+  } add_time{optimization_seconds_, start};
   const std::vector<Pose2> saved = graph_.poses;
   const std::size_t new_edges = graph_.edges.size() - first_new_edge;
   Optimize(graph_, options_.optimizer);

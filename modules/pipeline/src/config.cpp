@@ -141,6 +141,7 @@ std::vector<Binding> Bind(RunOptions& o) {
       {"loop_closure", "min_path_separation_meters", &c.min_path_separation_meters, "m"},
       {"loop_closure", "submap_half_keyframes", &c.submap_half_keyframes, "count"},
       {"loop_closure", "max_candidates", &c.max_candidates, "count"},
+      {"loop_closure", "max_points_per_scan", &c.max_points_per_scan, "count"},
       {"loop_closure", "search_every_keyframes", &c.search_every_keyframes, "count"},
       {"loop_closure", "heading_offsets_radians", &c.heading_offsets_radians, "rad"},
       {"loop_closure", "position_offsets_meters", &c.position_offsets_meters, "m"},

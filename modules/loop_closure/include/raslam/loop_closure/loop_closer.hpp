@@ -31,8 +31,8 @@ struct LoopCloserOptions {
   std::size_t submap_half_keyframes = 4;
   /// At most this many candidates (the nearest) are verified per keyframe.
   std::size_t max_candidates = 2;
-  /// A keyframe's loop search runs only every this many keyframes while a loop edge was added
-  /// within the last ones; bounds the cost along a revisited corridor.
+  /// The loop search runs at every this many keyframes (1: at each). Consecutive keyframes of
+  /// a revisit see the same place; verifying every one of them mostly repeats the same loop.
   std::size_t search_every_keyframes = 2;
   /// Verification: ICP of the keyframe's scan against the candidate's submap, from the
   /// estimated relative pose, from headings this far to either side of it and from positions
@@ -44,6 +44,9 @@ struct LoopCloserOptions {
   double agreement_meters = 0.05;
   double agreement_radians = 0.01;
   registration::IcpOptions icp = StrictIcp();
+  /// Verification matches at most this many points of each scan (every k-th point): a 361-beam
+  /// scan costs twice a 180-beam one and tells ICP little more about a loop.
+  std::size_t max_points_per_scan = 180;
   /// Loop edge information: the inverse of the ICP covariance times this (< 1 weakens it).
   double loop_information_scale = 1.0;
   /// Consistency: new loop edges that raise the graph's χ² at the optimum by more than this each
@@ -137,6 +140,9 @@ class LoopCloser {
   std::size_t rejected_ambiguous() const { return rejected_ambiguous_; }
   std::size_t rejected_inconsistent() const { return rejected_inconsistent_; }
   std::size_t optimizations() const { return optimizations_; }
+  /// Wall time spent verifying candidates (ICP) and optimizing the graph (with its checks).
+  double verification_seconds() const { return verification_seconds_; }
+  double optimization_seconds() const { return optimization_seconds_; }
   const LoopCloserOptions& options() const { return options_; }
 
  private:
@@ -160,10 +166,10 @@ class LoopCloser {
   Eigen::Matrix3d covariance_since_keyframe_ = Eigen::Matrix3d::Zero();
   double path_meters_ = 0.0;
   Pose2 last_pose_;
-  std::size_t keyframes_since_loop_ = 0;
-  bool recent_loop_ = false;
+  std::size_t keyframes_since_search_ = 0;
   std::size_t proposed_ = 0, accepted_ = 0, rejected_ = 0, optimizations_ = 0;
   std::size_t rejected_no_match_ = 0, rejected_ambiguous_ = 0, rejected_inconsistent_ = 0;
+  double verification_seconds_ = 0.0, optimization_seconds_ = 0.0;
   std::unique_ptr<registration::IcpScanMatcher> matcher_;
 };
 
