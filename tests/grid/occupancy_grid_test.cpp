@@ -436,6 +436,41 @@ TEST(OccupancyGrid, LikelihoodFieldFollowsCellsThatBecomeFreeAgain) {
   EXPECT_EQ(FieldMismatches(grid, points), 0);
 }
 
+// InsertScans leaves the same cells as InsertScan one by one, and a field equal to brute force
+// (it is computed once at the end); Clear makes every cell unknown again.
+TEST(OccupancyGrid, InsertScansMatchesInsertingOneByOneAndClearForgetsAll) {
+  sim::Simulator simulator(sim::MakeDemoWorld(), sim::MakeDemoPath());
+  std::vector<LaserScan> scans;
+  std::vector<Pose2> poses;
+  Frame frame;
+  for (int i = 0; i < 80 && simulator.Next(frame); ++i) {
+    scans.push_back(frame.scan);
+    poses.push_back(simulator.ground_truth().back().pose * frame.robot_from_laser);
+  }
+  OccupancyGrid one_by_one, batch;
+  for (std::size_t i = 0; i < scans.size(); ++i) one_by_one.InsertScan(scans[i], poses[i]);
+  batch.InsertScan(scans[0], poses[0]);
+  batch.Clear();
+  EXPECT_EQ(batch.occupied_cells(), 0u);
+  EXPECT_EQ(batch.scans_inserted(), 0u);
+  EXPECT_EQ(batch.CellOccupancy(batch.CellOf(poses[0].translation()).x(), batch.CellOf(poses[0].translation()).y()),
+            Occupancy::kUnknown);
+  std::vector<OccupancyGrid::PlacedScan> placed;
+  for (std::size_t i = 0; i < scans.size(); ++i) placed.push_back({&scans[i], poses[i]});
+  batch.InsertScans(placed);
+  EXPECT_EQ(batch.occupied_cells(), one_by_one.occupied_cells());
+  EXPECT_EQ(batch.scans_inserted(), one_by_one.scans_inserted());
+  const std::vector<Eigen::Vector2d> points = QueryPoints(one_by_one, 3000, 23);
+  int differ = 0;
+  for (const Eigen::Vector2d& p : points) {
+    const Eigen::Vector2i c = one_by_one.CellOf(p);
+    differ += one_by_one.LogOdds(c.x(), c.y()) != batch.LogOdds(c.x(), c.y()) ? 1 : 0;
+    differ += one_by_one.DistanceToObstacleMeters(p) != batch.DistanceToObstacleMeters(p) ? 1 : 0;
+  }
+  EXPECT_EQ(differ, 0);
+  EXPECT_EQ(FieldMismatches(batch, points), 0);
+}
+
 TEST(OccupancyGrid, GrowingTheWindowKeepsCellsFieldAndTree) {
   OccupancyGrid grid;
   const sim::World room = Room();

@@ -394,7 +394,7 @@ void OccupancyGrid::InsertScan(const LaserScan& scan, const Pose2& map_from_lase
   for (const std::size_t index : a.free_cells) ApplyUpdate(index, false);
   for (const std::size_t index : a.hit_cells) a.flags[index] = kObserved;
   for (const std::size_t index : a.free_cells) a.flags[index] = kObserved;
-  UpdateDistanceField();
+  if (!defer_distance_field_) UpdateDistanceField();
 
   if (known_.empty()) {
     known_ = scan_box;
@@ -556,6 +556,30 @@ void OccupancyGrid::UpdateDistanceField() {
     for (const std::size_t index : a.sites) Splat(index);
   }
   for (const std::size_t index : a.became_occupied) Splat(index);
+}
+
+void OccupancyGrid::InsertScans(const std::vector<PlacedScan>& scans) {
+  defer_distance_field_ = true;
+  try {
+    for (const PlacedScan& placed : scans) {
+      if (placed.scan == nullptr) throw std::invalid_argument("OccupancyGrid::InsertScans: null scan");
+      InsertScan(*placed.scan, placed.map_from_laser);
+    }
+  } catch (...) {
+    defer_distance_field_ = false;
+    RecomputeDistanceField();
+    throw;
+  }
+  defer_distance_field_ = false;
+  RecomputeDistanceField();
+}
+
+void OccupancyGrid::RecomputeDistanceField() {
+  Arrays& a = *arrays_;
+  std::fill(a.distance_meters.begin(), a.distance_meters.end(), max_distance_meters_);
+  // Every occupied cell lies at least margin_cells_ inside the window, so its kernel fits.
+  for (std::size_t index = 0; index < a.log_odds.size(); ++index)
+    if (IsOccupied(a.log_odds[index])) Splat(index);
 }
 
 void OccupancyGrid::Splat(std::size_t index) {

@@ -237,8 +237,11 @@ void LoopClosureStage::ProcessFrame(Frame& frame) {
   }
   if (grid_ && event.rebuild_maps) {
     grid_->Clear();
+    std::vector<grid::OccupancyGrid::PlacedScan> scans;
+    scans.reserve(closer_->keyframes().size());
     for (const loop_closure::Keyframe& k : closer_->keyframes())
-      grid_->InsertScan(k.scan, k.map_from_robot * k.robot_from_laser);
+      scans.push_back({&k.scan, k.map_from_robot * k.robot_from_laser});
+    grid_->InsertScans(scans);
   }
 }
 

@@ -86,6 +86,18 @@ class OccupancyGrid {
   /// for the scans that follow). Loop closure rebuilds the map this way from corrected poses.
   void Clear();
 
+  /// A scan and where its laser was, for InsertScans.
+  struct PlacedScan {
+    const LaserScan* scan = nullptr;
+    Pose2 map_from_laser;
+  };
+  /// The scans in order, with the cells exactly as InsertScan one by one leaves them, but the
+  /// likelihood field computed once at the end. Rebuilding a map from many scans this way is
+  /// much faster: cells that turn occupied and free again from scan to scan would each redo their
+  /// neighbourhood of the field. Throws what InsertScan throws (the field is then still
+  /// consistent with the scans inserted before).
+  void InsertScans(const std::vector<PlacedScan>& scans);
+
   double resolution_meters() const { return options_.resolution_meters; }
   /// The cell holding `point_map` (floor(p / r), as OcTree::coordToKey). The point must be finite
   /// and inside the representable square.
@@ -161,6 +173,8 @@ class OccupancyGrid {
   void ApplyUpdate(std::size_t index, bool hit);
   octomap::OcTreeNode* LeafOf(int cx, int cy, octomap::OcTreeNode** path, bool* new_block);
   void UpdateDistanceField();
+  /// The whole field from the occupied cells of the window.
+  void RecomputeDistanceField();
   void Splat(std::size_t index);
 
   const OccupancyGridOptions options_;
@@ -182,6 +196,7 @@ class OccupancyGrid {
   CellBox known_;
   std::size_t scans_inserted_ = 0;
   std::size_t occupied_cells_ = 0;
+  bool defer_distance_field_ = false;  ///< inside InsertScans
 };
 
 }  // namespace raslam::grid
