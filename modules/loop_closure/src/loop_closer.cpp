@@ -140,8 +140,6 @@ LoopClosureEvent LoopCloser::Update(const Frame& frame) {
   {
     const Keyframe& k = keyframes_.back();
     const Pose2 keyframe_from_previous = Between(k.map_from_robot, pose) * frame.increment.mean.inverse();
-    Eigen::Matrix3d rotate = Eigen::Matrix3d::Identity();
-    rotate.topLeftCorner<2, 2>() = keyframe_from_previous.rotation();
     Eigen::Matrix3d d_previous, d_increment;
     ComposeJacobians(keyframe_from_previous, frame.increment.mean, &d_previous, &d_increment);
     covariance_since_keyframe_ = d_previous * covariance_since_keyframe_ * d_previous.transpose() +
@@ -208,8 +206,7 @@ LoopClosureEvent LoopCloser::Update(const Frame& frame) {
     return event;
   }
 
-  std::vector<Pose2> before(keyframes_.size());
-  for (std::size_t k = 0; k < keyframes_.size(); ++k) before[k] = keyframes_[k].map_from_robot;
+  const std::vector<Pose2> before = graph_.poses;  // the keyframes' poses
   if (!OptimizeAndCheck(first_new_edge, chi_square_before)) {
     event.accepted = 0;
     event.rejected = event.proposed;
@@ -223,7 +220,6 @@ LoopClosureEvent LoopCloser::Update(const Frame& frame) {
   event.accepted = static_cast<std::size_t>(std::count_if(
       loop_edges_.begin(), loop_edges_.end(), [&](std::size_t e) { return graph_.edges[e].to == current; }));
   event.rejected = event.proposed - event.accepted;
-  accepted_ += event.accepted;
   rejected_ += event.rejected;
   event.optimized = true;
   event.correction = event.keyframe_corrections[current];

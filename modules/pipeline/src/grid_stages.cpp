@@ -209,8 +209,9 @@ LoopClosureStage::LoopClosureStage(std::shared_ptr<loop_closure::LoopCloser> clo
 void LoopClosureStage::ProcessFrame(Frame& frame) {
   const loop_closure::LoopClosureEvent event = closer_->Update(frame);
   const std::size_t keyframe = closer_->KeyframeOf(frame.index);
-  if (features_) {
-    // A landmark seen in this frame now follows this frame's keyframe.
+  if (features_ && !frame.features.empty()) {
+    // A landmark seen in this frame now follows this frame's keyframe (only a frame with
+    // features changes what the landmarks have been seen).
     for (const ramf::Landmark& l : features_->landmarks()) {
       LandmarkAnchor& anchor = landmark_anchors_[l.id];
       if (anchor.times_seen != l.times_seen) anchor = {l.times_seen, keyframe};
@@ -218,14 +219,8 @@ void LoopClosureStage::ProcessFrame(Frame& frame) {
   }
   if (!event.optimized) return;
 
-  const Eigen::Matrix2d rotation = event.correction.rotation();
-  frame.map_from_robot.mean = event.correction * frame.map_from_robot.mean;
-  frame.map_from_robot.covariance.topLeftCorner<2, 2>() =
-      rotation * frame.map_from_robot.covariance.topLeftCorner<2, 2>() * rotation.transpose();
-  frame.map_from_robot.covariance.topRightCorner<2, 1>() =
-      rotation * frame.map_from_robot.covariance.topRightCorner<2, 1>();
-  frame.map_from_robot.covariance.bottomLeftCorner<1, 2>() =
-      frame.map_from_robot.covariance.topRightCorner<2, 1>().transpose();
+  // An exact rigid move of the belief: its covariance rotates with it.
+  frame.map_from_robot = Compose(PoseGaussian{event.correction, Eigen::Matrix3d::Zero()}, frame.map_from_robot);
   submap_->Transform(event.correction);
   if (features_) {
     for (std::size_t i = 0; i < features_->landmarks().size(); ++i) {

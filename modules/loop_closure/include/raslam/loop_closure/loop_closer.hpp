@@ -132,7 +132,6 @@ class LoopCloser {
   /// Indices into graph().edges of the loop edges kept.
   const std::vector<std::size_t>& loop_edges() const { return loop_edges_; }
   std::size_t proposed() const { return proposed_; }
-  std::size_t accepted() const { return accepted_; }
   std::size_t rejected() const { return rejected_; }
   /// Why candidates were rejected: no start of the ICP was accepted; the accepted starts
   /// disagreed; the edge failed the consistency check (when added, or later).
@@ -167,7 +166,7 @@ class LoopCloser {
   double path_meters_ = 0.0;
   Pose2 last_pose_;
   std::size_t keyframes_since_search_ = 0;
-  std::size_t proposed_ = 0, accepted_ = 0, rejected_ = 0, optimizations_ = 0;
+  std::size_t proposed_ = 0, rejected_ = 0, optimizations_ = 0;
   std::size_t rejected_no_match_ = 0, rejected_ambiguous_ = 0, rejected_inconsistent_ = 0;
   double verification_seconds_ = 0.0, optimization_seconds_ = 0.0;
   std::unique_ptr<registration::IcpScanMatcher> matcher_;
