@@ -13,8 +13,11 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 
 option(RASLAM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(RASLAM_BUILD_EXAMPLES "Build the example walkthroughs" ON)
+option(RASLAM_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(RASLAM_BUILD_FUZZERS "Build the libFuzzer harnesses of fuzz/ (clang only; instruments everything)" OFF)
 
 include(GNUInstallDirs)
+include(cmake/RaslamSanitizers.cmake)
 include(cmake/RaslamModule.cmake)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -60,6 +63,10 @@ endif()
 if(RASLAM_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+if(RASLAM_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
 endif()
 
 # Package config so another project can find_package(raslam) and link raslam::raslam.

@@ -12,6 +12,9 @@ function(raslam_add_module name)
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_compile_options(${target} PRIVATE -Wall -Wextra)
   target_link_libraries(${target} PUBLIC ${ARG_PUBLIC_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
+  if(RASLAM_SANITIZER_LINK_OPTIONS)
+    target_link_options(${target} INTERFACE ${RASLAM_SANITIZER_LINK_OPTIONS})
+  endif()
   install(TARGETS ${target} EXPORT raslamTargets
     ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
     LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
