@@ -1,0 +1,2 @@
+preprocess: [1, 2]
+unknown_key: 3

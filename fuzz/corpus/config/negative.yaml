@@ -1,0 +1,3 @@
+scan_match:
+  icp:
+    max_iterations: -3
