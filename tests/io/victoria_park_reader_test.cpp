@@ -343,6 +343,17 @@ TEST(VictoriaParkReaderTest, InputsThatDisagreeWithDeadReckoningAreAnError) {
   EXPECT_TRUE(FailsAt(folder, "derived/rfsslam_inputs.dat.gz", 3, "are not aa3_dr's"));
 }
 
+// Found by fuzz/victoria_park_fuzzer.cpp: a first inputs time beyond the long long range made
+// the time offset a signed overflow (undefined behaviour) instead of an error.
+TEST(VictoriaParkReaderTest, InputsTimeOutOfRangeIsAnError) {
+  const std::string folder =
+      WriteFolder(Constant(22000, 22100, 1.0, 0.0), {{1.0, 10.0, 1.0, 0.2}});
+  std::string inputs = testing::ReadText(folder + "/derived/rfsslam_inputs.dat.gz");
+  inputs.replace(0, inputs.find(' ', inputs.find_first_not_of(' ')), "1e17");
+  WriteFile(folder + "/derived/rfsslam_inputs.dat.gz", inputs);
+  EXPECT_TRUE(FailsAt(folder, "derived/rfsslam_inputs.dat.gz", 1, "time_s is out of range: '1e17'"));
+}
+
 TEST(VictoriaParkReaderTest, InputsOfAnotherLengthAreAnError) {
   const std::string folder =
       WriteFolder(Constant(22000, 22100, 1.0, 0.0), {{1.0, 10.0, 1.0, 0.2}});

@@ -252,6 +252,11 @@ class VictoriaParkReader::Impl {
                            std::to_string(dead_reckoning_.line_number()) + ")");
     }
     const double time_ms = inputs_.Number(0, "time_s") * 1000.0;
+    // The bound of Records::Millis: beyond it llround has no long long to give and the offset
+    // below would overflow.
+    if (!(std::abs(time_ms) <= 1e15)) {
+      inputs_.Fail("time_s is out of range: '" + std::string(inputs_[0]) + "'");
+    }
     if (inputs_.records() == 1) {
       offset_ms_ = sample.time_ms - std::llround(time_ms);
       stats_.time_offset_seconds = static_cast<double>(offset_ms_) / 1000.0;
