@@ -1,7 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 
 #include "raslam/core/errors.hpp"
 #include "raslam/eval/absolute_trajectory_error.hpp"
@@ -230,6 +232,32 @@ TEST(Config, WrongTypeIsAnErrorNamingKey) {
     EXPECT_EQ(e.line(), 2u);
     EXPECT_NE(e.message().find("submap.max_scans"), std::string::npos) << e.what();
   }
+}
+
+// Found while writing fuzz/config_fuzzer.cpp: yaml-cpp's conversion error escaped for a key that
+// is a sequence or a mapping.
+TEST(Config, KeyThatIsNotANameIsAnErrorNamingTheLine) {
+  const std::string path = WriteText("bad.yaml", "submap:\n  ? [max_scans, 3]\n  : 4\n");
+  try {
+    LoadRunOptions(path);
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.line(), 2u);
+    EXPECT_NE(e.message().find("not an option name"), std::string::npos) << e.what();
+  }
+}
+
+// Found by the same harness's read-back check: ToYaml wrote infinity and NaN as "inf" and "nan",
+// which YAML reads as strings.
+TEST(Config, NonFiniteValuesRoundTripThroughYaml) {
+  RunOptions changed;
+  changed.preprocess.max_range_meters = std::numeric_limits<double>::infinity();
+  changed.preprocess.min_range_meters = -std::numeric_limits<double>::infinity();
+  changed.scan_match.gap_seconds = std::numeric_limits<double>::quiet_NaN();
+  const RunOptions read = LoadRunOptions(WriteText("options.yaml", ToYaml(changed)));
+  EXPECT_EQ(read.preprocess.max_range_meters, std::numeric_limits<double>::infinity());
+  EXPECT_EQ(read.preprocess.min_range_meters, -std::numeric_limits<double>::infinity());
+  EXPECT_TRUE(std::isnan(read.scan_match.gap_seconds));
 }
 
 TEST(Config, OutOfRangeValueIsRejectedByTheComponentNamingTheField) {

@@ -1,6 +1,7 @@
 #include "raslam/pipeline/config.hpp"
 
 #include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <cstdint>
 #include <functional>
@@ -200,7 +201,10 @@ void Walk(const std::string& path, const YAML::Node& node, const std::string& se
     throw InputError(path, LineOf(node), "'" + (section.empty() ? "top level" : section) +
                                              "' must be a mapping of option names");
   for (const auto& entry : node) {
-    const std::string key = entry.first.as<std::string>();
+    if (!entry.first.IsScalar())
+      throw InputError(path, LineOf(entry.first), "'" + (section.empty() ? "top level" : section) +
+                                                      "' has a key that is not an option name");
+    const std::string key = entry.first.Scalar();
     const std::string name = section.empty() ? key : section + "." + key;
     if (const auto field = fields.find(name); field != fields.end()) {
       Assign(path, name, entry.second, field->second);
@@ -257,6 +261,16 @@ std::string ToYaml(const RunOptions& options) {
           if constexpr (std::is_same_v<T, bool>) {
             out << (*field ? "true" : "false");
           } else if constexpr (std::is_same_v<T, double>) {
+            // YAML's names for the values to_chars writes as "inf" and "nan", which read back as
+            // strings.
+            if (std::isnan(*field)) {
+              out << ".nan";
+              return;
+            }
+            if (std::isinf(*field)) {
+              out << (*field > 0 ? ".inf" : "-.inf");
+              return;
+            }
             // The shortest text that reads back to the same double (0.1, not 0.10000000000000001).
             char buffer[32];
             const auto end = std::to_chars(buffer, buffer + sizeof buffer, *field).ptr;
