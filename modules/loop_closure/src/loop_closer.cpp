@@ -181,7 +181,8 @@ LoopClosureEvent LoopCloser::Update(const Frame& frame) {
   }
   std::sort(near.begin(), near.end());
   std::vector<std::size_t> chosen;
-  for (const auto& [distance, c] : near) {
+  for (const auto& candidate : near) {
+    const std::size_t c = candidate.second;  // a named copy: C++17 lambdas cannot capture bindings
     if (chosen.size() >= options_.max_candidates) break;
     // Candidates from different visits: not within one submap of a chosen one.
     const bool overlaps = std::any_of(chosen.begin(), chosen.end(), [&](std::size_t other) {
