@@ -380,8 +380,6 @@ TEST(CarmenReaderTest, BadNumbers) {
                       2, "FLASER: range 0 is not a number: '1.5x'"));
   EXPECT_TRUE(FailsAt(WriteText("b.clf", Flaser("FLASER", 3, "nan", "0 0 0 0 0 0", "2.0")), 1,
                       "FLASER: range 0 is not finite: 'nan'"));
-  EXPECT_TRUE(FailsAt(WriteText("c.clf", Flaser("FLASER", 3, "1", "0 0 0 inf 0 0", "2.0")), 1,
-                      "FLASER: odom_x is not finite: 'inf'"));
   EXPECT_TRUE(FailsAt(WriteText("d.clf", Flaser("FLASER", 3, "1", "0 0 0 0 0 0", "2.0s")), 1,
                       "FLASER: ipc_timestamp is not a number: '2.0s'"));
   EXPECT_TRUE(FailsAt(WriteText("e.clf", Flaser("FLASER", 3, "1", "0 0 0 0 1e999 0", "2.0")), 1,
@@ -391,6 +389,22 @@ TEST(CarmenReaderTest, BadNumbers) {
   EXPECT_TRUE(FailsAt(WriteText("g.clf", "FLASER 2 1 1 0 0 0 0 0 0 2.0 host 0\n"
                                          "ODOM 1 2 x 0 0 0 3.0 host 0\n"),
                       2, "ODOM: theta is not a number: 'x'"));
+}
+
+// A failed odometry reading ("nan", "inf") is a fault of the robot, not of the file: the frame
+// carries a pose of NaNs, which the pipeline ignores and counts (Faults.AllNanOdometry).
+TEST(CarmenReaderTest, NonFiniteOdometryIsPassedOnAsNan) {
+  const ReadResult result = ReadAll(WriteText("odom.clf", Flaser("FLASER", 3, "1", "0 0 0 inf 0 0", "2.0") +
+                                                        "ODOM nan 0 0 0 0 0 3.0 host 0\n" +
+                                                        LaserLine("RAWLASER1", "-1.57", "0.0174", "20.0", {"1", "2"}, {}, "3.5 host 0")));
+  ASSERT_EQ(result.frames.size(), 2u);
+  ASSERT_TRUE(result.frames[0].odom_from_robot);
+  EXPECT_TRUE(std::isnan(result.frames[0].odom_from_robot->x()));
+  ASSERT_TRUE(result.frames[1].odom_from_robot);  // from the ODOM line before it
+  EXPECT_TRUE(std::isnan(result.frames[1].odom_from_robot->x()));
+  // Still an error: a malformed number, and one out of range.
+  EXPECT_TRUE(FailsAt(WriteText("bad.clf", Flaser("FLASER", 3, "1", "0 0 0 nan1 0 0", "2.0")), 1,
+                      "FLASER: odom_x is not a number: 'nan1'"));
 }
 
 TEST(CarmenReaderTest, NegativeRangeIsAnError) {

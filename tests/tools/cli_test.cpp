@@ -3,12 +3,15 @@
 
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "test_support.hpp"
 
@@ -188,6 +191,105 @@ TEST(Cli, EvalGpsAlignsTheTrajectoryAndGatesAJump) {
   EXPECT_NE(text.out.find("used 50, gated 1"), std::string::npos) << text.out;
   EXPECT_NE(text.out.find("rmse 0.000 m"), std::string::npos) << text.out;
   EXPECT_EQ(RunTool("eval --gps " + fixes).status, 2);
+}
+
+
+// Issue 6, bad input end to end: each case gives one line on stderr naming the file (and the line
+// where there is one), exit status 1, and no output in --out. The README's table lists them.
+struct BadInput {
+  std::string name;
+  std::string command;        ///< the raslam arguments; OUT stands for the output directory
+  std::string shell_prefix;   ///< run before raslam in the same shell (ulimit)
+  std::string stdout_target;  ///< where stdout goes ("" = a file)
+  std::string message;        ///< expected in the error line
+};
+
+Outcome RunShell(const BadInput& input, const std::string& out) {
+  std::string arguments = input.command;
+  for (std::size_t at; (at = arguments.find("OUT")) != std::string::npos;) arguments.replace(at, 3, out);
+  const std::string dir = testing::MakeTempDir();
+  const std::string target = input.stdout_target.empty() ? dir + "/out" : input.stdout_target;
+  const std::string command = "bash -c \"" + input.shell_prefix + " '" + testing::BinDir() + "/raslam' " +
+                              arguments + " >'" + target + "' 2>'" + dir + "/err' </dev/null\"";
+  const int raw = std::system(command.c_str());
+  Outcome outcome;
+  outcome.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  std::stringstream err;
+  err << std::ifstream(dir + "/err").rdbuf();
+  outcome.err = err.str();
+  return outcome;
+}
+
+std::string GzipOf(const std::string& name, const std::string& text) {
+  const std::string plain = testing::WriteText(name, text);
+  EXPECT_EQ(std::system(("gzip -f '" + plain + "'").c_str()), 0);
+  return plain + ".gz";
+}
+
+TEST(Cli, BadInputsGiveOneLineExitOneAndNoOutput) {
+  std::string log_text;
+  for (int i = 0; i < 2000; ++i) log_text += Flaser(1.0 + 0.1 * i, 0.001 * i);
+  const std::string good = testing::WriteText("good.clf", log_text);
+
+  const std::string gz = GzipOf("whole.clf", log_text);
+  std::string compressed = testing::ReadText(gz);
+  compressed.resize(compressed.size() / 2);
+  const std::string truncated = testing::WriteText("truncated.clf.gz", compressed);
+
+  std::string garbage = Flaser(1.0, 0.0);
+  for (int i = 0; i < 4096; ++i) garbage += static_cast<char>((i * 37 + 11) % 256);
+  const std::string binary = testing::WriteText("garbage.clf", garbage);
+  const std::string huge = testing::WriteText("huge.clf", Flaser(1.0, 0.0) + "FLASER 180 " + std::string(2 << 20, '1') + "\n");
+  std::string wrong_count = Flaser(1.0, 0.0) + Flaser(1.1, 0.0);
+  wrong_count.replace(wrong_count.find("FLASER 180", 5), 10, "FLASER 181");
+  const std::string beams = testing::WriteText("beams.clf", wrong_count);
+  const std::string config = testing::WriteText("bad.yaml", "scan_match:\n  gap_secondz: 2\n");
+  const std::string not_a_directory = testing::WriteText("plain_file", "x");
+
+  const std::vector<BadInput> cases = {
+      {"truncated gzip", "run " + truncated + " --out OUT --quiet", "", "", truncated + ":"},
+      {"binary garbage", "run " + binary + " --out OUT --quiet", "", "", binary + ":2: binary data"},
+      {"a huge line", "run " + huge + " --out OUT --quiet", "", "", huge + ":2: line longer than"},
+      {"a wrong beam count", "run " + beams + " --out OUT --quiet", "", "", beams + ":2: FLASER: expected"},
+      {"an unknown config key", "run " + good + " --out OUT --quiet --config " + config, "", "",
+       config + ":2: unknown option 'scan_match.gap_secondz'"},
+      {"--out that cannot be created", "run " + good + " --out " + not_a_directory + "/out --quiet", "", "",
+       not_a_directory + "/out: cannot create the output directory"},
+      {"a full disk (stdout on /dev/full)", "run " + good + " --out OUT", "", "/dev/full",
+       "standard output: cannot write: No space left on device"},
+      {"a file that cannot be written (ulimit -f)", "run " + good + " --out OUT --quiet", "ulimit -f 8; trap '' XFSZ;",
+       "", "cannot write: File too large"},
+  };
+  for (const BadInput& input : cases) {
+    SCOPED_TRACE(input.name);
+    const std::string out = testing::MakeTempDir() + "/out";
+    const Outcome o = RunShell(input, out);
+    EXPECT_EQ(o.status, 1);
+    EXPECT_EQ(o.err.rfind("raslam: error: ", 0), 0u) << o.err;
+    EXPECT_NE(o.err.find(input.message), std::string::npos) << o.err;
+    EXPECT_EQ(std::count(o.err.begin(), o.err.end(), '\n'), 1) << o.err;
+    EXPECT_TRUE(!fs::exists(out) || IsEmptyDirectory(out)) << "output left in " << out;
+  }
+  // The good log itself runs.
+  const std::string out = testing::MakeTempDir() + "/out";
+  EXPECT_EQ(RunShell({"good", "run " + good + " --out OUT --quiet", "", "", ""}, out).status, 0);
+  EXPECT_TRUE(fs::exists(out + "/trajectory.tum"));
+}
+
+// Issue 6, determinism: the same log and seed give byte-identical outputs on repeated runs.
+TEST(Cli, SameLogSameOutputsByteForByte) {
+  std::string log;
+  RASLAM_REQUIRE_DATA("mit-csail/mit-csail.clf.gz", log);
+  std::array<std::string, 2> outs;
+  for (std::string& out : outs) {
+    out = testing::MakeTempDir() + "/out";
+    ASSERT_EQ(RunTool("run " + log + " --mode raslam+lc --out " + out + " --quiet").status, 0);
+  }
+  for (const char* file : {"trajectory.tum", "graph.g2o", "landmarks.csv", "map.pgm"}) {
+    const std::string a = testing::ReadText(outs[0] + "/" + file), b = testing::ReadText(outs[1] + "/" + file);
+    EXPECT_FALSE(a.empty()) << file;
+    EXPECT_TRUE(a == b) << file << " differs between two runs";
+  }
 }
 
 }  // namespace

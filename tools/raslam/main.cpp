@@ -2,6 +2,7 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -102,6 +103,15 @@ class ProgressLine {
   bool shown_ = false;
 };
 
+/// Throws OutputError when something printed to standard output could not be written (a full
+/// disk, a closed pipe, /dev/full).
+void CheckStandardOutput() {
+  if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
+    const int error = errno;
+    throw OutputError("standard output", std::string("cannot write: ") + std::strerror(error != 0 ? error : EIO));
+  }
+}
+
 /// Peak resident set size of this process so far, in MiB.
 double PeakRssMebibytes() {
   rusage usage{};
@@ -117,6 +127,7 @@ void WriteSummaryJson(JsonWriter& json, const pipeline::RunSummary& summary) {
   json.Field("scans", summary.frames)
       .Field("scans_with_odometry", summary.frames_with_odometry)
       .Field("failed_matches", summary.failed_matches)
+      .Field("degenerate_matches", summary.degenerate_matches)
       .Field("moving_object_points", summary.moving_object_points)
       .Field("landmarks", summary.features ? summary.features->confirmed_count() : 0)
       .Field("landmarks_tentative",
@@ -141,6 +152,14 @@ void WriteSummaryJson(JsonWriter& json, const pipeline::RunSummary& summary) {
       .Field("wall_seconds", summary.wall_seconds)
       .Field("real_time_factor", RealTimeFactor(summary))
       .Field("peak_rss_mebibytes", PeakRssMebibytes());
+  const pipeline::InputFaults& f = summary.faults;
+  json.BeginObject("input_faults")
+      .Field("time_gaps", f.time_gaps)
+      .Field("longest_interval_seconds", f.longest_interval_seconds)
+      .Field("scans_without_returns", f.scans_without_returns)
+      .Field("non_finite_odometry", f.non_finite_odometry)
+      .Field("odometry_jumps", f.odometry_jumps)
+      .EndObject();
   json.BeginArray("stages");
   for (const StageTiming& t : summary.timings) {
     json.BeginObject().Field("name", t.name).Field("calls", t.calls).Field("seconds", t.total_seconds);
@@ -297,11 +316,17 @@ int Run(const Args& args) {
       ReportJson(log, options, use_odometry, summary, carmen ? &carmen->stats() : nullptr, nullptr,
                  victoria_park ? &victoria_park->stats() : nullptr);
   outputs.Stage("report.json", [&](const std::string& path) { io::WriteFileAtomically(path, report); });
-  outputs.Commit();
 
   std::printf("%zu scans (%zu without a match), %.1f s of log in %.2f s: %.0fx real time\n", summary.frames,
               summary.failed_matches, summary.log_duration_seconds, summary.wall_seconds,
               RealTimeFactor(summary));
+  if (summary.faults.total() > 0) {
+    const pipeline::InputFaults& f = summary.faults;
+    std::printf("input faults: %zu time gaps (longest interval %.1f s), %zu scans without returns, "
+                "%zu non-finite odometry readings, %zu odometry jumps ignored\n",
+                f.time_gaps, f.longest_interval_seconds, f.scans_without_returns, f.non_finite_odometry,
+                f.odometry_jumps);
+  }
   if (summary.loop_closer) {
     const loop_closure::LoopCloser& closer = *summary.loop_closer;
     std::printf("loop closure: %zu keyframes, %zu candidates verified, %zu loop edges kept, %zu rejected, "
@@ -309,6 +334,8 @@ int Run(const Args& args) {
                 closer.keyframes().size(), closer.proposed(), closer.loop_edges().size(), closer.rejected(),
                 closer.optimizations());
   }
+  CheckStandardOutput();  // a full stdout fails the run before its outputs land
+  outputs.Commit();
   std::printf("wrote %s/: trajectory.tum, report.json%s%s%s\n", out->c_str(),
               summary.features ? ", landmarks.csv" : "", summary.loop_closer ? ", graph.g2o" : "",
               summary.grid ? ", map.pgm, map.yaml, map.bt, map.png" : ", map.png");
@@ -426,7 +453,6 @@ int Demo(const Args& args) {
   StageMaps(outputs, summary);
   const std::string report = ReportJson("simulated demo world", options, use_odometry, summary, nullptr, &errors);
   outputs.Stage("report.json", [&](const std::string& path) { io::WriteFileAtomically(path, report); });
-  outputs.Commit();
 
   std::printf("raslam demo: a simulated %s (noisy laser%s), mode %s\n",
               park ? "park of tree trunks and two walls" : "building of walls and pillars",
@@ -441,6 +467,8 @@ int Demo(const Args& args) {
     std::printf("(odometry alone: translation %.4f m, rotation %.4f rad)\n",
                 dead_reckoning.translation_meters.mean, dead_reckoning.rotation_radians.mean);
   }
+  CheckStandardOutput();
+  outputs.Commit();
   std::printf("outputs in %s/: trajectory.tum, ground_truth.tum, report.json, map.pgm, map.yaml, map.bt, map.png%s%s\n",
               out.c_str(), summary.features ? ", landmarks.csv" : "", summary.loop_closer ? ", graph.g2o" : "");
   return 0;
@@ -480,7 +508,9 @@ int Dispatch(int argc, char** argv) {
 
 int main(int argc, char** argv) {
   try {
-    return raslam::tool::Dispatch(argc, argv);
+    const int status = raslam::tool::Dispatch(argc, argv);
+    raslam::tool::CheckStandardOutput();
+    return status;
   } catch (const raslam::tool::UsageError& e) {
     std::fprintf(stderr, "raslam: usage error: %s\n", e.what());
     raslam::tool::PrintUsage(stderr);

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -104,6 +105,19 @@ class Fields {
 
   Pose2 PoseAt(std::size_t i, const char* x, const char* y, const char* theta) const {
     return {Number(i, x), Number(i + 1, y), Number(i + 2, theta)};
+  }
+
+  /// An odometry pose: like PoseAt, but "nan" or "inf" in any of its fields gives a pose of NaNs
+  /// (a failed odometry reading, which the pipeline ignores) instead of an error.
+  Pose2 OdometryPoseAt(std::size_t i, const char* x, const char* y, const char* theta) const {
+    for (std::size_t k = i; k < i + 3; ++k) {
+      double value = 0.0;
+      if (ParseNumber(tokens_[k], &value) == NumberStatus::kNotFinite) {
+        const double nan = std::numeric_limits<double>::quiet_NaN();
+        return {nan, nan, nan};
+      }
+    }
+    return PoseAt(i, x, y, theta);
   }
 
   /// n ranges from field `first`; each must be a number >= 0.
@@ -209,7 +223,7 @@ class CarmenReader::Impl {
     fields.PoseAt(pose, "x", "y", "theta");  // the laser pose: checked, the mounting is the PARAM's
     std::optional<Pose2> odom_from_robot;
     if (options_.use_odometry) {
-      odom_from_robot = fields.PoseAt(pose + 3, "odom_x", "odom_y", "odom_theta");
+      odom_from_robot = fields.OdometryPoseAt(pose + 3, "odom_x", "odom_y", "odom_theta");
     }
     const double time_seconds = CheckTime(fields, laser_id, pose + 6);
     fields.Number(pose + 8, "logger_timestamp");
@@ -295,7 +309,7 @@ class CarmenReader::Impl {
     ++stats_.odometry_messages;
     if (!options_.use_odometry) return;
     if (fields.size() != 10) fields.Fail(Format("expected 10 fields, found %zu", fields.size()));
-    const Pose2 pose = fields.PoseAt(1, "x", "y", "theta");
+    const Pose2 pose = fields.OdometryPoseAt(1, "x", "y", "theta");
     fields.Number(4, "tv");
     fields.Number(5, "rv");
     fields.Number(6, "accel");

@@ -32,6 +32,7 @@ struct Binding {
 std::vector<Binding> Bind(RunOptions& o) {
   auto& p = o.preprocess;
   auto& n = o.odometry_noise;
+  auto& og = o.odometry_gate;
   auto& s = o.scan_match;
   auto& i = o.scan_match.icp;
   auto& m = o.submap;
@@ -51,12 +52,16 @@ std::vector<Binding> Bind(RunOptions& o) {
       {"odometry_noise", "rotation_stddev_per_radian", &n.rotation_stddev_per_radian, "rad/rad"},
       {"odometry_noise", "min_translation_stddev_meters", &n.min_translation_stddev_meters, "m"},
       {"odometry_noise", "min_rotation_stddev_radians", &n.min_rotation_stddev_radians, "rad"},
+      {"odometry_gate", "max_speed_meters_per_second", &og.max_speed_meters_per_second, "m/s"},
+      {"odometry_gate", "max_turn_rate_radians_per_second", &og.max_turn_rate_radians_per_second, "rad/s"},
+      {"odometry_gate", "min_interval_seconds", &og.min_interval_seconds, "s"},
       {"scan_match", "fuse_odometry", &s.fuse_odometry, "bool"},
       {"scan_match", "fuse_prediction", &s.fuse_prediction, "bool"},
       {"scan_match", "prediction_translation_stddev_meters_per_second", &s.prediction_translation_stddev_meters_per_second, "m/s"},
       {"scan_match", "prediction_rotation_stddev_radians_per_second", &s.prediction_rotation_stddev_radians_per_second, "rad/s"},
       {"scan_match", "velocity_window_frames", &s.velocity_window_frames, "count"},
       {"scan_match", "gap_seconds", &s.gap_seconds, "s"},
+      {"scan_match", "degenerate_stddev_meters", &s.degenerate_stddev_meters, "m"},
       {"scan_match", "gap_search_step_radians", &s.gap_search_step_radians, "rad, 0 = off"},
       {"scan_match", "gap_search_min_gain", &s.gap_search_min_gain, "fraction"},
       {"scan_match.icp", "max_correspondence_distance_meters", &i.max_correspondence_distance_meters, "m"},

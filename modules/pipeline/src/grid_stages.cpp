@@ -72,12 +72,15 @@ void GpfStage::ProcessFrame(Frame& frame) {
   if (grid_term_) {
     grid_term_->SetScan(frame.points_robot);
     mode = proposer_.Match(*grid_, grid_term_->points(), proposal.mean, &prior);
+    // A scan that does not match the map (after a gap, in a part not mapped yet) says nothing
+    // the grid term could weigh: particles spread over a wide prior, weighed against unknown
+    // cells, picked a pose 1.2 rad off after a 30 s gap (Faults.ThirtySecondGapWithOdometry).
     if (mode.accepted) {
       proposal.mean = mode.map_from_robot;
       proposal.covariance = mode.information.inverse();
       belief = proposal;
+      terms.push_back(grid_term_.get());
     }
-    terms.push_back(grid_term_.get());
   }
   feature_term_.SetMatches({});  // no frame inherits the matches of the one before
   if (features_ && !frame.features.empty()) {
@@ -102,11 +105,15 @@ void GpfStage::ProcessFrame(Frame& frame) {
       terms.push_back(&feature_term_);
     }
   }
+  frame.correction.attempted = true;
+  frame.correction.map_matched = !terms.empty();
+  frame.correction.failure = mode.failure;
+  if (terms.empty()) {  // nothing to weigh: the prior stands
+    frame.map_from_robot = prior;
+    return;
+  }
   const gpf::UpdateResult update = filter_.Update(prior, proposal, terms);
   frame.map_from_robot = update.posterior;
-  frame.correction.attempted = true;
-  frame.correction.map_matched = mode.accepted || !feature_term_.matches().empty();
-  frame.correction.failure = mode.failure;
   frame.correction.effective_sample_size = update.effective_sample_size;
   frame.correction.low_effective_sample_size = update.low_effective_sample_size;
   if (options_.refine_mean && grid_) {
@@ -183,6 +190,9 @@ GridUpdateStage::GridUpdateStage(std::shared_ptr<grid::OccupancyGrid> grid)
 }
 
 void GridUpdateStage::ProcessFrame(Frame& frame) {
+  // A scan without a single return is a blinded or failed laser, not open space all around:
+  // inserting its no-returns would clear the walls near the robot.
+  if (frame.points_robot.empty()) return;
   if (frame.dropped_beams.empty()) {
     grid_->InsertScan(frame.scan, frame.map_from_laser());
     return;
@@ -235,7 +245,7 @@ void LoopClosureStage::ProcessFrame(Frame& frame) {
     std::vector<grid::OccupancyGrid::PlacedScan> scans;
     scans.reserve(closer_->keyframes().size());
     for (const loop_closure::Keyframe& k : closer_->keyframes())
-      scans.push_back({&k.scan, k.map_from_robot * k.robot_from_laser});
+      if (!k.points_robot.empty()) scans.push_back({&k.scan, k.map_from_robot * k.robot_from_laser});
     grid_->InsertScans(scans);
   }
 }

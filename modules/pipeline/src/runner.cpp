@@ -40,7 +40,7 @@ ModePipeline MakePipeline(const RunOptions& options) {
   Pipeline& pipeline = mode.pipeline;
   pipeline.Add(std::make_unique<PreprocessStage>(options.preprocess));
   if (features) pipeline.Add(std::make_unique<FeatureExtractionStage>(options.features));
-  pipeline.Add(std::make_unique<OdometryStage>(options.odometry_noise))
+  pipeline.Add(std::make_unique<OdometryStage>(options.odometry_noise, options.odometry_gate))
       .Add(std::make_unique<ScanMatchStage>(options.scan_match, submap));
   if (grid) pipeline.Add(std::make_unique<MovingObjectFilterStage>(grid, options.moving_objects));
   if (options.mode == Mode::kIcpGrid && grid)
@@ -71,10 +71,20 @@ RunSummary Run(FrameSource& source, const RunOptions& options, const Progress& p
     frame.previous_time_seconds = previous_time;
     pipeline.Process(frame);
 
-    if (summary.frames == 0) first_time = frame.time_seconds;
+    if (summary.frames == 0) {
+      first_time = frame.time_seconds;
+    } else {
+      const double interval = frame.time_seconds - previous_time;
+      summary.faults.longest_interval_seconds = std::max(summary.faults.longest_interval_seconds, interval);
+      if (interval > options.scan_match.gap_seconds) ++summary.faults.time_gaps;
+    }
     ++summary.frames;
     if (frame.odom_from_robot) ++summary.frames_with_odometry;
+    if (!frame.scan.ranges_meters.empty() && frame.points_robot.empty()) ++summary.faults.scans_without_returns;
+    if (frame.odometry_fault == OdometryFault::kNonFinite) ++summary.faults.non_finite_odometry;
+    if (frame.odometry_fault == OdometryFault::kJump) ++summary.faults.odometry_jumps;
     if (frame.motion_source == MotionSource::kPrediction) ++summary.failed_matches;
+    if (frame.match.degenerate) ++summary.degenerate_matches;
     summary.moving_object_points += frame.dropped_beams.size();
     if (frame.correction.attempted) {
       ++summary.corrections_attempted;

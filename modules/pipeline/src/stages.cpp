@@ -2,8 +2,10 @@
 
 #include <cmath>
 #include <limits>
-#include <vector>
 #include <stdexcept>
+#include <vector>
+
+#include <Eigen/Eigenvalues>
 
 namespace raslam::pipeline {
 
@@ -36,19 +38,41 @@ void PreprocessStage::ProcessFrame(Frame& frame) {
   }
 }
 
-OdometryStage::OdometryStage(const registration::OdometryNoiseOptions& noise)
-    : Stage("odometry"), noise_(noise) {
+OdometryStage::OdometryStage(const registration::OdometryNoiseOptions& noise,
+                             const OdometryGateOptions& gate)
+    : Stage("odometry"), noise_(noise), gate_(gate) {
   registration::Validate(noise);
+  if (!(gate.max_speed_meters_per_second > 0.0))
+    throw std::invalid_argument("OdometryGateOptions.max_speed_meters_per_second must be > 0");
+  if (!(gate.max_turn_rate_radians_per_second > 0.0))
+    throw std::invalid_argument("OdometryGateOptions.max_turn_rate_radians_per_second must be > 0");
+  if (!(gate.min_interval_seconds > 0.0))
+    throw std::invalid_argument("OdometryGateOptions.min_interval_seconds must be > 0");
 }
 
 void OdometryStage::ProcessFrame(Frame& frame) {
   frame.odometry_increment.reset();
+  frame.odometry_fault = OdometryFault::kNone;
   if (!frame.odom_from_robot) return;
+  if (!frame.odom_from_robot->vector().allFinite()) {
+    frame.odom_from_robot.reset();
+    frame.odometry_fault = OdometryFault::kNonFinite;
+    return;
+  }
   if (previous_odom_from_robot_) {
-    frame.odometry_increment =
-        registration::OdometryIncrement(*previous_odom_from_robot_, *frame.odom_from_robot, noise_);
+    const Pose2 step = Between(*previous_odom_from_robot_, *frame.odom_from_robot);
+    const double interval =
+        std::max(frame.time_seconds - previous_time_seconds_, gate_.min_interval_seconds);
+    if (step.translation().norm() > gate_.max_speed_meters_per_second * interval ||
+        std::abs(NormalizeAngle(step.theta())) > gate_.max_turn_rate_radians_per_second * interval) {
+      frame.odometry_fault = OdometryFault::kJump;
+    } else {
+      frame.odometry_increment =
+          registration::OdometryIncrement(*previous_odom_from_robot_, *frame.odom_from_robot, noise_);
+    }
   }
   previous_odom_from_robot_ = frame.odom_from_robot;
+  previous_time_seconds_ = frame.time_seconds;
 }
 
 ScanMatchStage::ScanMatchStage(const ScanMatchOptions& options,
@@ -69,6 +93,8 @@ ScanMatchStage::ScanMatchStage(const ScanMatchOptions& options,
     throw std::invalid_argument("ScanMatchOptions.gap_search_step_radians must be >= 0");
   if (!(options.gap_search_min_gain >= 0.0))
     throw std::invalid_argument("ScanMatchOptions.gap_search_min_gain must be >= 0");
+  if (!(options.degenerate_stddev_meters > 0.0))
+    throw std::invalid_argument("ScanMatchOptions.degenerate_stddev_meters must be > 0");
 }
 
 void ScanMatchStage::CheckInputs(const Frame& frame) const {
@@ -171,6 +197,9 @@ void ScanMatchStage::ProcessFrame(Frame& frame) {
     frame.match.fitness_square_meters = result.fitness_square_meters;
     frame.match.correspondences = result.correspondences;
     if (result.accepted) {
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> translation(result.covariance.topLeftCorner<2, 2>());
+      frame.match.degenerate =
+          translation.eigenvalues().maxCoeff() > options_.degenerate_stddev_meters * options_.degenerate_stddev_meters;
       // The match is the map pose; as an increment from the (fixed) prior its covariance is
       // rotated into the previous robot frame.
       PoseGaussian matched;

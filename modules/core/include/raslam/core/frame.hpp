@@ -30,6 +30,13 @@ enum class MotionSource {
   kPrediction,      ///< the match failed; the prediction (odometry or constant velocity) stands
 };
 
+/// What the odometry stage made of a frame's odometry reading.
+enum class OdometryFault {
+  kNone,       ///< used, or absent
+  kNonFinite,  ///< NaN or infinite: ignored, the frame is treated as one without odometry
+  kJump,       ///< faster than a robot drives (a reset or a kidnap of the odometry frame): ignored
+};
+
 /// What registration said about this frame. Failure is an expected outcome, not an error.
 struct MatchSummary {
   bool attempted = false;
@@ -38,6 +45,9 @@ struct MatchSummary {
   int iterations = 0;
   double fitness_square_meters = 0.0;  ///< mean squared distance of matched points
   std::size_t correspondences = 0;
+  /// Accepted, but the scan barely constrains one direction of the translation (a bare
+  /// corridor's axis): the prediction carries the motion along it.
+  bool degenerate = false;
 };
 
 /// One point feature (a tree trunk, a pole, a column) seen in a scan, in the robot frame.
@@ -104,6 +114,7 @@ struct Frame {
   /// or −1 (new, or none within the gate). Valid until the feature map is updated.
   std::vector<long> feature_associations;
   std::optional<PoseGaussian> odometry_increment;  ///< previous robot -> this robot, from odometry
+  OdometryFault odometry_fault = OdometryFault::kNone;
   PoseGaussian increment;                          ///< u_k: previous robot -> this robot, as used
   MotionSource motion_source = MotionSource::kNone;
   MatchSummary match;

@@ -33,6 +33,7 @@ struct RunOptions {
   bool grid_enabled = true;
   PreprocessOptions preprocess;
   registration::OdometryNoiseOptions odometry_noise;
+  OdometryGateOptions odometry_gate;
   ScanMatchOptions scan_match;
   MovingObjectFilterOptions moving_objects;
   registration::LocalSubmapOptions submap;
@@ -55,10 +56,27 @@ struct ModePipeline {
 /// The stages of `options.mode`, in order. Throws std::invalid_argument on invalid options.
 ModePipeline MakePipeline(const RunOptions& options);
 
+/// What went wrong in the input, as the pipeline met it. None of it stops a run.
+struct InputFaults {
+  /// Intervals between consecutive scans longer than scan_match.gap_seconds (scans missing),
+  /// and the longest interval of the run.
+  std::size_t time_gaps = 0;
+  double longest_interval_seconds = 0.0;
+  std::size_t scans_without_returns = 0;   ///< scans with beams but not one usable: no match, no map update
+  std::size_t non_finite_odometry = 0;     ///< NaN or infinite readings, ignored
+  std::size_t odometry_jumps = 0;          ///< increments the odometry gate rejected
+
+  std::size_t total() const {
+    return time_gaps + scans_without_returns + non_finite_odometry + odometry_jumps;
+  }
+};
+
 struct RunSummary {
   std::size_t frames = 0;
   std::size_t failed_matches = 0;      ///< frames where the prediction stood in for the match
-  std::size_t frames_with_odometry = 0;
+  std::size_t degenerate_matches = 0;  ///< accepted matches marked degenerate (a bare corridor)
+  std::size_t frames_with_odometry = 0;  ///< with a finite odometry reading
+  InputFaults faults;
   /// Map corrections (icp+grid, raslam): frames where one was attempted, and of those the ones
   /// where the scan did not match the map (the registered pose stood, or fed the filter as is).
   std::size_t corrections_attempted = 0;

@@ -38,18 +38,32 @@ class PreprocessStage : public Stage {
   const PreprocessOptions options_;
 };
 
+/// Odometry readings no robot could produce. An increment faster than this over its interval
+/// (the interval counted as at least min_interval_seconds, as stamps jitter) is a jump. The
+/// defaults pass a car (Victoria Park's reaches 6.5 m/s) and flag a reading that moves by more
+/// than 4 m or turns by more than 1.26 rad in a 0.2 s frame.
+struct OdometryGateOptions {
+  double max_speed_meters_per_second = 20.0;
+  double max_turn_rate_radians_per_second = 2.0 * M_PI;
+  double min_interval_seconds = 0.2;
+};
+
 /// The odometry increment since the previous frame, with its noise model. Frames without
-/// odometry pass through untouched.
+/// odometry pass through untouched. A non-finite reading is ignored; an increment the gate
+/// rejects is dropped, and the next increment starts from the new reading (the odometry frame
+/// was reset or moved). Both are marked in Frame::odometry_fault.
 class OdometryStage : public Stage {
  public:
-  explicit OdometryStage(const registration::OdometryNoiseOptions& noise);
+  OdometryStage(const registration::OdometryNoiseOptions& noise, const OdometryGateOptions& gate = {});
 
  protected:
   void ProcessFrame(Frame& frame) override;
 
  private:
   const registration::OdometryNoiseOptions noise_;
+  const OdometryGateOptions gate_;
   std::optional<Pose2> previous_odom_from_robot_;
+  double previous_time_seconds_ = 0.0;
 };
 
 struct ScanMatchOptions {
@@ -79,6 +93,9 @@ struct ScanMatchOptions {
   /// Of the accepted matches (the plain one and the heading candidates) whose inlier fraction is
   /// within this of the best, the one nearest the predicted heading wins (a fraction).
   double gap_search_min_gain = 0.05;
+  /// An accepted match whose translation standard deviation along its weakest direction is above
+  /// this is marked degenerate in MatchSummary (metres; typical matches are near 0.01).
+  double degenerate_stddev_meters = 0.1;
 };
 
 /// DESIGN step 2: the relative motion u_k by ICP against the local submap, starting from the
