@@ -435,7 +435,8 @@ TEST_P(TreeExtractorOnSimulatedScans, NoReturnBeamSeparatesTwoTrunks) {
   for (const FeatureObservation& tree : trees) EXPECT_NEAR(tree.radius_meters, radius, 0.02);
 
   auto compact = std::make_shared<Cloud>();
-  for (const auto& point : *ToCloud(scan)) {
+  const Cloud::Ptr cloud = ToCloud(scan);  // named: the loop must not range over a temporary's target
+  for (const auto& point : *cloud) {
     if (std::isfinite(point.x)) compact->push_back(point);
   }
   extractor.setInputCloud(compact);
