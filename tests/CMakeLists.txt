@@ -34,6 +34,9 @@ add_subdirectory(gpf)
 add_subdirectory(loop_closure)
 add_subdirectory(pipeline)
 add_subdirectory(tools)
+if(RASLAM_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
 
 # Installs this build tree into a temporary prefix, then builds and runs tests/install/consumer
 # against it: find_package(raslam) + raslam::raslam from outside the tree.

@@ -1,0 +1,343 @@
+// Runs the PCD examples (examples/04_pcd_trees.cpp, 05_carmen_to_pcd.cpp, 06_pcd_slam.cpp) as a
+// user would and checks their outputs against the library run on the same input.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "raslam/core/frame.hpp"
+#include "raslam/eval/relation_metric.hpp"
+#include "raslam/features/tree_extractor.hpp"
+#include "raslam/io/carmen_reader.hpp"
+#include "raslam/io/pcd_directory_reader.hpp"
+#include "raslam/io/pcd_scan.hpp"
+#include "raslam/io/trajectory_io.hpp"
+#include "raslam/pipeline/runner.hpp"
+#include "raslam/sim/simulator.hpp"
+#include "raslam/sim/world.hpp"
+#include "test_support.hpp"
+
+namespace raslam {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Outcome {
+  int status = -1;
+  std::string out;
+  std::string err;
+};
+
+// Runs bin/raslam_example_<name> with `arguments` (already quoted as needed).
+Outcome RunExample(const std::string& name, const std::string& arguments) {
+  const std::string dir = testing::MakeTempDir();
+  const std::string command = "'" + testing::BinDir() + "/raslam_example_" + name + "' " +
+                              arguments + " >'" + dir + "/out' 2>'" + dir + "/err' </dev/null";
+  const int raw = std::system(command.c_str());
+  Outcome outcome;
+  outcome.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  outcome.out = testing::ReadText(dir + "/out");
+  outcome.err = testing::ReadText(dir + "/err");
+  return outcome;
+}
+
+std::string Quote(const std::string& text) { return "'" + text + "'"; }
+
+// The first `count` frames of another source.
+class FirstFrames : public FrameSource {
+ public:
+  FirstFrames(FrameSource& source, std::size_t count) : source_(source), left_(count) {}
+  bool Next(Frame& frame) override {
+    if (left_ == 0) return false;
+    --left_;
+    return source_.Next(frame);
+  }
+
+ private:
+  FrameSource& source_;
+  std::size_t left_;
+};
+
+double PathLength(const Trajectory& trajectory) {
+  double length = 0.0;
+  for (std::size_t i = 1; i < trajectory.size(); ++i)
+    length += (trajectory[i].pose.translation() - trajectory[i - 1].pose.translation()).norm();
+  return length;
+}
+
+// The pipeline (mode raslam) on the first `count` frames of a CARMEN log, as `raslam run` would.
+Trajectory RunCarmen(const std::string& log, std::size_t count) {
+  io::CarmenReader reader(log);
+  FirstFrames first(reader, count);
+  return pipeline::Run(first, pipeline::RunOptions()).laser_trajectory;
+}
+
+std::vector<std::string> PcdNames(const std::string& dir) {
+  std::vector<std::string> names;
+  for (const auto& entry : fs::directory_iterator(dir))
+    if (entry.path().extension() == ".pcd") names.push_back(entry.path().filename().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+// carmen_to_pcd then pcd_slam on a log; checks what both can check without the library run.
+struct PcdRun {
+  std::string pcd_dir;
+  Trajectory trajectory;
+  std::string summary;
+};
+
+PcdRun ConvertAndMap(const std::string& log, const std::string& convert_flags) {
+  PcdRun run;
+  const std::string dir = testing::MakeTempDir();
+  run.pcd_dir = dir + "/scans";
+  const Outcome convert = RunExample("05_carmen_to_pcd", Quote(log) + " " + Quote(run.pcd_dir) + " " + convert_flags);
+  EXPECT_EQ(convert.status, 0) << convert.err;
+  const Outcome slam = RunExample("06_pcd_slam", Quote(run.pcd_dir) + " " + Quote(dir + "/out"));
+  EXPECT_EQ(slam.status, 0) << slam.err;
+  run.summary = slam.out;
+  if (slam.status == 0) run.trajectory = io::ReadTum(dir + "/out/trajectory.tum");
+  return run;
+}
+
+TEST(Examples, CarmenToPcdWritesTheReadersFormat) {
+  const std::string log = testing::FixtureDir() + "/carmen/aces_head.clf";
+  const std::string dir = testing::MakeTempDir() + "/scans";
+  const Outcome o = RunExample("05_carmen_to_pcd", Quote(log) + " " + Quote(dir));
+  ASSERT_EQ(o.status, 0) << o.err;
+
+  // One file per FLASER line, named by its ipc_timestamp text, and the odometry at each.
+  io::CarmenReader carmen(log);
+  std::vector<Frame> expected;
+  for (Frame frame; carmen.Next(frame);) expected.push_back(frame);
+  ASSERT_EQ(expected.size(), 8u);
+  std::vector<std::string> names;
+  for (const Frame& frame : expected) names.push_back(frame.timestamp + ".pcd");
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(PcdNames(dir), names);
+  EXPECT_FALSE(fs::exists(dir + "/times.txt"));
+  const Trajectory odometry = io::ReadTum(dir + "/odometry.tum");
+  ASSERT_EQ(odometry.size(), expected.size());
+
+  // Read back: the same stamps, odometry and beams (the returns; no-returns stay no-returns).
+  io::PcdDirectoryReader reader(dir);
+  std::size_t i = 0;
+  for (Frame frame; reader.Next(frame); ++i) {
+    ASSERT_LT(i, expected.size());
+    const Frame& original = expected[i];
+    EXPECT_EQ(frame.timestamp, original.timestamp);
+    ASSERT_TRUE(frame.odom_from_robot.has_value());
+    EXPECT_TRUE(testing::PosesNear(*original.odom_from_robot * original.robot_from_laser,
+                                   *frame.odom_from_robot, 1e-6, 1e-6));
+    // The scan is rebuilt from its first to its last return.
+    const LaserScan& a = original.scan;
+    const LaserScan& b = frame.scan;
+    std::size_t first = 0;
+    while (a.ranges_meters[first] >= a.no_return_range_meters) ++first;
+    EXPECT_NEAR(b.angle_min_radians, a.angle_min_radians + first * a.angle_increment_radians, 1e-6);
+    EXPECT_NEAR(b.angle_increment_radians, a.angle_increment_radians, 1e-7);
+    ASSERT_LE(first + b.ranges_meters.size(), a.ranges_meters.size()) << "scan " << i;
+    for (std::size_t k = 0; k < b.ranges_meters.size(); ++k) {
+      const float original_range = a.ranges_meters[first + k];
+      if (original_range >= a.no_return_range_meters) {
+        EXPECT_GE(b.ranges_meters[k], b.no_return_range_meters) << "scan " << i << " beam " << k;
+      } else {
+        EXPECT_NEAR(b.ranges_meters[k], original_range, 1e-5) << "scan " << i << " beam " << k;
+      }
+    }
+  }
+  EXPECT_EQ(i, expected.size());
+
+  // A second conversion into the same directory would mix two logs: refused.
+  const Outcome again = RunExample("05_carmen_to_pcd", Quote(log) + " " + Quote(dir));
+  EXPECT_EQ(again.status, 1);
+  EXPECT_NE(again.err.find("already holds"), std::string::npos) << again.err;
+}
+
+TEST(Examples, PcdSlamOnConvertedAcesHeadFollowsTheCarmenRun) {
+  const std::string log = testing::FixtureDir() + "/carmen/aces_head.clf";
+  const PcdRun run = ConvertAndMap(log, "");
+  const Trajectory carmen = RunCarmen(log, std::numeric_limits<std::size_t>::max());
+  ASSERT_EQ(run.trajectory.size(), 8u);
+  ASSERT_EQ(carmen.size(), 8u);
+  for (std::size_t i = 0; i < carmen.size(); ++i) {
+    EXPECT_EQ(run.trajectory[i].timestamp, carmen[i].timestamp);
+    EXPECT_TRUE(testing::PosesNear(carmen[i].pose, run.trajectory[i].pose, 0.01, 0.005)) << "pose " << i;
+  }
+  EXPECT_NE(run.summary.find("mode raslam: 8 scans (8 with odometry"), std::string::npos) << run.summary;
+}
+
+TEST(Examples, PcdSlamTakesModeAndNoOdometryFlags) {
+  const std::string log = testing::FixtureDir() + "/carmen/aces_head.clf";
+  const std::string dir = testing::MakeTempDir();
+  ASSERT_EQ(RunExample("05_carmen_to_pcd", Quote(log) + " " + Quote(dir + "/scans")).status, 0);
+  const Outcome icp = RunExample("06_pcd_slam", Quote(dir + "/scans") + " " + Quote(dir + "/icp") +
+                                                    " --mode icp --no-odometry");
+  ASSERT_EQ(icp.status, 0) << icp.err;
+  EXPECT_NE(icp.out.find("mode icp: 8 scans (0 with odometry"), std::string::npos) << icp.out;
+  EXPECT_EQ(io::ReadTum(dir + "/icp/trajectory.tum").size(), 8u);
+  const Outcome bad = RunExample("06_pcd_slam", Quote(dir + "/scans") + " " + Quote(dir + "/bad") + " --mode teleport");
+  EXPECT_EQ(bad.status, 1);
+  EXPECT_NE(bad.err.find("unknown mode 'teleport'"), std::string::npos) << bad.err;
+  const Outcome missing = RunExample("06_pcd_slam", Quote(dir + "/none") + " " + Quote(dir + "/out"));
+  EXPECT_EQ(missing.status, 1);
+  EXPECT_NE(missing.err.find(dir + "/none: no such directory"), std::string::npos) << missing.err;
+}
+
+// The real log: ACES's first 1000 scans (37 m of corridor), once as CARMEN and once through the
+// PCD directory. The two inputs differ only by float rounding of the points, the beams
+// before the first and after the last return of each scan, and odometry rounded to the TUM
+// file's 6 decimals.
+TEST(Examples, PcdSlamOnFirst1000AcesScansMatchesTheCarmenRun) {
+  std::string log, relations_path;
+  RASLAM_REQUIRE_DATA("aces/aces.clf.gz", log);
+  RASLAM_REQUIRE_DATA("aces/aces.relations", relations_path);
+  constexpr std::size_t kScans = 1000;
+  const PcdRun run = ConvertAndMap(log, "--max-scans " + std::to_string(kScans));
+  const Trajectory carmen = RunCarmen(log, kScans);
+  ASSERT_EQ(run.trajectory.size(), kScans);
+  ASSERT_EQ(carmen.size(), kScans);
+  double max_difference = 0.0;
+  for (std::size_t i = 0; i < kScans; ++i) {
+    ASSERT_EQ(run.trajectory[i].timestamp, carmen[i].timestamp) << "pose " << i;
+    max_difference = std::max(max_difference,
+                              (run.trajectory[i].pose.translation() - carmen[i].pose.translation()).norm());
+  }
+  const double pcd_length = PathLength(run.trajectory);
+  const double carmen_length = PathLength(carmen);
+  const auto relations = io::ReadRelations(relations_path);
+  const eval::RelationErrors pcd_errors = eval::EvaluateRelations(relations, run.trajectory);
+  const eval::RelationErrors carmen_errors = eval::EvaluateRelations(relations, carmen);
+  std::printf("path: PCD %.4f m, CARMEN %.4f m; largest pose difference %.4f m\n", pcd_length,
+              carmen_length, max_difference);
+  std::printf("relations (%zu used): PCD %.4f m, CARMEN %.4f m\n", pcd_errors.relations_used,
+              pcd_errors.translation_meters.mean, carmen_errors.translation_meters.mean);
+  EXPECT_GT(carmen_length, 30.0);
+  EXPECT_NEAR(pcd_length, carmen_length, 0.01 * carmen_length);
+  EXPECT_LT(max_difference, 0.10);
+  ASSERT_GT(pcd_errors.relations_used, 0u);
+  EXPECT_EQ(pcd_errors.relations_used, carmen_errors.relations_used);
+  EXPECT_LT(pcd_errors.translation_meters.mean, carmen_errors.translation_meters.mean + 0.005);
+}
+
+struct CsvTree {
+  double x = 0.0, y = 0.0, radius = 0.0;
+};
+
+std::vector<CsvTree> ReadTreesCsv(const std::string& text) {
+  std::vector<CsvTree> trees;
+  std::istringstream lines(text);
+  std::string line;
+  std::getline(lines, line);
+  EXPECT_EQ(line, "x,y,radius,range,bearing,sigma_x,sigma_y");
+  while (std::getline(lines, line)) {
+    CsvTree tree;
+    char comma1 = 0, comma2 = 0;
+    std::istringstream fields(line);
+    fields >> tree.x >> comma1 >> tree.y >> comma2 >> tree.radius;
+    EXPECT_TRUE(fields && comma1 == ',' && comma2 == ',') << line;
+    trees.push_back(tree);
+  }
+  return trees;
+}
+
+TEST(Examples, PcdTreesFindsTheTrunksOfTheFixture) {
+  // tests/data/features/trunks_180.pcd: three trunks among walls (trunks.txt), one point per beam.
+  const std::string scan = testing::FixtureDir() + "/features/trunks_180.pcd";
+  const Outcome o = RunExample("04_pcd_trees", Quote(scan));
+  ASSERT_EQ(o.status, 0) << o.err;
+  const std::vector<CsvTree> trees = ReadTreesCsv(o.out);
+  const std::vector<CsvTree> truth = {{4.829629, 1.294095, 0.2}, {2.598076, -1.5, 0.12}, {7.969558, -0.697246, 0.35}};
+  ASSERT_EQ(trees.size(), truth.size()) << o.out;
+  for (const CsvTree& t : truth) {
+    const auto nearest = std::min_element(trees.begin(), trees.end(), [&](const CsvTree& a, const CsvTree& b) {
+      return std::hypot(a.x - t.x, a.y - t.y) < std::hypot(b.x - t.x, b.y - t.y);
+    });
+    EXPECT_LT(std::hypot(nearest->x - t.x, nearest->y - t.y), 0.02) << "trunk at " << t.x << ", " << t.y;
+    EXPECT_NEAR(nearest->radius, t.radius, 0.02);
+  }
+}
+
+TEST(Examples, PcdTreesFindsTheTrunksOfASimulatedParkScan) {
+  // The first scan of the simulated park (modules/sim), with a laser of 361 beams of 0.5°
+  // (1 cm noise, 2 % dropouts). Its returns, in beam order, become the PCD; a no-return or a
+  // dropout is no point.
+  sim::SimulatorOptions options;
+  options.laser.beam_count = 361;
+  options.laser.angle_increment_radians = M_PI / 360.0;
+  sim::Simulator simulator(sim::MakeParkWorld(), sim::MakeParkPath(), options);
+  Frame frame;
+  ASSERT_TRUE(simulator.Next(frame));
+  const Pose2 map_from_laser = simulator.ground_truth().back().pose * frame.robot_from_laser;
+  io::Points2f points;
+  for (std::size_t i = 0; i < frame.scan.ranges_meters.size(); ++i) {
+    const double range = frame.scan.ranges_meters[i];
+    if (!(range > 0.0 && range < frame.scan.no_return_range_meters)) continue;
+    const double angle = frame.scan.angle_min_radians + i * frame.scan.angle_increment_radians;
+    points.emplace_back(static_cast<float>(range * std::cos(angle)), static_cast<float>(range * std::sin(angle)));
+  }
+  const std::string dir = testing::MakeTempDir();
+  io::WritePcdScan(dir + "/scan.pcd", points);
+
+  const Outcome o = RunExample("04_pcd_trees", Quote(dir + "/scan.pcd") + " " + Quote(dir + "/trees.csv") +
+                                                   " " + Quote(dir + "/centres.pcd"));
+  ASSERT_EQ(o.status, 0) << o.err;
+  const std::vector<CsvTree> trees = ReadTreesCsv(testing::ReadText(dir + "/trees.csv"));
+
+  // The trunks the laser sees well: in front, 5 beams wide or more (the extractor wants 4
+  // points), and the ray to the centre hits the trunk first (not another trunk or a wall).
+  const sim::World& world = simulator.world();
+  std::vector<Eigen::Vector2d> visible_in_laser;
+  for (const sim::Pillar& pillar : world.pillars) {
+    const Eigen::Vector2d in_laser = map_from_laser.inverse() * pillar.center;
+    const double range = in_laser.norm(), bearing = std::atan2(in_laser.y(), in_laser.x());
+    const double width = 2.0 * std::asin(std::min(1.0, pillar.radius_meters / range));
+    if (width < 5.0 * frame.scan.angle_increment_radians || std::abs(bearing) > 85.0 * M_PI / 180.0) continue;
+    const auto hit = world.CastRay(map_from_laser.translation(), map_from_laser.theta() + bearing, 30.0);
+    if (hit && std::abs(*hit - (range - pillar.radius_meters)) < 0.01) visible_in_laser.push_back(in_laser);
+  }
+  const std::size_t visible = visible_in_laser.size();
+  // Every reported trunk is a trunk of the world, at its place and of its size.
+  for (const CsvTree& tree : trees) {
+    const Eigen::Vector2d center = map_from_laser * Eigen::Vector2d(tree.x, tree.y);
+    double best = std::numeric_limits<double>::infinity(), radius = 0.0;
+    for (const sim::Pillar& pillar : world.pillars) {
+      if ((pillar.center - center).norm() < best) {
+        best = (pillar.center - center).norm();
+        radius = pillar.radius_meters;
+      }
+    }
+    EXPECT_LT(best, 0.1) << "trunk at " << tree.x << ", " << tree.y << " (laser frame)";
+    EXPECT_NEAR(tree.radius, radius, 0.05) << "trunk at " << tree.x << ", " << tree.y;
+  }
+  std::printf("%zu trunks reported, %zu visible 5 beams wide or more\n", trees.size(), visible);
+  EXPECT_GE(visible, 5u);  // the scan is a test of trunks at all
+  // Every trunk seen well is reported.
+  for (const Eigen::Vector2d& center : visible_in_laser) {
+    const bool found = std::any_of(trees.begin(), trees.end(), [&](const CsvTree& tree) {
+      return (Eigen::Vector2d(tree.x, tree.y) - center).norm() < 0.1;
+    });
+    EXPECT_TRUE(found) << "no trunk reported near " << center.transpose() << " (laser frame)\n" << o.err;
+  }
+
+  // The centres PCD holds the same trunks.
+  const io::Points2f centres = io::ReadPcdScan(dir + "/centres.pcd");
+  ASSERT_EQ(centres.size(), trees.size());
+  for (std::size_t i = 0; i < trees.size(); ++i) {
+    EXPECT_NEAR(centres[i].x(), trees[i].x, 1e-4);
+    EXPECT_NEAR(centres[i].y(), trees[i].y, 1e-4);
+  }
+}
+
+}  // namespace
+}  // namespace raslam
