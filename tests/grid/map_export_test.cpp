@@ -232,6 +232,76 @@ TEST(Bt, ReadsBackWithTheSameOccupiedLeaves) {
   }
 }
 
+TEST(Bt, ReadBtRestoresTheOccupiedCellsAndTheDistanceField) {
+  OccupancyGrid grid;
+  DemoGrid(grid, 60);
+  const std::string dir = MakeTempDir();
+  WriteBt(grid, dir + "/map.bt");
+  const OccupancyGrid back = ReadBt(dir + "/map.bt");
+  EXPECT_EQ(back.resolution_meters(), grid.resolution_meters());
+  EXPECT_EQ(back.occupied_cells(), grid.occupied_cells());
+  const CellBox box = grid.known_bounds();
+  std::size_t occupied = 0, free_or_undecided = 0, unknown = 0;
+  for (int cy = box.min_cy; cy <= box.max_cy(); ++cy) {
+    for (int cx = box.min_cx; cx <= box.max_cx(); ++cx) {
+      const Occupancy was = grid.CellOccupancy(cx, cy), is = back.CellOccupancy(cx, cy);
+      ASSERT_EQ(back.Observed(cx, cy), grid.Observed(cx, cy)) << cx << ", " << cy;
+      if (was == Occupancy::kOccupied) {
+        ASSERT_EQ(is, Occupancy::kOccupied) << cx << ", " << cy;
+        ++occupied;
+      } else if (grid.Observed(cx, cy)) {  // OctoMap writes an undecided cell as free
+        ASSERT_EQ(is, Occupancy::kFree) << cx << ", " << cy;
+        ++free_or_undecided;
+      } else {
+        ASSERT_EQ(is, Occupancy::kUnknown) << cx << ", " << cy;
+        ++unknown;
+      }
+      const Eigen::Vector2d center = grid.CellCenter(cx, cy);
+      ASSERT_EQ(back.DistanceToObstacleMeters(center), grid.DistanceToObstacleMeters(center)) << cx << ", " << cy;
+    }
+  }
+  std::printf("  %zu occupied, %zu free or undecided, %zu unknown cells compared\n", occupied, free_or_undecided,
+              unknown);
+  EXPECT_GT(occupied, 500u);
+  EXPECT_GT(free_or_undecided, 10000u);
+  EXPECT_EQ(back.known_bounds().min_cx, box.min_cx);
+  EXPECT_EQ(back.known_bounds().max_cy(), box.max_cy());
+}
+
+TEST(Bt, ReadBtOfAnEmptyGridIsEmpty) {
+  const std::string dir = MakeTempDir();
+  WriteBt(OccupancyGrid(), dir + "/map.bt");
+  const OccupancyGrid back = ReadBt(dir + "/map.bt");
+  EXPECT_TRUE(back.known_bounds().empty());
+  EXPECT_EQ(back.occupied_cells(), 0u);
+}
+
+TEST(Bt, ReadBtRefusesBadFilesNamingThem) {
+  OccupancyGrid grid;
+  DemoGrid(grid, 5);
+  const std::string dir = MakeTempDir();
+  WriteBt(grid, dir + "/map.bt");
+  const std::string bytes = ReadText(dir + "/map.bt");
+  const auto expect_error = [](const std::string& path, const std::string& words) {
+    try {
+      ReadBt(path);
+      ADD_FAILURE() << "no error for " << path;
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.file(), path);
+      EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+    }
+  };
+  expect_error(dir + "/missing.bt", "cannot open");
+  expect_error(WriteText("not.bt", "P5\n2 2\n255\n...."), "not an OctoMap binary file");
+  expect_error(WriteText("truncated.bt", bytes.substr(0, bytes.size() / 2)), "ends early");
+  std::string other_type = bytes;
+  other_type.replace(other_type.find("id OcTree"), 9, "id ColorOcTree");
+  expect_error(WriteText("color.bt", other_type), "tree type");
+  std::string bad_res = bytes;
+  bad_res.replace(bad_res.find("res "), 4, "res -");
+  expect_error(WriteText("res.bt", bad_res), "'res'");
+}
+
 // A PNG read back: every chunk's CRC checked, IDAT inflated and unfiltered (types 0 and 2).
 struct DecodedPng {
   std::uint32_t width = 0;

@@ -574,6 +574,45 @@ void OccupancyGrid::InsertScans(const std::vector<PlacedScan>& scans) {
   RecomputeDistanceField();
 }
 
+void OccupancyGrid::Restore(const std::vector<CellValue>& cells) {
+  if (!known_.empty()) throw std::logic_error("OccupancyGrid::Restore: the grid already holds cells");
+  if (cells.empty()) return;
+  int x0 = cells.front().cx, x1 = x0, y0 = cells.front().cy, y1 = y0;
+  const int limit = kKeyOffset - margin_cells_ - kBlockCells;
+  for (const CellValue& cell : cells) {
+    if (!std::isfinite(cell.log_odds))
+      throw std::invalid_argument("OccupancyGrid::Restore: a cell's log-odds is not finite");
+    if (std::abs(cell.cx) >= limit || std::abs(cell.cy) >= limit) {
+      std::ostringstream message;
+      message << "OccupancyGrid::Restore: cell (" << cell.cx << ", " << cell.cy
+              << ") is outside the square of +-" << limit << " cells the grid can hold";
+      throw std::out_of_range(message.str());
+    }
+    x0 = std::min(x0, cell.cx);
+    x1 = std::max(x1, cell.cx);
+    y0 = std::min(y0, cell.cy);
+    y1 = std::max(y1, cell.cy);
+  }
+  const CellBox box{x0, y0, x1 - x0 + 1, y1 - y0 + 1};
+  EnsureCovers({x0 - margin_cells_, y0 - margin_cells_, box.width + 2 * margin_cells_,
+                box.height + 2 * margin_cells_});
+  Arrays& a = *arrays_;
+  for (const CellValue& cell : cells) {
+    const std::size_t index = IndexOfCell(cell.cx, cell.cy);
+    const float value = std::clamp(cell.log_odds, clamp_min_log_odds_, clamp_max_log_odds_);
+    octomap::OcTreeNode* path[kTreeDepth - kBlockDepth + 1];
+    bool new_block = false;
+    LeafOf(cell.cx, cell.cy, path, &new_block)->setLogOdds(value);
+    if ((a.flags[index] & kObserved) != 0 && IsOccupied(a.log_odds[index])) --occupied_cells_;
+    a.log_odds[index] = value;
+    a.flags[index] = kObserved;
+    if (IsOccupied(value)) ++occupied_cells_;
+  }
+  tree_->updateInnerOccupancy();
+  RecomputeDistanceField();
+  known_ = box;
+}
+
 void OccupancyGrid::RecomputeDistanceField() {
   Arrays& a = *arrays_;
   std::fill(a.distance_meters.begin(), a.distance_meters.end(), max_distance_meters_);

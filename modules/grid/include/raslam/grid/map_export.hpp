@@ -65,6 +65,17 @@ PgmYamlMap ReadPgmYaml(const std::string& yaml_path);
 /// stored as occupied (at or above occupied_probability) or free.
 void WriteBt(const OccupancyGrid& grid, const std::string& path);
 
+/// Reads a map written by WriteBt back into a new grid: `options` with the resolution of the
+/// file. An OctoMap binary file keeps each cell as occupied or free only, so occupied cells come
+/// back at the clamping maximum and free cells at the clamping minimum of `options`: the same
+/// occupied cells and distance field as the grid that was written, but cells it had observed
+/// without deciding (between the free and occupied thresholds) come back free, as OctoMap wrote
+/// them. Reads the z = 0 layer
+/// as OccupancyGrid keeps it; a pruned tree (leaves above the finest depth) or cells off that
+/// layer are refused. Throws InputError naming the file and the header line (0 for the node
+/// data), std::invalid_argument when `options` are invalid.
+OccupancyGrid ReadBt(const std::string& path, OccupancyGridOptions options = {});
+
 /// Where the PNG's pixels come from: the known area and the trajectory plus a 1 m margin, each
 /// pixel a cells_per_pixel x cells_per_pixel block so that no side exceeds kPngMaxPixels.
 struct PngWindow {

@@ -98,6 +98,20 @@ class OccupancyGrid {
   /// consistent with the scans inserted before).
   void InsertScans(const std::vector<PlacedScan>& scans);
 
+  /// A cell and its log-odds, for Restore.
+  struct CellValue {
+    int cx = 0;
+    int cy = 0;
+    float log_odds = 0.0f;
+  };
+  /// Fills an empty grid with saved cells (a map read back from a file, see ReadBt): each cell
+  /// gets its log-odds, clamped to the options' clamping range, and counts as observed; the tree
+  /// and the distance field are built once. A cell given twice keeps its last value. Throws
+  /// std::logic_error unless the grid is empty (no cell known), std::invalid_argument for a
+  /// non-finite log-odds, std::out_of_range for a cell too near the edge of the representable
+  /// square to hold its distance field.
+  void Restore(const std::vector<CellValue>& cells);
+
   double resolution_meters() const { return options_.resolution_meters; }
   /// The cell holding `point_map` (floor(p / r), as OcTree::coordToKey). The point must be finite
   /// and inside the representable square.
