@@ -33,6 +33,7 @@ add_subdirectory(modules/registration)
 add_subdirectory(modules/features)
 add_subdirectory(modules/grid)
 add_subdirectory(modules/gpf)
+add_subdirectory(modules/relocalization)
 add_subdirectory(modules/ramf)
 add_subdirectory(modules/eval)
 add_subdirectory(modules/loop_closure)
@@ -48,6 +49,7 @@ target_link_libraries(raslam INTERFACE
   raslam::core raslam::io raslam::sim raslam::registration raslam::eval raslam::pipeline
   raslam::grid
   raslam::gpf
+  raslam::relocalization
   raslam::features
   raslam::ramf
   raslam::loop_closure)
