@@ -1,7 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
+#include "raslam/core/errors.hpp"
 #include "raslam/ramf/feature_map.hpp"
 #include "test_support.hpp"
 
@@ -204,6 +206,50 @@ TEST(FeatureMap, LandmarksCsvHoldsTheConfirmedOnes) {
   const std::string text = testing::ReadText(dir + "/landmarks.csv");
   EXPECT_EQ(text.rfind("id,x,y,radius,sigma_x,sigma_y,times_seen\n0,5,0,0.2,", 0), 0u) << text;
   EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 2);
+}
+
+TEST(FeatureMap, SavedLandmarksReadBackAndGoOnBeingMapped) {
+  FeatureMap map(NoFusion());
+  map.Update({Observe(5.0, 0.0), Observe(0.0, 5.0)}, {-1, -1}, ExactPose(), Pose2());
+  map.Update({Observe(5.0, 0.0), Observe(0.0, 5.0)}, {0, 1}, ExactPose(), Pose2());
+  const std::string path = testing::MakeTempDir() + "/landmarks.csv";
+  WriteLandmarksCsv(map, path);
+  const auto saved = ReadLandmarksCsv(path);
+  ASSERT_EQ(saved.size(), 2u);
+  EXPECT_EQ(saved[0].id, 0);
+  EXPECT_NEAR(saved[0].position.x(), map.landmarks()[0].position.x(), 1e-9);
+  EXPECT_NEAR(saved[0].covariance(0, 0), map.landmarks()[0].covariance(0, 0), 1e-9);
+  EXPECT_EQ(saved[1].times_seen, 2u);
+
+  FeatureMap resumed(NoFusion());
+  for (const Landmark& l : saved) resumed.AddSaved(l);
+  EXPECT_EQ(resumed.confirmed_count(), 2u);
+  EXPECT_THROW(resumed.AddSaved(saved[0]), std::invalid_argument);  // the same id twice
+  // A new session sees the first landmark again and a new one: the old is updated, the new
+  // gets the next id.
+  const auto associations = resumed.Associate({Observe(5.0, 0.0), Observe(-5.0, 0.0)}, ExactPose());
+  EXPECT_EQ(associations, (std::vector<long>{0, -1}));
+  resumed.Update({Observe(5.0, 0.0), Observe(-5.0, 0.0)}, associations, ExactPose(), Pose2());
+  EXPECT_EQ(resumed.landmarks()[0].times_seen, 3u);
+  EXPECT_EQ(resumed.landmarks().back().id, 2);
+}
+
+TEST(FeatureMap, MalformedLandmarksNameTheFileAndLine) {
+  const auto expect_error = [](const std::string& text, std::size_t line) {
+    const std::string path = testing::WriteText("landmarks.csv", text);
+    try {
+      ReadLandmarksCsv(path);
+      ADD_FAILURE() << "no error for " << text;
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.file(), path);
+      EXPECT_EQ(e.line(), line) << e.what();
+    }
+  };
+  expect_error("x,y\n", 1);
+  expect_error("id,x,y,radius,sigma_x,sigma_y,times_seen\n0,1,2,0.2,0.1,0.1,3\n1,2,3\n", 3);
+  expect_error("id,x,y,radius,sigma_x,sigma_y,times_seen\n0,1,2,0.2,0,0.1,3\n", 2);
+  expect_error("id,x,y,radius,sigma_x,sigma_y,times_seen\n0,1,2,0.2,0.1,0.1,3,9\n", 2);
+  expect_error("", 0);
 }
 
 TEST(FeatureMap, OptionsAreValidated) {

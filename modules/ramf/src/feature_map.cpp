@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <string>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -12,6 +14,7 @@
 #include <Eigen/SparseCholesky>
 #include <flann/flann.hpp>
 
+#include "raslam/core/errors.hpp"
 #include "raslam/io/atomic_file.hpp"
 
 namespace raslam::ramf {
@@ -321,6 +324,57 @@ int FeatureMap::Fuse() {
   index_stale_ = true;
   ++fusions_;
   return iterations;
+}
+
+void FeatureMap::AddSaved(const Landmark& landmark) {
+  if (landmark.id < 0) throw std::invalid_argument("FeatureMap::AddSaved: negative landmark id");
+  for (const Landmark& l : landmarks_)
+    if (l.id == landmark.id)
+      throw std::invalid_argument("FeatureMap::AddSaved: landmark " + std::to_string(landmark.id) + " is already in the map");
+  const Eigen::LLT<Eigen::Matrix2d> factor(landmark.covariance);
+  if (!landmark.position.allFinite() || factor.info() != Eigen::Success)
+    throw std::invalid_argument("FeatureMap::AddSaved: landmark " + std::to_string(landmark.id) +
+                                " has a non-finite position or a covariance that is not positive definite");
+  Landmark added = landmark;
+  added.confirmed_ = true;
+  landmarks_.push_back(added);
+  next_id_ = std::max(next_id_, landmark.id + 1);
+  index_stale_ = true;
+}
+
+std::vector<Landmark, Eigen::aligned_allocator<Landmark>> ReadLandmarksCsv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path, 0, "cannot open the landmarks");
+  std::vector<Landmark, Eigen::aligned_allocator<Landmark>> landmarks;
+  std::string line;
+  std::size_t number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    if (number == 1) {
+      if (line.rfind("id,x,y,radius,sigma_x,sigma_y,times_seen", 0) != 0)
+        throw InputError(path, 1, "not a landmarks file (its header is not 'id,x,y,radius,sigma_x,sigma_y,times_seen')");
+      continue;
+    }
+    if (line.empty()) continue;
+    std::istringstream fields(line);
+    Landmark l;
+    double sigma_x = 0.0, sigma_y = 0.0;
+    long long times_seen = 0;
+    char c1 = 0, c2 = 0, c3 = 0, c4 = 0, c5 = 0, c6 = 0;
+    fields >> l.id >> c1 >> l.position.x() >> c2 >> l.position.y() >> c3 >> l.radius_meters >> c4 >> sigma_x >> c5 >>
+        sigma_y >> c6 >> times_seen;
+    std::string rest;
+    if (!fields || (fields >> rest) || c1 != ',' || c2 != ',' || c3 != ',' || c4 != ',' || c5 != ',' || c6 != ',')
+      throw InputError(path, number, "expected 7 comma-separated fields id,x,y,radius,sigma_x,sigma_y,times_seen");
+    if (!(sigma_x > 0.0) || !(sigma_y > 0.0) || !std::isfinite(sigma_x) || !std::isfinite(sigma_y) || times_seen < 0 ||
+        !l.position.allFinite() || !std::isfinite(l.radius_meters) || l.id < 0)
+      throw InputError(path, number, "a landmark needs finite values, positive sigmas and non-negative id and count");
+    l.covariance = Eigen::Vector2d(sigma_x * sigma_x, sigma_y * sigma_y).asDiagonal();
+    l.times_seen = static_cast<std::size_t>(times_seen);
+    landmarks.push_back(l);
+  }
+  if (number == 0) throw InputError(path, 0, "the landmarks file is empty (no header line)");
+  return landmarks;
 }
 
 void WriteLandmarksCsv(const FeatureMap& map, const std::string& path) {
