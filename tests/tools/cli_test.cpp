@@ -104,7 +104,7 @@ TEST(Cli, RunWritesTrajectoryWithExactTimestampsAndReport) {
   std::set<std::string> names;
   for (const auto& entry : fs::directory_iterator(out)) names.insert(entry.path().filename().string());
   EXPECT_EQ(names, (std::set<std::string>{"landmarks.csv", "map.bt", "map.pgm", "map.png", "map.yaml",
-                                          "report.json", "trajectory.tum"}));
+                                          "options.yaml", "report.json", "trajectory.tum"}));
   EXPECT_NE(testing::ReadText(out + "/map.yaml").find("image: map.pgm"), std::string::npos)
       << testing::ReadText(out + "/map.yaml");
 }
@@ -141,6 +141,67 @@ TEST(Cli, ConfigDefaultsRoundTripsThroughConfigFlag) {
   const Outcome rejected = RunTool("run " + log + " --out " + dir + "/out2 --config " + bad);
   EXPECT_EQ(rejected.status, 1);
   EXPECT_NE(rejected.err.find(bad + ":2: unknown option 'submap.nonsense'"), std::string::npos) << rejected.err;
+}
+
+// A run's --out is enough to reuse it: its options.yaml reproduces the run through --config, and
+// its map.bt is what --mode localize reads.
+TEST(Cli, SavedOutputsAreReusedByConfigAndLocalize) {
+  const std::string log = testing::FixtureDir() + "/carmen/aces_head.clf";
+  const std::string dir = testing::MakeTempDir();
+  const std::string config = testing::WriteText("changed.yaml", "submap:\n  max_scans: 7\n");
+  const Outcome first = RunTool("run " + log + " --out " + dir + "/map --quiet --config " + config);
+  ASSERT_EQ(first.status, 0) << first.err;
+  const std::string options = testing::ReadText(dir + "/map/options.yaml");
+  EXPECT_NE(options.find("# mode: raslam\n"), std::string::npos) << options;
+  EXPECT_NE(options.find("max_scans: 7  # count; default "), std::string::npos) << options;
+  const Outcome again = RunTool("run " + log + " --out " + dir + "/again --quiet --config " + dir + "/map/options.yaml");
+  ASSERT_EQ(again.status, 0) << again.err;
+  EXPECT_EQ(testing::ReadText(dir + "/again/trajectory.tum"), testing::ReadText(dir + "/map/trajectory.tum"));
+
+  const std::string map_before = testing::ReadText(dir + "/map/map.bt");
+  const Outcome localized =
+      RunTool("run " + log + " --out " + dir + "/loc --mode localize --map " + dir + "/map --start 0,0,0");
+  ASSERT_EQ(localized.status, 0) << localized.err;
+  EXPECT_NE(localized.out.find("localization: "), std::string::npos) << localized.out;
+  const std::string report = testing::ReadText(dir + "/loc/report.json");
+  EXPECT_NE(report.find("\"mode\": \"localize\""), std::string::npos) << report;
+  EXPECT_NE(report.find("\"frames_lost\": 0"), std::string::npos) << report;
+  const std::string localized_path = testing::ReadText(dir + "/loc/trajectory.tum");
+  const std::string mapped_path = testing::ReadText(dir + "/map/trajectory.tum");
+  EXPECT_GT(mapped_path.size(), 0u);
+  EXPECT_EQ(std::count(localized_path.begin(), localized_path.end(), '\n'),
+            std::count(mapped_path.begin(), mapped_path.end(), '\n'));
+  EXPECT_FALSE(fs::exists(dir + "/loc/map.bt"));  // the map is not written again: it did not change
+  EXPECT_EQ(testing::ReadText(dir + "/map/map.bt"), map_before);
+}
+
+// --resume goes on mapping in a saved map with the saved options: the outputs hold the whole map.
+TEST(Cli, ResumeContinuesTheSavedMap) {
+  const std::string log = testing::FixtureDir() + "/carmen/aces_head.clf";
+  const std::string dir = testing::MakeTempDir();
+  ASSERT_EQ(RunTool("run " + log + " --out " + dir + "/first --quiet").status, 0);
+  const Outcome resumed = RunTool("run " + log + " --out " + dir + "/second --quiet --resume " + dir + "/first --start 0,0,0");
+  ASSERT_EQ(resumed.status, 0) << resumed.err;
+  EXPECT_NE(resumed.out.find("localization: 8 scans tracked on the map, 0 lost"), std::string::npos) << resumed.out;
+  for (const char* name : {"map.bt", "map.pgm", "landmarks.csv", "options.yaml", "trajectory.tum"})
+    EXPECT_TRUE(fs::exists(dir + "/second/" + name)) << name;
+  const Outcome lc = RunTool("run " + log + " --out " + dir + "/third --quiet --mode raslam+lc --resume " + dir + "/first");
+  EXPECT_EQ(lc.status, 1);
+  EXPECT_NE(lc.err.find("raslam+lc cannot go on in a saved map"), std::string::npos) << lc.err;
+  EXPECT_FALSE(fs::exists(dir + "/third/trajectory.tum"));
+}
+
+TEST(Cli, LocalizeArgumentsAreChecked) {
+  const std::string log = testing::FixtureDir() + "/carmen/aces_head.clf";
+  const std::string dir = testing::MakeTempDir();
+  EXPECT_EQ(RunTool("run " + log + " --out " + dir + "/a --mode localize").status, 2);
+  EXPECT_EQ(RunTool("run " + log + " --out " + dir + "/b --map " + dir).status, 2);
+  EXPECT_EQ(RunTool("run " + log + " --out " + dir + "/c --mode localize --map " + dir + " --start 1,2").status, 2);
+  const Outcome missing = RunTool("run " + log + " --out " + dir + "/d --mode localize --map " + dir + "/nowhere");
+  EXPECT_EQ(missing.status, 1);
+  EXPECT_NE(missing.err.find(dir + "/nowhere/map.bt"), std::string::npos) << missing.err;
+  EXPECT_EQ(std::count(missing.err.begin(), missing.err.end(), '\n'), 1) << missing.err;
+  EXPECT_FALSE(fs::exists(dir + "/d/trajectory.tum"));
 }
 
 TEST(Cli, UnknownFormatIsAUsageError) {

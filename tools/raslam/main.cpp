@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -36,6 +37,12 @@ constexpr const char* kUsage =
     "  raslam run LOG --out DIR [--format carmen|victoria-park] [--mode icp|icp+grid|raslam|raslam+lc] [--no-odometry]\n"
     "             [--config FILE] [--quiet]\n"
     "      LOG is a CARMEN log (--format carmen, the default) or the Victoria Park folder\n"
+    "  raslam run LOG --out DIR --mode localize --map MAP_DIR [--start X,Y,THETA] [--no-odometry] [--config FILE]\n"
+    "      localizes against the map.bt a run wrote to MAP_DIR, without changing it; without --start\n"
+    "      (metres, metres, radians, in the map's frame) the pose is searched for in the whole map\n"
+    "  raslam run LOG --out DIR --resume MAP_DIR [--start X,Y,THETA] [--mode icp|icp+grid|raslam] [...]\n"
+    "      goes on mapping in the map.bt (and landmarks.csv) a run wrote to MAP_DIR, with its options.yaml\n"
+    "      unless --config is given; the new scans join the map once their pose in it is known\n"
     "  raslam eval RELATIONS TRAJECTORY [--json]\n"
     "  raslam eval --gps GPS_FILE TRAJECTORY [--json] [--residual-gate-rounds N]    (Victoria Park aa3_gpsx.txt[.gz]; 0 rounds: the speed gate alone)\n"
     "  raslam demo [--out DIR] [--world building|park] [--mode icp|icp+grid|raslam|raslam+lc] [--no-odometry] [--config FILE]\n"
@@ -194,6 +201,26 @@ void PrintErrors(const eval::RelationErrors& e) {
               e.rotation_squared_square_radians.stddev);
 }
 
+/// --start X,Y,THETA: three numbers, metres and radians.
+Pose2 ParseStart(const std::string& text) {
+  double values[3];
+  std::size_t position = 0;
+  for (int k = 0; k < 3; ++k) {
+    const std::size_t comma = k < 2 ? text.find(',', position) : text.size();
+    if (comma == std::string::npos) throw UsageError("--start needs X,Y,THETA, not '" + text + "'");
+    const std::string field = text.substr(position, comma - position);
+    try {
+      std::size_t used = 0;
+      values[k] = std::stod(field, &used);
+      if (used != field.size() || !std::isfinite(values[k])) throw std::invalid_argument(field);
+    } catch (const std::exception&) {
+      throw UsageError("--start needs three finite numbers X,Y,THETA, not '" + text + "'");
+    }
+    position = comma + 1;
+  }
+  return Pose2(values[0], values[1], values[2]);
+}
+
 pipeline::RunOptions OptionsFrom(const Args& args) {
   pipeline::RunOptions options;
   if (const auto config = args.Value("--config")) options = pipeline::LoadRunOptions(*config);
@@ -240,9 +267,53 @@ std::string ReportJson(const std::string& input, const pipeline::RunOptions& opt
         .Field("odometry_path_meters", victoria_park->odometry_path_meters)
         .EndObject();
   }
+  if (options.mode == pipeline::Mode::kLocalize || summary.localization.frames_tracking + summary.localization.frames_lost > 0) {
+    const pipeline::LocalizationSummary& l = summary.localization;
+    json.BeginObject("localization")
+        .Field("start_given", options.start_map_from_robot.has_value())
+        .Field("frames_tracking", l.frames_tracking)
+        .Field("frames_lost", l.frames_lost)
+        .Field("searches", l.searches)
+        .Field("median_map_agreement", l.median_map_agreement);
+    json.BeginArray("events");
+    for (const pipeline::LocalizationEvent& e : l.events) {
+      json.BeginObject()
+          .Field("kind", e.kind == pipeline::LocalizationEvent::Kind::kLost ? "lost" : "found")
+          .Field("scan", e.frame_index)
+          .Field("time_seconds", e.time_seconds)
+          .EndObject();
+    }
+    json.EndArray().EndObject();
+  }
   if (errors != nullptr) WriteErrorsJson(json, "relation_errors", *errors);
   json.EndObject();
   return json.str();
+}
+
+/// Mode localize: one line on how the belief fared, and one per loss and fix.
+void PrintLocalization(const pipeline::RunSummary& summary, double first_time_seconds) {
+  const pipeline::LocalizationSummary& l = summary.localization;
+  std::printf("localization: %zu scans tracked on the map, %zu lost, %zu global searches, median map agreement %.2f\n",
+              l.frames_tracking, l.frames_lost, l.searches, l.median_map_agreement);
+  for (const pipeline::LocalizationEvent& e : l.events) {
+    std::printf("  %s at scan %zu (%.1f s into the log)\n",
+                e.kind == pipeline::LocalizationEvent::Kind::kLost ? "lost" : "found", e.frame_index,
+                e.time_seconds - first_time_seconds);
+  }
+}
+
+/// options.yaml: the configuration a run used, readable by --config; the mode and the input's
+/// choices, which the configuration does not hold, in comments above it.
+std::string OptionsYaml(const pipeline::RunOptions& options) {
+  std::string text = "# the options of this run (raslam run --config reads this file)\n# mode: " +
+                     pipeline::ToString(options.mode) + "\n";
+  if (options.start_map_from_robot) {
+    const Pose2& s = *options.start_map_from_robot;
+    char line[128];
+    std::snprintf(line, sizeof line, "# start: %.17g,%.17g,%.17g\n", s.x(), s.y(), s.theta());
+    text += line;
+  }
+  return text + pipeline::ToYaml(options);
 }
 
 /// Stages map.pgm + map.yaml (ROS map_server), map.bt (OctoMap) and map.png (map and path).
@@ -288,6 +359,31 @@ int Run(const Args& args) {
   }
   pipeline::RunOptions options = OptionsFrom(args);
   const bool use_odometry = !args.Has("--no-odometry");
+  const bool localize = options.mode == pipeline::Mode::kLocalize;
+  const auto resume = args.Value("--resume");
+  if (localize != args.Has("--map")) throw UsageError("--map DIR goes with --mode localize, and it needs one");
+  if (resume && localize) throw UsageError("--resume continues a map; --mode localize only reads one (--map)");
+  if (args.Has("--start") && !localize && !resume) throw UsageError("--start goes with --mode localize or --resume");
+  if (resume && !args.Has("--config")) {
+    const std::string saved = (std::filesystem::path(*resume) / "options.yaml").string();
+    if (std::filesystem::exists(saved)) {
+      const pipeline::Mode mode = options.mode;
+      options = pipeline::LoadRunOptions(saved);
+      options.mode = mode;
+    }
+  }
+  if (const auto start = args.Value("--start")) options.start_map_from_robot = ParseStart(*start);
+  pipeline::PriorMap prior_map;
+  if (localize || resume) {
+    if (format != "carmen") throw UsageError("--mode localize and --resume need raw scans (--format carmen)");
+    const std::filesystem::path dir = localize ? *args.Value("--map") : *resume;
+    prior_map.grid = std::make_shared<grid::OccupancyGrid>(grid::ReadBt((dir / "map.bt").string(), options.grid));
+    const std::string landmarks = (dir / "landmarks.csv").string();
+    if (resume && pipeline::UsesFilter(options.mode) && std::filesystem::exists(landmarks)) {
+      prior_map.features = std::make_shared<ramf::FeatureMap>(options.feature_map);
+      for (const ramf::Landmark& l : ramf::ReadLandmarksCsv(landmarks)) prior_map.features->AddSaved(l);
+    }
+  }
 
   std::unique_ptr<io::CarmenReader> carmen;
   std::unique_ptr<io::VictoriaParkReader> victoria_park;
@@ -307,11 +403,17 @@ int Run(const Args& args) {
   pipeline::RunSummary summary;
   {
     ProgressLine progress(!args.Has("--quiet"));
-    summary = pipeline::Run(reader, options,
-                            [&](const Frame&, const pipeline::RunSummary& s) { progress.Update(s); });
+    summary = pipeline::Run(
+        reader, options, [&](const Frame&, const pipeline::RunSummary& s) { progress.Update(s); },
+        localize || resume ? &prior_map : nullptr);
   }
   outputs.Stage("trajectory.tum", [&](const std::string& path) { io::WriteTum(path, summary.laser_trajectory); });
-  StageMaps(outputs, summary);
+  outputs.Stage("options.yaml", [&](const std::string& path) { io::WriteFileAtomically(path, OptionsYaml(options)); });
+  if (localize) {
+    outputs.Stage("map.png", [&](const std::string& path) { grid::WritePng(path, *summary.grid, summary.robot_path); });
+  } else {
+    StageMaps(outputs, summary);
+  }
   const std::string report =
       ReportJson(log, options, use_odometry, summary, carmen ? &carmen->stats() : nullptr, nullptr,
                  victoria_park ? &victoria_park->stats() : nullptr);
@@ -334,11 +436,18 @@ int Run(const Args& args) {
                 closer.keyframes().size(), closer.proposed(), closer.loop_edges().size(), closer.rejected(),
                 closer.optimizations());
   }
+  if ((localize || resume) && !summary.laser_trajectory.empty())
+    PrintLocalization(summary, summary.laser_trajectory.front().time_seconds);
   CheckStandardOutput();  // a full stdout fails the run before its outputs land
   outputs.Commit();
-  std::printf("wrote %s/: trajectory.tum, report.json%s%s%s\n", out->c_str(),
-              summary.features ? ", landmarks.csv" : "", summary.loop_closer ? ", graph.g2o" : "",
-              summary.grid ? ", map.pgm, map.yaml, map.bt, map.png" : ", map.png");
+  if (localize) {
+    std::printf("wrote %s/: trajectory.tum, options.yaml, report.json, map.png (the saved map with this path)\n",
+                out->c_str());
+  } else {
+    std::printf("wrote %s/: trajectory.tum, options.yaml, report.json%s%s%s\n", out->c_str(),
+                summary.features ? ", landmarks.csv" : "", summary.loop_closer ? ", graph.g2o" : "",
+                summary.grid ? ", map.pgm, map.yaml, map.bt, map.png" : ", map.png");
+  }
   return 0;
 }
 
@@ -450,6 +559,7 @@ int Demo(const Args& args) {
 
   outputs.Stage("trajectory.tum", [&](const std::string& path) { io::WriteTum(path, summary.laser_trajectory); });
   outputs.Stage("ground_truth.tum", [&](const std::string& path) { io::WriteTum(path, simulator.ground_truth()); });
+  outputs.Stage("options.yaml", [&](const std::string& path) { io::WriteFileAtomically(path, OptionsYaml(options)); });
   StageMaps(outputs, summary);
   const std::string report = ReportJson("simulated demo world", options, use_odometry, summary, nullptr, &errors);
   outputs.Stage("report.json", [&](const std::string& path) { io::WriteFileAtomically(path, report); });
@@ -469,7 +579,7 @@ int Demo(const Args& args) {
   }
   CheckStandardOutput();
   outputs.Commit();
-  std::printf("outputs in %s/: trajectory.tum, ground_truth.tum, report.json, map.pgm, map.yaml, map.bt, map.png%s%s\n",
+  std::printf("outputs in %s/: trajectory.tum, ground_truth.tum, options.yaml, report.json, map.pgm, map.yaml, map.bt, map.png%s%s\n",
               out.c_str(), summary.features ? ", landmarks.csv" : "", summary.loop_closer ? ", graph.g2o" : "");
   return 0;
 }
@@ -484,7 +594,8 @@ int Dispatch(int argc, char** argv) {
   if (argc < 2) throw UsageError("no command given");
   const std::string command = argv[1];
   if (command == "run")
-    return Run(Args(argc, argv, 2, {"--out", "--mode", "--config", "--format"}, {"--no-odometry", "--quiet"}));
+    return Run(Args(argc, argv, 2, {"--out", "--mode", "--config", "--format", "--map", "--start", "--resume"},
+                    {"--no-odometry", "--quiet"}));
   if (command == "eval") return Eval(Args(argc, argv, 2, {"--gps", "--residual-gate-rounds"}, {"--json"}));
   if (command == "demo")
     return Demo(Args(argc, argv, 2, {"--out", "--mode", "--config", "--world"}, {"--no-odometry"}));

@@ -43,6 +43,8 @@ std::vector<Binding> Bind(RunOptions& o) {
   auto& r = o.grid_refine;
   auto& l = o.localization;
   auto& c = o.loop_closure;
+  auto& rl = o.relocalization;
+  auto& gl = o.relocalization.global;
   return {
       {"preprocess", "min_range_meters", &p.min_range_meters, "m"},
       {"preprocess", "max_range_meters", &p.max_range_meters, "m"},
@@ -164,6 +166,32 @@ std::vector<Binding> Bind(RunOptions& o) {
       {"loop_closure.icp", "max_fitness_square_meters", &c.icp.max_fitness_square_meters, "m^2"},
       {"loop_closure.optimizer", "kernel_width", &c.optimizer.kernel_width, "Mahalanobis distance"},
       {"loop_closure.optimizer", "max_iterations", &c.optimizer.max_iterations, "count"},
+      {"localize", "match_scans_with_odometry", &o.localize.match_scans_with_odometry, "bool"},
+      {"relocalization", "lost_agreement", &rl.lost_agreement, "fraction"},
+      {"relocalization", "lost_after_seconds", &rl.lost_after_seconds, "s"},
+      {"relocalization", "start_stddev_meters", &rl.start_stddev_meters, "m"},
+      {"relocalization", "start_stddev_radians", &rl.start_stddev_radians, "rad"},
+      {"relocalization.global", "position_step_meters", &gl.position_step_meters, "m"},
+      {"relocalization.global", "heading_step_radians", &gl.heading_step_radians, "rad"},
+      {"relocalization.global", "min_obstacle_distance_meters", &gl.min_obstacle_distance_meters, "m"},
+      {"relocalization.global", "search_points", &gl.search_points, "count"},
+      {"relocalization.global", "search_sigma_meters", &gl.search_sigma_meters, "m"},
+      {"relocalization.global", "hypotheses", &gl.hypotheses, "count"},
+      {"relocalization.global", "distinct_meters", &gl.distinct_meters, "m"},
+      {"relocalization.global", "distinct_radians", &gl.distinct_radians, "rad"},
+      {"relocalization.global", "inlier_distance_meters", &gl.inlier_distance_meters, "m"},
+      {"relocalization.global", "evidence_per_frame", &gl.evidence_per_frame, "log-odds per frame"},
+      {"relocalization.global", "min_frames", &gl.min_frames, "count"},
+      {"relocalization.global", "min_probability", &gl.min_probability, "probability"},
+      {"relocalization.global", "min_agreement", &gl.min_agreement, "fraction"},
+      {"relocalization.global", "drop_probability", &gl.drop_probability, "probability"},
+      {"relocalization.global", "research_interval_seconds", &gl.research_interval_seconds, "s"},
+      {"relocalization.global.refine", "max_iterations", &gl.refine.max_iterations, "count"},
+      {"relocalization.global.refine", "sigma_meters", &gl.refine.sigma_meters, "m"},
+      {"relocalization.global.refine", "huber_meters", &gl.refine.huber_meters, "m"},
+      {"relocalization.global.refine", "min_points", &gl.refine.min_points, "count"},
+      {"relocalization.global.refine", "max_correction_meters", &gl.refine.max_correction_meters, "m"},
+      {"relocalization.global.refine", "max_correction_radians", &gl.refine.max_correction_radians, "rad"},
   };
 }
 
@@ -247,11 +275,50 @@ RunOptions LoadRunOptions(const std::string& path, const RunOptions& defaults) {
   return options;
 }
 
+namespace {
+
+/// The YAML text of one value.
+std::string ValueText(const Value& value) {
+  std::ostringstream out;
+  std::visit(
+      [&](auto* field) {
+        using T = std::remove_pointer_t<decltype(field)>;
+        if constexpr (std::is_same_v<T, bool>) {
+          out << (*field ? "true" : "false");
+        } else if constexpr (std::is_same_v<T, double>) {
+          // YAML's names for the values to_chars writes as "inf" and "nan", which read back as
+          // strings.
+          if (std::isnan(*field)) {
+            out << ".nan";
+            return;
+          }
+          if (std::isinf(*field)) {
+            out << (*field > 0 ? ".inf" : "-.inf");
+            return;
+          }
+          // The shortest text that reads back to the same double (0.1, not 0.10000000000000001).
+          char buffer[32];
+          const auto end = std::to_chars(buffer, buffer + sizeof buffer, *field).ptr;
+          out << std::string_view(buffer, static_cast<std::size_t>(end - buffer));
+        } else {
+          out << *field;
+        }
+      },
+      value);
+  return out.str();
+}
+
+}  // namespace
+
 std::string ToYaml(const RunOptions& options) {
   RunOptions copy = options;
+  RunOptions defaults;
+  const std::vector<Binding> default_bindings = Bind(defaults);
   std::ostringstream out;
   std::vector<std::string> open_parts;
+  std::size_t index = 0;
   for (const Binding& b : Bind(copy)) {
+    const std::string default_text = ValueText(default_bindings[index++].value);
     const std::vector<std::string> parts = Split(b.section);
     std::size_t common = 0;
     while (common < parts.size() && common < open_parts.size() && parts[common] == open_parts[common])
@@ -259,33 +326,10 @@ std::string ToYaml(const RunOptions& options) {
     for (std::size_t k = common; k < parts.size(); ++k)
       out << std::string(2 * k, ' ') << parts[k] << ":\n";
     open_parts = parts;
-    out << std::string(2 * parts.size(), ' ') << b.key << ": ";
-    std::visit(
-        [&](auto* field) {
-          using T = std::remove_pointer_t<decltype(field)>;
-          if constexpr (std::is_same_v<T, bool>) {
-            out << (*field ? "true" : "false");
-          } else if constexpr (std::is_same_v<T, double>) {
-            // YAML's names for the values to_chars writes as "inf" and "nan", which read back as
-            // strings.
-            if (std::isnan(*field)) {
-              out << ".nan";
-              return;
-            }
-            if (std::isinf(*field)) {
-              out << (*field > 0 ? ".inf" : "-.inf");
-              return;
-            }
-            // The shortest text that reads back to the same double (0.1, not 0.10000000000000001).
-            char buffer[32];
-            const auto end = std::to_chars(buffer, buffer + sizeof buffer, *field).ptr;
-            out << std::string_view(buffer, static_cast<std::size_t>(end - buffer));
-          } else {
-            out << *field;
-          }
-        },
-        b.value);
-    out << "  # " << b.unit << "\n";
+    const std::string text = ValueText(b.value);
+    out << std::string(2 * parts.size(), ' ') << b.key << ": " << text << "  # " << b.unit;
+    if (text != default_text) out << "; default " << default_text;
+    out << "\n";
   }
   return out.str();
 }

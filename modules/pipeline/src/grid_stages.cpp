@@ -129,9 +129,10 @@ FeatureMapUpdateStage::FeatureMapUpdateStage(std::shared_ptr<ramf::FeatureMap> f
 }
 
 void FeatureMapUpdateStage::ProcessFrame(Frame& frame) {
-  if (frame.features.empty()) return;
-  // Frames before the filter (the first) or without it associate here, at the final pose.
-  if (frame.feature_associations.size() != frame.features.size())
+  if (frame.features.empty() || frame.localization == MapLocalization::kLost) return;
+  // Frames before the filter (the first) or without it, and frames whose belief was replaced
+  // after the filter associated (relocalization), associate here, at the final pose.
+  if (frame.feature_associations.size() != frame.features.size() || frame.belief_reset)
     frame.feature_associations = features_->Associate(frame.features, frame.map_from_robot);
   features_->Update(frame.features, frame.feature_associations, frame.map_from_robot,
                     frame.robot_from_laser);
@@ -190,6 +191,7 @@ GridUpdateStage::GridUpdateStage(std::shared_ptr<grid::OccupancyGrid> grid)
 }
 
 void GridUpdateStage::ProcessFrame(Frame& frame) {
+  if (frame.localization == MapLocalization::kLost) return;  // a resumed map waits for the pose in it
   // A scan without a single return is a blinded or failed laser, not open space all around:
   // inserting its no-returns would clear the walls near the robot.
   if (frame.points_robot.empty()) return;

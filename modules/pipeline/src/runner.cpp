@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <stdexcept>
 
 namespace raslam::pipeline {
@@ -11,7 +12,8 @@ Mode ParseMode(const std::string& name) {
   if (name == "icp+grid") return Mode::kIcpGrid;
   if (name == "raslam") return Mode::kRaslam;
   if (name == "raslam+lc") return Mode::kRaslamLc;
-  throw std::invalid_argument("unknown mode '" + name + "' (modes: icp, icp+grid, raslam, raslam+lc)");
+  if (name == "localize") return Mode::kLocalize;
+  throw std::invalid_argument("unknown mode '" + name + "' (modes: icp, icp+grid, raslam, raslam+lc, localize)");
 }
 
 std::string ToString(Mode mode) {
@@ -24,16 +26,53 @@ std::string ToString(Mode mode) {
       return "raslam";
     case Mode::kRaslamLc:
       return "raslam+lc";
+    case Mode::kLocalize:
+      return "localize";
   }
   return "unknown";
 }
 
-ModePipeline MakePipeline(const RunOptions& options) {
+namespace {
+
+/// Mode localize: registration and the particle filter on the saved grid, which no stage changes.
+ModePipeline MakeLocalizePipeline(const RunOptions& options, const PriorMap* map) {
+  if (map == nullptr || !map->grid)
+    throw std::invalid_argument("mode localize needs a saved map with an occupancy grid");
+  auto submap = std::make_shared<registration::LocalSubmap>(options.submap);
+  ScanMatchOptions scan_match = options.scan_match;
+  scan_match.match_with_odometry = options.localize.match_scans_with_odometry;
+  ModePipeline mode;
+  mode.pipeline.Add(std::make_unique<PreprocessStage>(options.preprocess))
+      .Add(std::make_unique<OdometryStage>(options.odometry_noise, options.odometry_gate))
+      .Add(std::make_unique<ScanMatchStage>(scan_match, submap))
+      .Add(std::make_unique<GpfStage>(map->grid, nullptr, options.localization))
+      .Add(std::make_unique<RelocalizationStage>(map->grid, submap, options.relocalization,
+                                                 options.start_map_from_robot))
+      .Add(std::make_unique<SubmapUpdateStage>(submap));
+  mode.grid = map->grid;
+  return mode;
+}
+
+}  // namespace
+
+ModePipeline MakePipeline(const RunOptions& options, const PriorMap* map) {
+  if (options.mode == Mode::kLocalize) return MakeLocalizePipeline(options, map);
+  const bool resume = map != nullptr;
+  if (resume && (!map->grid || !options.grid_enabled))
+    throw std::invalid_argument("going on mapping in a saved map needs its occupancy grid");
+  if (resume && options.mode == Mode::kRaslamLc)
+    throw std::invalid_argument("mode raslam+lc cannot go on in a saved map: the saved run keeps no keyframe "
+                                "scans to rebuild the map from after a loop closure (use mode raslam)");
   auto submap = std::make_shared<registration::LocalSubmap>(options.submap);
   std::shared_ptr<grid::OccupancyGrid> grid;
-  if (options.grid_enabled) grid = std::make_shared<grid::OccupancyGrid>(options.grid);
+  if (resume) {
+    grid = map->grid;
+  } else if (options.grid_enabled) {
+    grid = std::make_shared<grid::OccupancyGrid>(options.grid);
+  }
   std::shared_ptr<ramf::FeatureMap> features;
-  if (UsesFilter(options.mode)) features = std::make_shared<ramf::FeatureMap>(options.feature_map);
+  if (UsesFilter(options.mode))
+    features = resume && map->features ? map->features : std::make_shared<ramf::FeatureMap>(options.feature_map);
   std::shared_ptr<loop_closure::LoopCloser> closer;
   if (options.mode == Mode::kRaslamLc) closer = std::make_shared<loop_closure::LoopCloser>(options.loop_closure);
   ModePipeline mode;
@@ -47,6 +86,9 @@ ModePipeline MakePipeline(const RunOptions& options) {
     pipeline.Add(std::make_unique<GridRefineStage>(grid, options.grid_refine));
   if (UsesFilter(options.mode))
     pipeline.Add(std::make_unique<GpfStage>(grid, features, options.localization));
+  if (resume)
+    pipeline.Add(std::make_unique<RelocalizationStage>(grid, submap, options.relocalization,
+                                                       options.start_map_from_robot));
   if (grid) pipeline.Add(std::make_unique<GridUpdateStage>(grid));
   if (features) pipeline.Add(std::make_unique<FeatureMapUpdateStage>(features));
   pipeline.Add(std::make_unique<SubmapUpdateStage>(submap));
@@ -57,8 +99,8 @@ ModePipeline MakePipeline(const RunOptions& options) {
   return mode;
 }
 
-RunSummary Run(FrameSource& source, const RunOptions& options, const Progress& progress) {
-  ModePipeline mode = MakePipeline(options);
+RunSummary Run(FrameSource& source, const RunOptions& options, const Progress& progress, const PriorMap* map) {
+  ModePipeline mode = MakePipeline(options, map);
   Pipeline& pipeline = mode.pipeline;
   RunSummary summary;
   const auto start = std::chrono::steady_clock::now();
@@ -66,10 +108,34 @@ RunSummary Run(FrameSource& source, const RunOptions& options, const Progress& p
   std::optional<PoseGaussian> previous_pose;
   double previous_time = 0.0, first_time = 0.0;
   std::vector<double> effective_sample_sizes;
+  std::vector<double> map_agreements;
+  bool previous_belief_reset = false;
+  MapLocalization previous_localization = MapLocalization::kOff;
+  LocalizationSummary& localization = summary.localization;
   while (source.Next(frame)) {
     frame.previous_map_from_robot = previous_pose;
     frame.previous_time_seconds = previous_time;
+    frame.previous_belief_reset = previous_belief_reset;
     pipeline.Process(frame);
+    previous_belief_reset = frame.belief_reset;
+
+    switch (frame.localization) {
+      case MapLocalization::kOff:
+        break;
+      case MapLocalization::kLost:
+        ++localization.frames_lost;
+        if (previous_localization == MapLocalization::kTracking || previous_localization == MapLocalization::kFound)
+          localization.events.push_back({LocalizationEvent::Kind::kLost, frame.index, frame.time_seconds});
+        break;
+      case MapLocalization::kFound:
+        localization.events.push_back({LocalizationEvent::Kind::kFound, frame.index, frame.time_seconds});
+        [[fallthrough]];
+      case MapLocalization::kTracking:
+        ++localization.frames_tracking;
+        if (std::isfinite(frame.map_agreement)) map_agreements.push_back(frame.map_agreement);
+        break;
+    }
+    previous_localization = frame.localization;
 
     if (summary.frames == 0) {
       first_time = frame.time_seconds;
@@ -107,6 +173,14 @@ RunSummary Run(FrameSource& source, const RunOptions& options, const Progress& p
     std::nth_element(effective_sample_sizes.begin(), middle, effective_sample_sizes.end());
     summary.median_effective_sample_size = *middle;
   }
+  if (!map_agreements.empty()) {
+    auto middle = map_agreements.begin() + map_agreements.size() / 2;
+    std::nth_element(map_agreements.begin(), middle, map_agreements.end());
+    localization.median_map_agreement = *middle;
+  }
+  for (const auto& stage : pipeline.stages())
+    if (const auto* relocalization = dynamic_cast<const RelocalizationStage*>(stage.get()))
+      localization.searches = relocalization->localizer().searches();
   if (mode.loop_closer) {
     // Every pose follows the optimized graph: the laser keeps its mounting on the robot.
     const std::vector<Pose2> corrected = mode.loop_closer->CorrectedPath();

@@ -136,9 +136,9 @@ void ScanMatchStage::ProcessFrame(Frame& frame) {
   }
   const PoseGaussian& prior = *frame.previous_map_from_robot;
   // The previous frame's final pose joins the velocity window; the motion across a gap is no
-  // velocity, so a gap restarts the window.
-  if (!recent_poses_.empty() &&
-      frame.previous_time_seconds - recent_poses_.back().first > options_.gap_seconds)
+  // velocity, so a gap restarts the window, and so does a relocalization.
+  if (frame.previous_belief_reset ||
+      (!recent_poses_.empty() && frame.previous_time_seconds - recent_poses_.back().first > options_.gap_seconds))
     recent_poses_.clear();
   recent_poses_.emplace_back(frame.previous_time_seconds, prior.mean);
   while (recent_poses_.size() > options_.velocity_window_frames + 1) recent_poses_.pop_front();
@@ -146,7 +146,9 @@ void ScanMatchStage::ProcessFrame(Frame& frame) {
 
   frame.increment = prediction;
   frame.motion_source = MotionSource::kPrediction;
-  if (!submap_->empty()) {
+  if (frame.odometry_increment && !options_.match_with_odometry) {
+    frame.motion_source = MotionSource::kOdometry;
+  } else if (!submap_->empty()) {
     if (submap_->version() != matcher_target_version_) {
       matcher_.setInputTarget(submap_->cloud());
       matcher_target_version_ = submap_->version();

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstddef>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -28,6 +29,7 @@ enum class MotionSource {
   kScanMatch,       ///< scan matching alone
   kScanMatchFused,  ///< scan matching fused with odometry, or without it with the constant-velocity prediction (information addition)
   kPrediction,      ///< the match failed; the prediction (odometry or constant velocity) stands
+  kOdometry,        ///< odometry alone, not matched by choice (ScanMatchOptions::match_with_odometry)
 };
 
 /// What the odometry stage made of a frame's odometry reading.
@@ -86,6 +88,14 @@ struct CorrectionSummary {
   bool low_effective_sample_size = false;
 };
 
+/// Mode localize: where the frame's pose stands against the saved map.
+enum class MapLocalization {
+  kOff,       ///< not localizing against a saved map (the modes that build their own)
+  kTracking,  ///< the belief follows the map
+  kLost,      ///< the pose in the map is not known (not yet found, or lost): dead reckoning
+  kFound,     ///< found globally at this frame: the belief was replaced (relocalization)
+};
+
 /// Everything known about one scan as it moves through the pipeline. Sources fill the recorded
 /// fields; stages fill the estimated ones. Poses are of the robot unless a name says otherwise.
 struct Frame {
@@ -100,6 +110,9 @@ struct Frame {
   // Carried from the previous frame by the runner; absent for the first frame.
   std::optional<PoseGaussian> previous_map_from_robot;  ///< the previous frame's posterior
   double previous_time_seconds = 0.0;
+  /// The previous frame's belief was replaced rather than moved from its predecessor's
+  /// (relocalization): motion models that look back past it restart.
+  bool previous_belief_reset = false;
 
   // Estimated.
   /// Valid scan endpoints in the robot frame (z = 0 plane), after preprocessing.
@@ -120,6 +133,11 @@ struct Frame {
   MatchSummary match;
   CorrectionSummary correction;
   PoseGaussian map_from_robot;                     ///< pose belief N(x̂_k, P_k)
+  MapLocalization localization = MapLocalization::kOff;
+  /// Mode localize: the fraction of the scan's points within reach of the map's walls at the
+  /// final pose (relocalization::MapAgreement); NaN otherwise.
+  double map_agreement = std::numeric_limits<double>::quiet_NaN();
+  bool belief_reset = false;  ///< a stage replaced the belief (see previous_belief_reset)
 
   Pose2 map_from_laser() const { return map_from_robot.mean * robot_from_laser; }
 };

@@ -12,8 +12,9 @@ namespace raslam::pipeline {
 /// a value out of range is reported by the component that validates it.
 RunOptions LoadRunOptions(const std::string& path, const RunOptions& defaults = {});
 
-/// Every option of `options` as YAML, one key per line with its unit in a comment; reading the
-/// text back with LoadRunOptions gives the same options.
+/// Every option of `options` as YAML, one key per line with its unit in a comment, and the
+/// default after the unit where the value differs from it; reading the text back with
+/// LoadRunOptions gives the same options.
 std::string ToYaml(const RunOptions& options);
 
 }  // namespace raslam::pipeline

@@ -2,6 +2,8 @@
 
 #include <cstddef>
 #include <functional>
+#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -15,15 +17,26 @@ namespace raslam::pipeline {
 /// registration, then a correction against the occupancy grid; `raslam`: registration, the
 /// Gaussian particle filter on the grid and feature likelihoods, grid and feature map updates.
 /// `raslam+lc`: raslam with loop closure (keyframe pose graph, Lu-Milios alignment). Every mode
-/// builds the grid unless RunOptions::grid_enabled is false.
-enum class Mode { kIcp, kIcpGrid, kRaslam, kRaslamLc };
+/// builds the grid unless RunOptions::grid_enabled is false. `localize`: registration and the
+/// particle filter on a saved map (PriorMap) that does not change, with relocalization.
+enum class Mode { kIcp, kIcpGrid, kRaslam, kRaslamLc, kLocalize };
 
 /// Modes raslam and raslam+lc: the particle filter and the feature map.
 inline bool UsesFilter(Mode mode) { return mode == Mode::kRaslam || mode == Mode::kRaslamLc; }
 
-/// "icp", "icp+grid", "raslam", "raslam+lc"; throws std::invalid_argument naming the unknown mode.
+/// "icp", "icp+grid", "raslam", "raslam+lc", "localize"; throws std::invalid_argument naming the unknown mode.
 Mode ParseMode(const std::string& name);
 std::string ToString(Mode mode);
+
+/// Mode localize.
+struct LocalizeOptions {
+  /// Match each scan against the local submap (ICP) for the motion even when odometry gives it.
+  /// Off by default: on a saved map the particle filter matches every scan against the whole
+  /// map, and ICP is the slowest stage (ACES on the raslam+lc map, bench/localize: 0.0414 m at
+  /// 270x without it, 0.0378 m at 81-92x with it, the same machine minutes apart). Frames without
+  /// odometry are always matched.
+  bool match_scans_with_odometry = false;
+};
 
 /// Everything a run is configured by. Every default lives in the component option structs.
 struct RunOptions {
@@ -43,6 +56,22 @@ struct RunOptions {
   FeatureExtractionOptions features;                 ///< mode raslam
   ramf::FeatureMapOptions feature_map;               ///< mode raslam
   loop_closure::LoopCloserOptions loop_closure;      ///< mode raslam+lc
+  LocalizeOptions localize;                          ///< mode localize
+  RelocalizationOptions relocalization;              ///< mode localize, and a run going on in a saved map
+  /// Mode localize: the first frame's map_from_robot, or none to find it in the whole map.
+  /// Not part of the YAML configuration (the command line's --start).
+  std::optional<Pose2> start_map_from_robot;
+};
+
+/// A map made by an earlier run: to localize against (mode localize, which leaves it as it is)
+/// or to go on mapping in (multi-session mapping: modes icp, icp+grid and raslam). Either way the
+/// run starts from RunOptions::start_map_from_robot, or, without one, relocalizes in the map
+/// first; a resumed run adds nothing to the map while its pose in it is not known.
+struct PriorMap {
+  std::shared_ptr<grid::OccupancyGrid> grid;
+  /// Mode raslam: the saved landmarks to go on with (ramf::ReadLandmarksCsv); null starts an
+  /// empty feature map.
+  std::shared_ptr<ramf::FeatureMap> features;
 };
 
 /// A mode's stages and the map they build.
@@ -53,8 +82,11 @@ struct ModePipeline {
   std::shared_ptr<const loop_closure::LoopCloser> loop_closer;  ///< mode raslam+lc; null otherwise
 };
 
-/// The stages of `options.mode`, in order. Throws std::invalid_argument on invalid options.
-ModePipeline MakePipeline(const RunOptions& options);
+/// The stages of `options.mode`, in order; with a prior map, the ones that continue it. Throws
+/// std::invalid_argument on invalid options, for mode localize without a prior map with a grid,
+/// and for mode raslam+lc with one (the saved run keeps no keyframe scans to rebuild the map
+/// from after a loop closure).
+ModePipeline MakePipeline(const RunOptions& options, const PriorMap* map = nullptr);
 
 /// What went wrong in the input, as the pipeline met it. None of it stops a run.
 struct InputFaults {
@@ -69,6 +101,22 @@ struct InputFaults {
   std::size_t total() const {
     return time_gaps + scans_without_returns + non_finite_odometry + odometry_jumps;
   }
+};
+
+/// Mode localize: how the belief fared against the saved map.
+struct LocalizationEvent {
+  enum class Kind { kLost, kFound };
+  Kind kind = Kind::kLost;
+  std::size_t frame_index = 0;
+  double time_seconds = 0.0;
+};
+struct LocalizationSummary {
+  std::size_t frames_tracking = 0;  ///< frames whose belief followed the map (found ones included)
+  std::size_t frames_lost = 0;      ///< frames without a pose in the map (before the first fix too)
+  std::size_t searches = 0;         ///< global searches of the map
+  /// Every loss of a tracked belief and every relocalization, in order.
+  std::vector<LocalizationEvent> events;
+  double median_map_agreement = 0.0;  ///< over the tracked frames
 };
 
 struct RunSummary {
@@ -97,6 +145,7 @@ struct RunSummary {
   /// follow it), or null.
   std::shared_ptr<const loop_closure::LoopCloser> loop_closer;
   std::vector<StageTiming> timings;
+  LocalizationSummary localization;  ///< mode localize
 };
 
 /// Called after every frame with the frame just finished and the summary so far.
@@ -104,6 +153,7 @@ using Progress = std::function<void(const Frame&, const RunSummary&)>;
 
 /// Runs the pipeline of `options.mode` over every frame of `source`. Throws what the source
 /// throws (InputError) and std::invalid_argument for invalid options.
-RunSummary Run(FrameSource& source, const RunOptions& options, const Progress& progress = {});
+RunSummary Run(FrameSource& source, const RunOptions& options, const Progress& progress = {},
+               const PriorMap* map = nullptr);
 
 }  // namespace raslam::pipeline

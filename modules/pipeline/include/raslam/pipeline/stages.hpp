@@ -18,6 +18,7 @@
 #include "raslam/registration/icp_scan_matcher.hpp"
 #include "raslam/registration/local_submap.hpp"
 #include "raslam/registration/motion.hpp"
+#include "raslam/relocalization/global_localizer.hpp"
 
 namespace raslam::pipeline {
 
@@ -96,6 +97,10 @@ struct ScanMatchOptions {
   /// An accepted match whose translation standard deviation along its weakest direction is above
   /// this is marked degenerate in MatchSummary (metres; typical matches are near 0.01).
   double degenerate_stddev_meters = 0.1;
+  /// False: a frame with an odometry increment takes it as its motion without matching the scan
+  /// (MotionSource::kOdometry). Not in the YAML; mode localize sets it from
+  /// LocalizeOptions::match_scans_with_odometry, as the saved map corrects every scan anyway.
+  bool match_with_odometry = true;
 };
 
 /// DESIGN step 2: the relative motion u_k by ICP against the local submap, starting from the
@@ -243,6 +248,51 @@ class GpfStage : public Stage {
   gpf::FeatureLikelihoodTerm feature_term_;
   grid::LikelihoodFieldMatcher proposer_;
   grid::LikelihoodFieldMatcher refiner_;
+};
+
+struct RelocalizationOptions {
+  /// A tracked belief is lost when the scan's agreement with the map at it
+  /// (relocalization::MapAgreement, at global.inlier_distance_meters) stays below this ...
+  double lost_agreement = 0.3;
+  /// ... for this long (seconds of the input's time).
+  double lost_after_seconds = 2.0;
+  /// The uncertainty of a start pose given by the caller (metres, radians).
+  double start_stddev_meters = 0.2;
+  double start_stddev_radians = 0.1;
+  relocalization::GlobalLocalizerOptions global;
+};
+
+/// Mode localize, after the particle filter: keeps the belief on a saved map that does not
+/// change. The first frame starts from the caller's start pose (refined against the map), or,
+/// without one, the pose is lost. While tracking, a scan that stays out of agreement with the map
+/// (lost_agreement, lost_after_seconds) loses the pose. While lost, the frame's belief is dead
+/// reckoning and relocalization::GlobalLocalizer searches the map; when it accepts a pose, the
+/// belief is replaced by it (frame.belief_reset) and the local submap moved along. Writes
+/// frame.localization and frame.map_agreement.
+class RelocalizationStage : public Stage {
+ public:
+  /// `start`: the first frame's map_from_robot, or none to search the whole map.
+  RelocalizationStage(std::shared_ptr<const grid::OccupancyGrid> grid,
+                      std::shared_ptr<registration::LocalSubmap> submap, const RelocalizationOptions& options,
+                      std::optional<Pose2> start);
+
+  const relocalization::GlobalLocalizer& localizer() const { return localizer_; }
+
+ protected:
+  void ProcessFrame(Frame& frame) override;
+
+ private:
+  /// Replaces the frame's belief with `found` and moves the submap the same way.
+  void Reset(Frame& frame, const PoseGaussian& found);
+
+  std::shared_ptr<const grid::OccupancyGrid> grid_;
+  std::shared_ptr<registration::LocalSubmap> submap_;
+  const RelocalizationOptions options_;
+  const std::optional<Pose2> start_;
+  relocalization::GlobalLocalizer localizer_;
+  grid::LikelihoodFieldMatcher start_refiner_;
+  bool tracking_ = false;
+  std::optional<double> disagreeing_since_seconds_;
 };
 
 /// DESIGN step 5: updates the feature map (RAMF) with the frame's features at its final pose.
