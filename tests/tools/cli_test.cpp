@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -13,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "raslam/io/pcd_scan.hpp"
 #include "test_support.hpp"
 
 namespace raslam {
@@ -202,6 +204,53 @@ TEST(Cli, LocalizeArgumentsAreChecked) {
   EXPECT_NE(missing.err.find(dir + "/nowhere/map.bt"), std::string::npos) << missing.err;
   EXPECT_EQ(std::count(missing.err.begin(), missing.err.end(), '\n'), 1) << missing.err;
   EXPECT_FALSE(fs::exists(dir + "/d/trajectory.tum"));
+}
+
+// --format pcd: a folder of PCD scans named by their times runs like the CARMEN log they came
+// from (the same beams: 1-degree scans binned back at 1 degree), odometry from odometry.tum.
+TEST(Cli, RunReadsAFolderOfPcdScans) {
+  const std::string dir = testing::MakeTempDir();
+  fs::create_directories(dir + "/scans");
+  std::string text, tum;
+  for (int k = 0; k < 20; ++k) {
+    text += Flaser(10.5 + 0.25 * k, 0.05 * k);
+    io::Points2f points;
+    for (int i = 0; i < 180; ++i) {
+      const double angle = (-90.0 + i) * M_PI / 180.0, range = 2.0 + 0.01 * i;
+      points.emplace_back(static_cast<float>(range * std::cos(angle)), static_cast<float>(range * std::sin(angle)));
+    }
+    std::ostringstream name;
+    name << 10.5 + 0.25 * k;
+    io::WritePcdScan(dir + "/scans/" + name.str() + ".pcd", points);
+    std::ostringstream pose;
+    pose << name.str() << ' ' << 0.05 * k << " 0 0 0 0 0 1\n";
+    tum += pose.str();
+  }
+  std::ofstream(dir + "/scans/odometry.tum") << tum;
+  const std::string log = testing::WriteText("moving.clf", text);
+  ASSERT_EQ(RunTool("run " + log + " --out " + dir + "/carmen --quiet").status, 0);
+  const Outcome pcd = RunTool("run " + dir + "/scans --format pcd --out " + dir + "/pcd --quiet");
+  ASSERT_EQ(pcd.status, 0) << pcd.err;
+  EXPECT_NE(pcd.out.find("20 scans"), std::string::npos) << pcd.out;
+  const std::string report = testing::ReadText(dir + "/pcd/report.json");
+  EXPECT_NE(report.find("\"times_from\": \"file names\""), std::string::npos) << report;
+  EXPECT_NE(report.find("\"scans_with_odometry\": 20"), std::string::npos) << report;
+  // The same stamps, and the same poses to the millimetre.
+  std::ifstream a(dir + "/carmen/trajectory.tum"), b(dir + "/pcd/trajectory.tum");
+  std::string line_a, line_b;
+  int lines = 0;
+  while (std::getline(a, line_a) && std::getline(b, line_b)) {
+    std::istringstream fa(line_a), fb(line_b);
+    std::string stamp_a, stamp_b;
+    double xa = 0, ya = 0, xb = 0, yb = 0;
+    fa >> stamp_a >> xa >> ya;
+    fb >> stamp_b >> xb >> yb;
+    EXPECT_EQ(stamp_a, stamp_b);
+    EXPECT_NEAR(xa, xb, 1e-3) << stamp_a;
+    EXPECT_NEAR(ya, yb, 1e-3) << stamp_a;
+    ++lines;
+  }
+  EXPECT_EQ(lines, 20);
 }
 
 TEST(Cli, UnknownFormatIsAUsageError) {

@@ -20,6 +20,7 @@
 #include "raslam/grid/map_export.hpp"
 #include "raslam/io/atomic_file.hpp"
 #include "raslam/io/carmen_reader.hpp"
+#include "raslam/io/pcd_directory_reader.hpp"
 #include "raslam/io/trajectory_io.hpp"
 #include "raslam/io/victoria_park_reader.hpp"
 #include "raslam/loop_closure/g2o_io.hpp"
@@ -34,9 +35,10 @@ namespace {
 
 constexpr const char* kUsage =
     "usage:\n"
-    "  raslam run LOG --out DIR [--format carmen|victoria-park] [--mode icp|icp+grid|raslam|raslam+lc] [--no-odometry]\n"
+    "  raslam run LOG --out DIR [--format carmen|victoria-park|pcd] [--mode icp|icp+grid|raslam|raslam+lc] [--no-odometry]\n"
     "             [--config FILE] [--quiet]\n"
-    "      LOG is a CARMEN log (--format carmen, the default) or the Victoria Park folder\n"
+    "      LOG is a CARMEN log (--format carmen, the default), the Victoria Park folder, or a folder of\n"
+    "      PCD scans (--format pcd: times from times.txt, else from the file names; odometry.tum if there)\n"
     "  raslam run LOG --out DIR --mode localize --map MAP_DIR [--start X,Y,THETA] [--no-odometry] [--config FILE]\n"
     "      localizes against the map.bt a run wrote to MAP_DIR, without changing it; without --start\n"
     "      (metres, metres, radians, in the map's frame) the pose is searched for in the whole map\n"
@@ -237,7 +239,8 @@ pipeline::RunOptions OptionsFrom(const Args& args) {
 std::string ReportJson(const std::string& input, const pipeline::RunOptions& options, bool use_odometry,
                        const pipeline::RunSummary& summary, const io::CarmenStats* stats,
                        const eval::RelationErrors* errors,
-                       const io::VictoriaParkStats* victoria_park = nullptr) {
+                       const io::VictoriaParkStats* victoria_park = nullptr,
+                       const io::PcdDirectoryStats* pcd = nullptr) {
   JsonWriter json;
   json.BeginObject().Field("input", input).Field("mode", pipeline::ToString(options.mode))
       .Field("odometry", use_odometry);
@@ -265,6 +268,16 @@ std::string ReportJson(const std::string& input, const pipeline::RunOptions& opt
         .Field("scans_after_odometry", victoria_park->frames_after_odometry)
         .Field("time_offset_seconds", victoria_park->time_offset_seconds)
         .Field("odometry_path_meters", victoria_park->odometry_path_meters)
+        .EndObject();
+  }
+  if (pcd != nullptr) {
+    json.BeginObject("pcd_directory")
+        .Field("scans", pcd->scans)
+        .Field("times_from", pcd->times_from_file ? "times.txt" : "file names")
+        .Field("odometry_samples", pcd->odometry_samples)
+        .Field("scans_outside_odometry", pcd->frames_outside_odometry)
+        .Field("points", pcd->points)
+        .Field("points_behind_nearer", pcd->points_behind_nearer)
         .EndObject();
   }
   if (options.mode == pipeline::Mode::kLocalize || summary.localization.frames_tracking + summary.localization.frames_lost > 0) {
@@ -354,8 +367,8 @@ int Run(const Args& args) {
   if (!out) throw UsageError("run needs --out DIR");
   const std::string log = args.positionals()[0];
   const std::string format = args.Value("--format").value_or("carmen");
-  if (format != "carmen" && format != "victoria-park") {
-    throw UsageError("unknown --format '" + format + "' (carmen or victoria-park)");
+  if (format != "carmen" && format != "victoria-park" && format != "pcd") {
+    throw UsageError("unknown --format '" + format + "' (carmen, victoria-park or pcd)");
   }
   pipeline::RunOptions options = OptionsFrom(args);
   const bool use_odometry = !args.Has("--no-odometry");
@@ -375,7 +388,7 @@ int Run(const Args& args) {
   if (const auto start = args.Value("--start")) options.start_map_from_robot = ParseStart(*start);
   pipeline::PriorMap prior_map;
   if (localize || resume) {
-    if (format != "carmen") throw UsageError("--mode localize and --resume need raw scans (--format carmen)");
+    if (format == "victoria-park") throw UsageError("--mode localize and --resume need raw scans (--format carmen or pcd)");
     const std::filesystem::path dir = localize ? *args.Value("--map") : *resume;
     prior_map.grid = std::make_shared<grid::OccupancyGrid>(grid::ReadBt((dir / "map.bt").string(), options.grid));
     const std::string landmarks = (dir / "landmarks.csv").string();
@@ -387,7 +400,12 @@ int Run(const Args& args) {
 
   std::unique_ptr<io::CarmenReader> carmen;
   std::unique_ptr<io::VictoriaParkReader> victoria_park;
-  if (format == "victoria-park") {
+  std::unique_ptr<io::PcdDirectoryReader> pcd;
+  if (format == "pcd") {
+    io::PcdDirectoryReaderOptions reader_options;
+    reader_options.use_odometry = use_odometry;
+    pcd = std::make_unique<io::PcdDirectoryReader>(log, reader_options);
+  } else if (format == "victoria-park") {
     io::VictoriaParkReaderOptions reader_options;
     reader_options.use_odometry = use_odometry;
     victoria_park = std::make_unique<io::VictoriaParkReader>(log, reader_options);
@@ -397,7 +415,9 @@ int Run(const Args& args) {
     reader_options.use_odometry = use_odometry;
     carmen = std::make_unique<io::CarmenReader>(log, reader_options);
   }
-  FrameSource& reader = carmen ? static_cast<FrameSource&>(*carmen) : *victoria_park;
+  FrameSource& reader = carmen ? static_cast<FrameSource&>(*carmen)
+                       : pcd  ? static_cast<FrameSource&>(*pcd)
+                              : static_cast<FrameSource&>(*victoria_park);
   StagedOutputs outputs(*out);
 
   pipeline::RunSummary summary;
@@ -416,7 +436,7 @@ int Run(const Args& args) {
   }
   const std::string report =
       ReportJson(log, options, use_odometry, summary, carmen ? &carmen->stats() : nullptr, nullptr,
-                 victoria_park ? &victoria_park->stats() : nullptr);
+                 victoria_park ? &victoria_park->stats() : nullptr, pcd ? &pcd->stats() : nullptr);
   outputs.Stage("report.json", [&](const std::string& path) { io::WriteFileAtomically(path, report); });
 
   std::printf("%zu scans (%zu without a match), %.1f s of log in %.2f s: %.0fx real time\n", summary.frames,
