@@ -33,8 +33,9 @@ struct LocalizeOptions {
   /// Match each scan against the local submap (ICP) for the motion even when odometry gives it.
   /// Off by default: on a saved map the particle filter matches every scan against the whole
   /// map, and ICP is the slowest stage (ACES on the raslam+lc map, bench/localize: 0.0414 m at
-  /// 270x without it, 0.0378 m at 81-92x with it, the same machine minutes apart). Frames without
-  /// odometry are always matched.
+  /// 331x without it, 0.0378 m at 81-92x with it, the same machine minutes apart). Frames without
+  /// odometry are always matched. Turn it on for odometry that stalls and jumps: MIT-CSAIL's
+  /// (which repeats a pose for 4-6 scans) lost the pose 19 times without it and never with it.
   bool match_scans_with_odometry = false;
 };
 
