@@ -35,7 +35,7 @@ struct LocalizeOptions {
   /// map, and ICP is the slowest stage (ACES on the raslam+lc map, bench/localize: 0.0414 m at
   /// 331x without it, 0.0378 m at 81-92x with it, the same machine minutes apart). Frames without
   /// odometry are always matched. Turn it on for odometry that stalls and jumps: MIT-CSAIL's
-  /// (which repeats a pose for 4-6 scans) lost the pose 19 times without it and never with it.
+  /// (which repeats a pose for 4-6 scans) lost the pose 11 times without it and never with it.
   bool match_scans_with_odometry = false;
 };
 
