@@ -143,6 +143,13 @@ TEST(Cli, ConfigDefaultsRoundTripsThroughConfigFlag) {
   const Outcome rejected = RunTool("run " + log + " --out " + dir + "/out2 --config " + bad);
   EXPECT_EQ(rejected.status, 1);
   EXPECT_NE(rejected.err.find(bad + ":2: unknown option 'submap.nonsense'"), std::string::npos) << rejected.err;
+  // A value out of range is an error even where this mode does not use it.
+  const std::string range = testing::WriteText("range.yaml", "relocalization:\n  global:\n    min_probability: 2\n");
+  const Outcome out_of_range = RunTool("run " + log + " --out " + dir + "/out3 --quiet --config " + range);
+  EXPECT_EQ(out_of_range.status, 1);
+  EXPECT_NE(out_of_range.err.find(range), std::string::npos) << out_of_range.err;
+  EXPECT_NE(out_of_range.err.find("min_probability must be in (0.5, 1]"), std::string::npos) << out_of_range.err;
+  EXPECT_FALSE(fs::exists(dir + "/out3"));
 }
 
 // A run's --out is enough to reuse it: its options.yaml reproduces the run through --config, and

@@ -225,7 +225,14 @@ Pose2 ParseStart(const std::string& text) {
 
 pipeline::RunOptions OptionsFrom(const Args& args) {
   pipeline::RunOptions options;
-  if (const auto config = args.Value("--config")) options = pipeline::LoadRunOptions(*config);
+  if (const auto config = args.Value("--config")) {
+    options = pipeline::LoadRunOptions(*config);
+    try {
+      pipeline::ValidateRunOptions(options);  // every option, also those this mode does not use
+    } catch (const std::invalid_argument& e) {
+      throw InputError(*config, 0, e.what());
+    }
+  }
   if (const auto mode = args.Value("--mode")) {
     try {
       options.mode = pipeline::ParseMode(*mode);

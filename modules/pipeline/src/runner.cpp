@@ -99,6 +99,17 @@ ModePipeline MakePipeline(const RunOptions& options, const PriorMap* map) {
   return mode;
 }
 
+void ValidateRunOptions(const RunOptions& options) {
+  RunOptions all = options;
+  all.mode = Mode::kRaslamLc;  // the mode with the most components
+  all.grid_enabled = true;
+  MakePipeline(all);
+  const grid::LikelihoodFieldMatcher grid_refine(options.grid_refine);
+  auto grid = std::make_shared<grid::OccupancyGrid>(options.grid);
+  const RelocalizationStage relocalization(grid, std::make_shared<registration::LocalSubmap>(options.submap),
+                                           options.relocalization, std::nullopt);
+}
+
 RunSummary Run(FrameSource& source, const RunOptions& options, const Progress& progress, const PriorMap* map) {
   ModePipeline mode = MakePipeline(options, map);
   Pipeline& pipeline = mode.pipeline;

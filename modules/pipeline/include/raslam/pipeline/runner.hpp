@@ -89,6 +89,10 @@ struct ModePipeline {
 /// from after a loop closure).
 ModePipeline MakePipeline(const RunOptions& options, const PriorMap* map = nullptr);
 
+/// Builds every component `options` configure, whichever the mode uses, so that a value out of
+/// range is found before a run starts: throws std::invalid_argument naming the option's field.
+void ValidateRunOptions(const RunOptions& options);
+
 /// What went wrong in the input, as the pipeline met it. None of it stops a run.
 struct InputFaults {
   /// Intervals between consecutive scans longer than scan_match.gap_seconds (scans missing),
