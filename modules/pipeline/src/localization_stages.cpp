@@ -1,3 +1,4 @@
+#include <optional>
 #include <stdexcept>
 
 #include "raslam/pipeline/stages.hpp"
@@ -35,6 +36,7 @@ void RelocalizationStage::ProcessFrame(Frame& frame) {
   frame.belief_reset = false;
   const double inlier = options_.global.inlier_distance_meters;
   const double time = frame.time_seconds;
+  std::optional<double> agreement;  // at frame.map_from_robot, once computed
   if (!frame.previous_map_from_robot) {  // the first frame
     tracking_ = false;
     disagreeing_since_seconds_.reset();
@@ -53,9 +55,9 @@ void RelocalizationStage::ProcessFrame(Frame& frame) {
       tracking_ = true;
     }
   } else if (tracking_) {
-    const double agreement = relocalization::MapAgreement(*grid_, frame.points_robot, frame.map_from_robot.mean, inlier);
+    agreement = relocalization::MapAgreement(*grid_, frame.points_robot, frame.map_from_robot.mean, inlier);
     // A scan without points says nothing either way (a blinded laser).
-    if (agreement < options_.lost_agreement && !frame.points_robot.empty()) {
+    if (*agreement < options_.lost_agreement && !frame.points_robot.empty()) {
       if (!disagreeing_since_seconds_) disagreeing_since_seconds_ = time;
       if (time - *disagreeing_since_seconds_ >= options_.lost_after_seconds) {
         tracking_ = false;
@@ -70,6 +72,7 @@ void RelocalizationStage::ProcessFrame(Frame& frame) {
     const Pose2 increment = frame.previous_map_from_robot ? frame.increment.mean : Pose2();
     if (const std::optional<PoseGaussian> found = localizer_.Update(frame.points_robot, increment, time)) {
       Reset(frame, *found);
+      agreement.reset();  // the pose moved
       tracking_ = true;
       frame.localization = MapLocalization::kFound;
     } else {
@@ -78,7 +81,9 @@ void RelocalizationStage::ProcessFrame(Frame& frame) {
   } else {
     frame.localization = MapLocalization::kTracking;
   }
-  frame.map_agreement = relocalization::MapAgreement(*grid_, frame.points_robot, frame.map_from_robot.mean, inlier);
+  frame.map_agreement = agreement ? *agreement
+                                   : relocalization::MapAgreement(*grid_, frame.points_robot,
+                                                                  frame.map_from_robot.mean, inlier);
 }
 
 }  // namespace raslam::pipeline

@@ -34,6 +34,14 @@ std::string ToString(Mode mode) {
 
 namespace {
 
+/// The element at size / 2 of the sorted values (reorders them); 0 for none.
+double UpperMedian(std::vector<double>& values) {
+  if (values.empty()) return 0.0;
+  const auto middle = values.begin() + values.size() / 2;
+  std::nth_element(values.begin(), middle, values.end());
+  return *middle;
+}
+
 /// Mode localize: registration and the particle filter on the saved grid, which no stage changes.
 ModePipeline MakeLocalizePipeline(const RunOptions& options, const PriorMap* map) {
   if (map == nullptr || !map->grid)
@@ -179,16 +187,8 @@ RunSummary Run(FrameSource& source, const RunOptions& options, const Progress& p
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (progress) progress(frame, summary);
   }
-  if (!effective_sample_sizes.empty()) {
-    auto middle = effective_sample_sizes.begin() + effective_sample_sizes.size() / 2;
-    std::nth_element(effective_sample_sizes.begin(), middle, effective_sample_sizes.end());
-    summary.median_effective_sample_size = *middle;
-  }
-  if (!map_agreements.empty()) {
-    auto middle = map_agreements.begin() + map_agreements.size() / 2;
-    std::nth_element(map_agreements.begin(), middle, map_agreements.end());
-    localization.median_map_agreement = *middle;
-  }
+  summary.median_effective_sample_size = UpperMedian(effective_sample_sizes);
+  localization.median_map_agreement = UpperMedian(map_agreements);
   for (const auto& stage : pipeline.stages())
     if (const auto* relocalization = dynamic_cast<const RelocalizationStage*>(stage.get()))
       localization.searches = relocalization->localizer().searches();
