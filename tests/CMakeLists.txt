@@ -12,14 +12,19 @@ target_compile_definitions(raslam_test_support PRIVATE
   RASLAM_TEST_FIXTURE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   RASLAM_DEFAULT_BIN_DIR="${PROJECT_BINARY_DIR}/bin")
 
-# raslam_add_gtest(<name> SOURCES <sources...> LIBRARIES <libraries...>)
+# raslam_add_gtest(<name> SOURCES <sources...> LIBRARIES <libraries...> [PROPERTIES <ctest properties...>])
+# PROPERTIES go on every test of the executable (a fixture it needs, its environment).
 function(raslam_add_gtest name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBRARIES" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBRARIES;PROPERTIES" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_compile_options(${name} PRIVATE -Wall -Wextra)
   target_link_libraries(${name} PRIVATE raslam_test_support GTest::gtest_main ${ARG_LIBRARIES})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
-  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST)
+  if(ARG_PROPERTIES)
+    gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST NO_PRETTY_VALUES PROPERTIES ${ARG_PROPERTIES})
+  else()
+    gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST NO_PRETTY_VALUES)
+  endif()
 endfunction()
 
 add_subdirectory(core)
@@ -44,3 +49,9 @@ endif()
 add_test(NAME install_consumer
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/run_consumer_test.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(install_consumer PROPERTIES LABELS install TIMEOUT 900)
+
+# .ci/run stops at a failing step (setup, build, the suite) and requires the real data itself;
+# a missing data folder fails a real-data test where required and skips it otherwise.
+add_test(NAME ci_run_stops_at_a_failing_step
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/ci/ci_run_test.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/tests)
+set_tests_properties(ci_run_stops_at_a_failing_step PROPERTIES LABELS ci TIMEOUT 300)

@@ -2,8 +2,6 @@
 // user would and checks their outputs against the library run on the same input.
 #include <gtest/gtest.h>
 
-#include <sys/wait.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -32,41 +30,14 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Outcome {
-  int status = -1;
-  std::string out;
-  std::string err;
-};
+using Outcome = testing::ProgramOutcome;
 
 // Runs bin/raslam_example_<name> with `arguments` (already quoted as needed).
 Outcome RunExample(const std::string& name, const std::string& arguments) {
-  const std::string dir = testing::MakeTempDir();
-  const std::string command = "'" + testing::BinDir() + "/raslam_example_" + name + "' " +
-                              arguments + " >'" + dir + "/out' 2>'" + dir + "/err' </dev/null";
-  const int raw = std::system(command.c_str());
-  Outcome outcome;
-  outcome.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  outcome.out = testing::ReadText(dir + "/out");
-  outcome.err = testing::ReadText(dir + "/err");
-  return outcome;
+  return testing::RunProgram("raslam_example_" + name, arguments);
 }
 
 std::string Quote(const std::string& text) { return "'" + text + "'"; }
-
-// The first `count` frames of another source.
-class FirstFrames : public FrameSource {
- public:
-  FirstFrames(FrameSource& source, std::size_t count) : source_(source), left_(count) {}
-  bool Next(Frame& frame) override {
-    if (left_ == 0) return false;
-    --left_;
-    return source_.Next(frame);
-  }
-
- private:
-  FrameSource& source_;
-  std::size_t left_;
-};
 
 double PathLength(const Trajectory& trajectory) {
   double length = 0.0;

@@ -1,6 +1,5 @@
 // `raslam optimize` run as a user would: exit codes, messages, the written graph.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <cstdlib>
 #include <fstream>
@@ -15,23 +14,9 @@
 namespace raslam::loop_closure {
 namespace {
 
-struct Outcome {
-  int status = -1;
-  std::string out;
-  std::string err;
-};
+using Outcome = ::raslam::testing::ProgramOutcome;
 
-Outcome RunTool(const std::string& arguments) {
-  const std::string dir = ::raslam::testing::MakeTempDir();
-  const std::string command = "'" + ::raslam::testing::BinDir() + "/raslam' " + arguments + " >'" + dir +
-                              "/out' 2>'" + dir + "/err' </dev/null";
-  const int raw = std::system(command.c_str());
-  Outcome outcome;
-  outcome.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  outcome.out = ::raslam::testing::ReadText(dir + "/out");
-  outcome.err = ::raslam::testing::ReadText(dir + "/err");
-  return outcome;
-}
+Outcome RunTool(const std::string& arguments) { return ::raslam::testing::RunProgram("raslam", arguments); }
 
 std::string NoisyGraphFile() {
   testing::SyntheticOptions synthetic;

@@ -1,5 +1,7 @@
 #include "test_support.hpp"
 
+#include <sys/wait.h>
+
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -21,11 +23,29 @@ std::optional<std::string> DataDir() {
   return dir;
 }
 
+bool DataRequired() {
+  const char* required = std::getenv("RASLAM_DATA_REQUIRED");
+  return (required != nullptr && std::string(required) == "1") || std::getenv("CI") != nullptr;
+}
+
 std::string FixtureDir() { return RASLAM_TEST_FIXTURE_DIR; }
 
 std::string BinDir() {
   const char* env = std::getenv("RASLAM_BIN_DIR");
   return env != nullptr ? env : RASLAM_DEFAULT_BIN_DIR;
+}
+
+ProgramOutcome RunProgram(const std::string& name, const std::string& arguments) {
+  const std::string dir = MakeTempDir();
+  const std::string command = "'" + BinDir() + "/" + name + "' " + arguments + " >'" + dir + "/out' 2>'" + dir +
+                              "/err' </dev/null";
+  const int raw = std::system(command.c_str());
+  ProgramOutcome outcome;
+  outcome.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  outcome.out = ReadText(dir + "/out");
+  outcome.err = ReadText(dir + "/err");
+  std::filesystem::remove_all(dir);
+  return outcome;
 }
 
 std::string MakeTempDir() {

@@ -14,11 +14,26 @@ namespace raslam::testing {
 /// folder does not exist.
 std::optional<std::string> DataDir();
 
+/// True when a missing real-data folder must fail the tests that need it rather than skip them:
+/// RASLAM_DATA_REQUIRED=1 (.ci/run sets it) or CI set (as CI services do).
+bool DataRequired();
+
 /// Directory of the small fixture files committed under tests/data.
 std::string FixtureDir();
 
 /// Directory of the built executables: $RASLAM_BIN_DIR, else the build tree's bin/.
 std::string BinDir();
+
+/// What a program run by RunProgram did.
+struct ProgramOutcome {
+  int status = -1;  ///< exit status; -1 when it did not exit normally (a signal)
+  std::string out;  ///< stdout
+  std::string err;  ///< stderr
+};
+
+/// Runs the executable `name` of BinDir() with `arguments` (shell words, quoted where needed),
+/// stdin from /dev/null, and returns its exit status and output.
+ProgramOutcome RunProgram(const std::string& name, const std::string& arguments);
 
 /// A fresh, empty temporary directory, unique per call.
 std::string MakeTempDir();
@@ -40,15 +55,17 @@ namespace raslam {
 void PrintTo(const Pose2& pose, std::ostream* os);
 }  // namespace raslam
 
-/// Skips the test, saying why, when the real-data file `relative` (under the data folder) is
-/// absent; under CI (CI=true) a missing data folder fails instead, so CI never skips silently.
-#define RASLAM_REQUIRE_DATA(relative, out_path)                                        \
-  do {                                                                                 \
-    const auto raslam_dir_ = ::raslam::testing::DataDir();                             \
-    if (!raslam_dir_) {                                                                \
-      if (std::getenv("CI") != nullptr) FAIL() << "CI run without the data folder";    \
-      GTEST_SKIP() << "real data folder absent (set RASLAM_DATA or put ../shared/data " \
-                      "beside the project); skipping";                                 \
-    }                                                                                  \
-    (out_path) = *raslam_dir_ + "/" + (relative);                                      \
+
+/// Skips the test, saying why, when the real-data folder is absent; where the data is required
+/// (DataRequired()) a missing folder fails instead, so CI never skips silently.
+#define RASLAM_REQUIRE_DATA(relative, out_path)                                                   \
+  do {                                                                                            \
+    const auto raslam_dir_ = ::raslam::testing::DataDir();                                        \
+    if (!raslam_dir_) {                                                                           \
+      if (::raslam::testing::DataRequired())                                                      \
+        FAIL() << "the real data folder is missing and RASLAM_DATA_REQUIRED or CI is set";        \
+      GTEST_SKIP() << "real data folder absent (set RASLAM_DATA or put ../shared/data "           \
+                      "beside the project); skipping";                                            \
+    }                                                                                             \
+    (out_path) = *raslam_dir_ + "/" + (relative);                                                 \
   } while (false)

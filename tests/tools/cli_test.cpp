@@ -22,26 +22,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Outcome {
-  int status = -1;
-  std::string out;  ///< stdout
-  std::string err;  ///< stderr
-};
+using Outcome = testing::ProgramOutcome;
 
-Outcome RunTool(const std::string& arguments) {
-  const std::string dir = testing::MakeTempDir();
-  const std::string command = "'" + testing::BinDir() + "/raslam' " + arguments + " >'" + dir +
-                              "/out' 2>'" + dir + "/err' </dev/null";
-  const int raw = std::system(command.c_str());
-  Outcome outcome;
-  outcome.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  std::stringstream out, err;
-  out << std::ifstream(dir + "/out").rdbuf();
-  err << std::ifstream(dir + "/err").rdbuf();
-  outcome.out = out.str();
-  outcome.err = err.str();
-  return outcome;
-}
+Outcome RunTool(const std::string& arguments) { return testing::RunProgram("raslam", arguments); }
 
 std::string Flaser(double t, double x) {
   std::ostringstream line;

@@ -36,9 +36,10 @@ namespace {
 constexpr const char* kUsage =
     "usage:\n"
     "  raslam run LOG --out DIR [--format carmen|victoria-park|pcd] [--mode icp|icp+grid|raslam|raslam+lc] [--no-odometry]\n"
-    "             [--config FILE] [--quiet]\n"
+    "             [--config FILE] [--max-scans N] [--quiet]\n"
     "      LOG is a CARMEN log (--format carmen, the default), the Victoria Park folder, or a folder of\n"
-    "      PCD scans (--format pcd: times from times.txt, else from the file names; odometry.tum if there)\n"
+    "      PCD scans (--format pcd: times from times.txt, else from the file names; odometry.tum if there);\n"
+    "      --max-scans N reads only the first N scans\n"
     "  raslam run LOG --out DIR --mode localize --map MAP_DIR [--start X,Y,THETA] [--no-odometry] [--config FILE]\n"
     "      localizes against the map.bt a run wrote to MAP_DIR, without changing it; without --start\n"
     "      (metres, metres, radians, in the map's frame) the pose is searched for in the whole map\n"
@@ -223,6 +224,17 @@ Pose2 ParseStart(const std::string& text) {
   return Pose2(values[0], values[1], values[2]);
 }
 
+/// A flag's value that must be a whole number >= `minimum` ("--max-scans needs a count >= 1").
+long ParseCount(const std::string& flag, const std::string& text, long minimum) {
+  try {
+    std::size_t used = 0;
+    const long value = std::stol(text, &used);
+    if (used == text.size() && value >= minimum) return value;
+  } catch (const std::exception&) {
+  }
+  throw UsageError(flag + " needs a count >= " + std::to_string(minimum) + ", not '" + text + "'");
+}
+
 pipeline::RunOptions OptionsFrom(const Args& args) {
   pipeline::RunOptions options;
   if (const auto config = args.Value("--config")) {
@@ -377,6 +389,8 @@ int Run(const Args& args) {
   if (format != "carmen" && format != "victoria-park" && format != "pcd") {
     throw UsageError("unknown --format '" + format + "' (carmen, victoria-park or pcd)");
   }
+  std::optional<std::size_t> max_scans;
+  if (const auto text = args.Value("--max-scans")) max_scans = ParseCount("--max-scans", *text, 1);
   pipeline::RunOptions options = OptionsFrom(args);
   const bool use_odometry = !args.Has("--no-odometry");
   const bool localize = options.mode == pipeline::Mode::kLocalize;
@@ -422,9 +436,12 @@ int Run(const Args& args) {
     reader_options.use_odometry = use_odometry;
     carmen = std::make_unique<io::CarmenReader>(log, reader_options);
   }
-  FrameSource& reader = carmen ? static_cast<FrameSource&>(*carmen)
-                       : pcd  ? static_cast<FrameSource&>(*pcd)
-                              : static_cast<FrameSource&>(*victoria_park);
+  FrameSource& whole = carmen ? static_cast<FrameSource&>(*carmen)
+                      : pcd  ? static_cast<FrameSource&>(*pcd)
+                             : static_cast<FrameSource&>(*victoria_park);
+  std::optional<FirstFrames> first;
+  if (max_scans) first.emplace(whole, *max_scans);
+  FrameSource& reader = first ? static_cast<FrameSource&>(*first) : whole;
   StagedOutputs outputs(*out);
 
   pipeline::RunSummary summary;
@@ -510,13 +527,7 @@ int EvalGps(const Args& args, const std::string& gps_path) {
   const auto trajectory = io::ReadTum(args.positionals()[0]);
   eval::AbsoluteTrajectoryOptions ate_options;
   if (const auto rounds = args.Value("--residual-gate-rounds")) {
-    try {
-      std::size_t used = 0;
-      ate_options.residual_gate_rounds = std::stoi(*rounds, &used);
-      if (used != rounds->size() || ate_options.residual_gate_rounds < 0) throw std::invalid_argument("");
-    } catch (const std::exception&) {
-      throw UsageError("--residual-gate-rounds needs a count >= 0, not '" + *rounds + "'");
-    }
+    ate_options.residual_gate_rounds = static_cast<int>(ParseCount("--residual-gate-rounds", *rounds, 0));
   }
   const eval::AbsoluteTrajectoryErrors e = eval::EvaluateAbsoluteTrajectory(trajectory, fixes, ate_options);
   if (args.Has("--json")) {
@@ -621,7 +632,7 @@ int Dispatch(int argc, char** argv) {
   if (argc < 2) throw UsageError("no command given");
   const std::string command = argv[1];
   if (command == "run")
-    return Run(Args(argc, argv, 2, {"--out", "--mode", "--config", "--format", "--map", "--start", "--resume"},
+    return Run(Args(argc, argv, 2, {"--out", "--mode", "--config", "--format", "--map", "--start", "--resume", "--max-scans"},
                     {"--no-odometry", "--quiet"}));
   if (command == "eval") return Eval(Args(argc, argv, 2, {"--gps", "--residual-gate-rounds"}, {"--json"}));
   if (command == "demo")

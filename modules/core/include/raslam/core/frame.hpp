@@ -151,4 +151,21 @@ class FrameSource {
   virtual bool Next(Frame& frame) = 0;
 };
 
+/// The first `max_frames` frames of another source, then the end (a log cut short: trying
+/// options on the start of a long log, the tests' truncated runs). Does not own `source`.
+class FirstFrames : public FrameSource {
+ public:
+  FirstFrames(FrameSource& source, std::size_t max_frames) : source_(source), max_frames_(max_frames) {}
+  bool Next(Frame& frame) override {
+    if (passed_ == max_frames_ || !source_.Next(frame)) return false;
+    ++passed_;
+    return true;
+  }
+
+ private:
+  FrameSource& source_;
+  std::size_t max_frames_;
+  std::size_t passed_ = 0;
+};
+
 }  // namespace raslam
