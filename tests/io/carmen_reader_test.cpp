@@ -2,7 +2,9 @@
 
 #include <zlib.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <iterator>
 #include <map>
@@ -10,6 +12,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gmock/gmock.h>
@@ -581,13 +584,49 @@ TEST(CarmenReaderRealDataTest, MitCsailHas361BeamsHalfADegreeApart) {
   EXPECT_NEAR(result.frames[0].odom_from_robot->x(), 576.536523, 1e-9);
 }
 
+/// The backward steps of the FLASER ipc_timestamps (third field from the end) of a gzip log,
+/// counted from the text by `gzip -dc`, apart from the reader: how many, and the largest.
+std::pair<std::size_t, double> FlaserTimeRegressions(const std::string& path) {
+  std::FILE* text = ::popen(("gzip -dc '" + path + "'").c_str(), "r");
+  EXPECT_NE(text, nullptr);
+  std::size_t count = 0;
+  double largest = 0.0, previous = 0.0;
+  bool seen = false;
+  std::string line;
+  for (int c; text != nullptr && (c = std::fgetc(text)) != EOF;) {
+    if (c != '\n') {
+      line.push_back(static_cast<char>(c));
+      continue;
+    }
+    std::istringstream words(line);
+    std::vector<std::string> fields{std::istream_iterator<std::string>(words), std::istream_iterator<std::string>()};
+    line.clear();
+    if (fields.size() < 3 || fields[0] != "FLASER") continue;
+    const double t = std::stod(fields[fields.size() - 3]);
+    if (seen && t < previous) {
+      ++count;
+      largest = std::max(largest, previous - t);
+    }
+    previous = t;
+    seen = true;
+  }
+  if (text != nullptr) EXPECT_EQ(::pclose(text), 0);
+  return {count, largest};
+}
+
+// Intel's FLASER lines (intel/README.md: 13631 scans, 26915 ODOM lines) step back in time now and
+// then by less than a second: the reader keeps them and counts every step, as the text has them.
 TEST(CarmenReaderRealDataTest, IntelReadsDespiteOutOfOrderTimestamps) {
   std::string path;
   RASLAM_REQUIRE_DATA("intel/intel.clf.gz", path);
   const auto result = ReadAll(path);
   EXPECT_EQ(result.frames.size(), 13631u);
   EXPECT_EQ(result.stats.odometry_messages, 26915u);
-  EXPECT_EQ(result.stats.time_regressions, 631u);  // single scans stamped up to 0.9 s late
+  const auto [regressions, largest_seconds] = FlaserTimeRegressions(path);
+  std::printf("  %zu backward steps, the largest %.3f s\n", regressions, largest_seconds);
+  EXPECT_GT(regressions, 0u);
+  EXPECT_LT(largest_seconds, CarmenReaderOptions{}.max_time_regression_seconds);  // so none is an error
+  EXPECT_EQ(result.stats.time_regressions, regressions);
   EXPECT_EQ(result.frames[0].scan.ranges_meters.size(), 180u);
 }
 

@@ -1,6 +1,7 @@
 // `raslam optimize` run as a user would: exit codes, messages, the written graph.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -44,13 +45,41 @@ TEST(OptimizeCli, WritesTheOptimisedGraphAndReportsChiSquare) {
   EXPECT_NEAR(ChiSquare(written.graph), again.final_chi_square, 1e-6 * again.final_chi_square);
 }
 
+/// The number printed after `label` in `text`; NaN when the label is absent.
+double NumberAfter(const std::string& text, const std::string& label) {
+  const std::size_t at = text.find(label);
+  return at == std::string::npos ? std::nan("") : std::strtod(text.c_str() + at + label.size(), nullptr);
+}
+
+// The text output's figures are the graph's: χ² of the file's poses (the truth here), of the
+// LAGO start and of the written result, each recomputed from the files; a minimum of the robust
+// cost is no worse than the truth, and the start no better than the result.
 TEST(OptimizeCli, PrintsChiSquareBeforeAndAfter) {
-  const std::string in = NoisyGraphFile();
-  const Outcome o = RunTool("optimize '" + in + "' --out '" + ::raslam::testing::MakeTempDir() + "/o.g2o' --kernel huber");
+  testing::SyntheticOptions synthetic;
+  synthetic.translation_stddev_meters = 0.02;
+  synthetic.rotation_stddev_radians = 0.01;
+  const testing::SyntheticGraph world = testing::MakeSquareLaps(synthetic);
+  const std::string in = ::raslam::testing::MakeTempDir() + "/in.g2o";
+  WriteG2o(in, world.graph);
+  const std::string out = ::raslam::testing::MakeTempDir() + "/o.g2o";
+  const Outcome o = RunTool("optimize '" + in + "' --out '" + out + "' --kernel huber");
   ASSERT_EQ(o.status, 0) << o.err;
-  EXPECT_NE(o.out.find("initialisation lago"), std::string::npos) << o.out;
-  EXPECT_NE(o.out.find("converged"), std::string::npos) << o.out;
-  EXPECT_NE(o.out.find("kernel huber"), std::string::npos) << o.out;
+  const G2oFile file = ReadG2o(in);
+  PoseGraph start = file.graph;
+  InitializeLago(start);
+  const PoseGraph written = ReadG2o(out).graph;
+  const double at_truth = ChiSquare(file.graph), at_start = ChiSquare(start), at_end = ChiSquare(written);
+  const auto near = [](double printed, double expected) { return std::abs(printed - expected) <= 1e-5 * expected; };
+  EXPECT_PRED2(near, NumberAfter(o.out, "chi2 of the file's poses  "), at_truth) << o.out;
+  EXPECT_PRED2(near, NumberAfter(o.out, "initialisation lago          chi2 "), at_start) << o.out;
+  EXPECT_PRED2(near, NumberAfter(o.out, "levenberg-marquardt, kernel huber: chi2 "), at_end) << o.out;
+  EXPECT_NE(o.out.find("iterations, converged"), std::string::npos) << o.out;
+  const double robust_start = RobustChiSquare(start, RobustKernel::kHuber, 1.0);
+  const double robust_end = RobustChiSquare(written, RobustKernel::kHuber, 1.0);
+  EXPECT_PRED2(near, NumberAfter(o.out, "robust cost "), robust_start) << o.out;
+  EXPECT_PRED2(near, NumberAfter(o.out, " -> "), robust_end) << o.out;
+  EXPECT_LE(robust_end, RobustChiSquare(file.graph, RobustKernel::kHuber, 1.0) * (1.0 + 1e-9));
+  EXPECT_LE(robust_end, robust_start);
 }
 
 TEST(OptimizeCli, MissingOutIsAUsageError) {

@@ -1,7 +1,8 @@
-// Issue 6: faults in the input. Each test breaks the simulated run in one way and checks that the
-// run finishes, that RunSummary::faults names what happened, and that the error stays within a
-// bound stated in the test. The bounds were set from measured runs with about 2x margin; the
-// measured values are in the comments.
+// Faults in the input. Each test breaks the simulated building's run in one way and checks that
+// the run finishes, that RunSummary::faults names what happened, and that the error stays within
+// what the fault should cost: no more than the unbroken run where the fault takes nothing the
+// run needs (a rejected odometry jump, NaN odometry), else the measured figure of BENCHMARKS.md's
+// faults table plus 10 % (kSlack).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -110,6 +111,15 @@ FaultRun RunDemoWithFaults(bool with_odometry, Mode mode, std::function<bool(con
 
 const char* OdometryName(bool with_odometry) { return with_odometry ? "with odometry" : "without odometry"; }
 
+constexpr double kSlack = 1.10;  ///< over a measured figure
+
+/// The same run without a fault, mode raslam (0.0038 m / 0.046 m with and without odometry).
+const FaultRun& Unbroken(bool with_odometry) {
+  static const FaultRun with = RunDemoWithFaults(true, Mode::kRaslam, {});
+  static const FaultRun without = RunDemoWithFaults(false, Mode::kRaslam, {});
+  return with_odometry ? with : without;
+}
+
 // A third of the scans lost at random: longer intervals, and where several in a row are lost
 // a gap of more than 1 s, which the report counts. Measured: relation error 0.0035 / 0.0051 m,
 // max position error 0.048 / 0.335 m with / without odometry (0.0038 / 0.046 m unbroken).
@@ -123,8 +133,10 @@ TEST(Faults, DroppedScans) {
     SCOPED_TRACE(OdometryName(with_odometry));
     EXPECT_EQ(run.summary.faults.time_gaps, IntervalsLongerThan(run.truth, RunOptions{}.scan_match.gap_seconds));
     EXPECT_GT(run.summary.faults.time_gaps, 0u);
-    EXPECT_LT(run.relation_error_meters, 0.02);
-    EXPECT_LT(run.max_position_error_meters, 0.7);
+    // With odometry nothing is lost but scans: as good as the unbroken run. Without, the
+    // constant-velocity prediction spans longer intervals.
+    EXPECT_LE(run.relation_error_meters, kSlack * (with_odometry ? Unbroken(true).relation_error_meters : 0.0051));
+    EXPECT_LE(run.max_position_error_meters, kSlack * (with_odometry ? 0.048 : 0.335));
   }
 }
 
@@ -132,8 +144,9 @@ TEST(Faults, DroppedScans) {
 // odometry the increment across the gap carries the pose; the scan after it falls in a part of
 // the building not mapped yet, so neither ICP nor the grid can check it, and the odometry's own
 // error across the gap (0.08 rad) stays in the map until the loop closes.
-// Measured: raslam+lc relation error 0.0042 m, max position error 0.36 m; raslam (no loop
-// closure) 0.0166 m and 2.37 m.
+// Measured: raslam+lc relation error 0.0042 m, max position error 0.364 m; raslam (no loop
+// closure) 0.0166 m and 2.366 m; locally (relations of at most 1 s) 0.0036 and 0.0034 m (the
+// unbroken run: 0.0032 m).
 TEST(Faults, ThirtySecondGapWithOdometry) {
   for (const Mode mode : {Mode::kRaslamLc, Mode::kRaslam}) {
     double gap_start = 0.0;
@@ -144,8 +157,11 @@ TEST(Faults, ThirtySecondGapWithOdometry) {
     SCOPED_TRACE(ToString(mode));
     EXPECT_EQ(run.summary.faults.time_gaps, 1u);
     EXPECT_NEAR(run.summary.faults.longest_interval_seconds, 30.0, 0.5);
-    EXPECT_LT(LocalErrorMeters(run, 1.0), 0.02);
-    EXPECT_LT(run.max_position_error_meters, mode == Mode::kRaslamLc ? 0.8 : 5.0);
+    const double local = LocalErrorMeters(run, 1.0);
+    std::printf("  local error %.4f m\n", local);
+    EXPECT_LE(local, kSlack * (mode == Mode::kRaslamLc ? 0.0036 : 0.0034));
+    EXPECT_LE(run.relation_error_meters, kSlack * (mode == Mode::kRaslamLc ? 0.0042 : 0.0166));
+    EXPECT_LE(run.max_position_error_meters, kSlack * (mode == Mode::kRaslamLc ? 0.364 : 2.366));
   }
 }
 
@@ -162,7 +178,7 @@ TEST(Faults, ThirtySecondGapWithoutOdometry) {
   EXPECT_EQ(run.summary.faults.time_gaps, 1u);
   const double local = LocalErrorMeters(run, 1.0);
   std::printf("  local error %.4f m\n", local);
-  EXPECT_LT(local, 0.02);
+  EXPECT_LE(local, kSlack * LocalErrorMeters(Unbroken(false), 1.0));
 }
 
 // The odometry frame jumps by 3.6 m and 1 rad between two scans (a reset, or the odometry
@@ -174,8 +190,8 @@ TEST(Faults, OdometryJump) {
     if (frame.index >= 400 && frame.odom_from_robot) frame.odom_from_robot = moved * *frame.odom_from_robot;
   });
   EXPECT_EQ(run.summary.faults.odometry_jumps, 1u);
-  EXPECT_LT(run.relation_error_meters, 0.02);
-  EXPECT_LT(run.max_position_error_meters, 0.3);
+  EXPECT_LE(run.relation_error_meters, kSlack * Unbroken(true).relation_error_meters);
+  EXPECT_LE(run.max_position_error_meters, kSlack * Unbroken(true).max_position_error_meters);
 }
 
 // A one-frame spike: the reading jumps far away and comes back. Both increments are rejected.
@@ -184,8 +200,8 @@ TEST(Faults, OdometrySpike) {
     if (frame.index == 300 && frame.odom_from_robot) frame.odom_from_robot = Pose2(50.0, 50.0, 2.0);
   });
   EXPECT_EQ(run.summary.faults.odometry_jumps, 2u);
-  EXPECT_LT(run.relation_error_meters, 0.02);
-  EXPECT_LT(run.max_position_error_meters, 0.3);
+  EXPECT_LE(run.relation_error_meters, kSlack * Unbroken(true).relation_error_meters);
+  EXPECT_LE(run.max_position_error_meters, kSlack * Unbroken(true).max_position_error_meters);
 }
 
 void Blind(Frame& frame, std::size_t first, std::size_t count) {
@@ -198,7 +214,8 @@ void Blind(Frame& frame, std::size_t first, std::size_t count) {
 // clear the walls around the robot); the prediction carries the pose. With odometry for 60
 // scans (12 s, a corner included); without, for 10 scans (2 s) on a straight leg: constant
 // velocity cannot follow a turn it does not see, and a longer blind stretch through a corner
-// needs relocalization. Measured max position error: 0.198 m with odometry, 0.148 m without.
+// needs relocalization. Measured: relation error 0.0043 / 0.0044 m, max position error 0.198 /
+// 0.148 m with / without odometry.
 TEST(Faults, ScansOfOnlyNoReturns) {
   for (const bool with_odometry : {true, false}) {
     const std::size_t count = with_odometry ? 60 : 10;
@@ -208,8 +225,8 @@ TEST(Faults, ScansOfOnlyNoReturns) {
     SCOPED_TRACE(OdometryName(with_odometry));
     EXPECT_EQ(run.summary.faults.scans_without_returns, count);
     EXPECT_GE(run.summary.failed_matches, count);
-    EXPECT_LT(run.relation_error_meters, 0.02);
-    EXPECT_LT(run.max_position_error_meters, 0.5);
+    EXPECT_LE(run.relation_error_meters, kSlack * (with_odometry ? 0.0043 : 0.0044));
+    EXPECT_LE(run.max_position_error_meters, kSlack * (with_odometry ? 0.198 : 0.148));
   }
 }
 
@@ -221,9 +238,8 @@ TEST(Faults, AllNanOdometry) {
   });
   EXPECT_EQ(run.summary.faults.non_finite_odometry, run.summary.frames);
   EXPECT_EQ(run.summary.frames_with_odometry, 0u);
-  const FaultRun without = RunDemoWithFaults(false, Mode::kRaslam, {});
-  EXPECT_EQ(run.relation_error_meters, without.relation_error_meters);
-  EXPECT_LT(run.relation_error_meters, 0.02);
+  EXPECT_EQ(run.relation_error_meters, Unbroken(false).relation_error_meters);
+  EXPECT_EQ(run.max_position_error_meters, Unbroken(false).max_position_error_meters);
 }
 
 // A 40 m corridor of two bare walls 2.4 m apart, seen by a laser of 8 m range: in its middle no
@@ -249,7 +265,7 @@ sim::World CorridorWorld() {
 // grid term still pulls back at the ends of the mapped walls: measured 3.96 m short at the end,
 // 10 % of the corridor (mode icp, without the grid term: 0.26 m). Without odometry the motion
 // along it is not observable: the constant-velocity prediction decays and the robot seems to
-// stop (measured 35.8 m, the corridor's length); the bound says the estimate stays in the corridor.
+// stop (measured 35.8 m off at the end, a known limit in README.md).
 TEST(Faults, FortyMetreFeaturelessCorridor) {
   const std::vector<Eigen::Vector2d> path = {{-3.0, 0.0}, {43.0, 0.0}, {43.0, 2.0}};
   for (const bool with_odometry : {true, false}) {
@@ -260,8 +276,8 @@ TEST(Faults, FortyMetreFeaturelessCorridor) {
     SCOPED_TRACE(OdometryName(with_odometry));
     // Measured 314 of 412 frames with odometry; 12 without, where the stalled estimate keeps the
     // scan near the mapped ends of the walls, which constrain it.
-    EXPECT_GT(run.summary.degenerate_matches, with_odometry ? 150u : 5u);
-    EXPECT_LT(run.max_position_error_meters, with_odometry ? 6.0 : 46.0);
+    EXPECT_GE(run.summary.degenerate_matches, with_odometry ? 283u : 11u);  // 314 / 12, less 10 %
+    EXPECT_LE(run.max_position_error_meters, kSlack * (with_odometry ? 3.964 : 35.825));
   }
 }
 

@@ -1,6 +1,7 @@
 // Mode localize: a run localizes against the map an earlier run made and saved (map.bt), without
 // changing it; from a given start, found globally without one, and found again after a kidnap.
-// Bounds were set from measured runs with margin; the measured values are in the comments.
+// The bounds are the measured errors against the exact truth plus 10 % (kSlack); a pose is found
+// at the earliest the global localizer can accept one (after min_frames scans).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -8,11 +9,9 @@
 #include <functional>
 #include <map>
 
-#include "raslam/eval/relation_metric.hpp"
 #include "raslam/grid/map_export.hpp"
-#include "raslam/io/carmen_reader.hpp"
-#include "raslam/io/trajectory_io.hpp"
 #include "raslam/pipeline/runner.hpp"
+#include "raslam/relocalization/global_localizer.hpp"
 #include "raslam/sim/simulator.hpp"
 #include "test_support.hpp"
 
@@ -99,6 +98,11 @@ LocalizeRun LocalizeDemo(bool with_odometry, std::optional<Pose2> start, std::fu
   return run;
 }
 
+constexpr double kSlack = 1.10;  ///< over a measured error
+
+/// The frame index of the earliest possible fix: the first min_frames frames are all needed.
+std::size_t EarliestFix() { return relocalization::GlobalLocalizerOptions{}.min_frames - 1; }
+
 double MaxFrom(const std::vector<double>& values, std::size_t first) {
   double m = 0.0;
   for (std::size_t i = first; i < values.size(); ++i) m = std::max(m, values[i]);
@@ -113,6 +117,7 @@ TEST(Localize, NeedsAMap) {
   EXPECT_EQ(ToString(Mode::kLocalize), "localize");
 }
 
+// Measured max position error: 0.053 m with odometry, 0.048 m without.
 TEST(Localize, FromAGivenStartTracksTheWholeRunAndLeavesTheMapAlone) {
   const std::size_t occupied = DemoMap().map.grid->occupied_cells();
   for (const bool with_odometry : {true, false}) {
@@ -122,25 +127,28 @@ TEST(Localize, FromAGivenStartTracksTheWholeRunAndLeavesTheMapAlone) {
     std::printf("  max position error %.3f m\n", max_error);
     EXPECT_EQ(run.summary.localization.frames_lost, 0u);
     EXPECT_TRUE(run.summary.localization.events.empty());
-    EXPECT_LT(max_error, 0.15);
-    EXPECT_GT(run.summary.localization.median_map_agreement, 0.8);
+    EXPECT_LE(max_error, kSlack * (with_odometry ? 0.053 : 0.048));
+    EXPECT_GT(run.summary.localization.median_map_agreement, 0.95);
   }
   EXPECT_EQ(DemoMap().map.grid->occupied_cells(), occupied);
 }
 
+// Measured: found at frame 9, max position error after it 0.050 m.
 TEST(Localize, WithoutAStartFindsItselfAndThenTracks) {
   // Starts a third of the way along the path, where the map frame's origin is far away.
   const LocalizeRun run = LocalizeDemo(true, std::nullopt, [](std::size_t i) { return i < 150; });
   const auto& events = run.summary.localization.events;
   ASSERT_FALSE(events.empty());
   EXPECT_EQ(events.front().kind, LocalizationEvent::Kind::kFound);
-  EXPECT_LT(events.front().frame_index, 40u);
+  EXPECT_EQ(events.front().frame_index, EarliestFix());
   const double max_error = MaxFrom(run.errors_meters, events.front().frame_index);
   std::printf("  found at frame %zu; max position error after it %.3f m\n", events.front().frame_index, max_error);
-  EXPECT_LT(max_error, 0.15);
+  EXPECT_LE(max_error, kSlack * 0.050);
   EXPECT_EQ(events.size(), 1u);
 }
 
+// Measured: lost at frame 225, 25 frames after the kidnap (the filter first follows the wrong map
+// until its agreement stays low for 2 s), found at 234; max error 0.045 m before, 0.046 m after.
 TEST(Localize, AKidnappedRobotIsLostThenFoundAgain) {
   // Without odometry, 60 frames (12 s, about 7 m of path) vanish: the robot reappears elsewhere.
   const std::size_t kidnap = 200;
@@ -154,13 +162,15 @@ TEST(Localize, AKidnappedRobotIsLostThenFoundAgain) {
   const double after = MaxFrom(run.errors_meters, events.back().frame_index);
   std::printf("  lost at frame %zu, found at %zu; max error before the kidnap %.3f m, after the fix %.3f m\n",
               events[0].frame_index, events.back().frame_index, before, after);
-  EXPECT_LT(before, 0.15);
-  EXPECT_LT(after, 0.15);
-  EXPECT_LT(events.back().frame_index - events[0].frame_index, 60u);
+  EXPECT_LE(before, kSlack * 0.045);
+  EXPECT_LE(after, kSlack * 0.046);
+  EXPECT_LE(events[0].frame_index, kidnap + 27);  // 25 frames, plus 10 %
+  EXPECT_EQ(events.back().frame_index - events[0].frame_index, EarliestFix());
 }
 
 // Multi-session mapping: a second session starts somewhere in the first one's saved map, finds
-// itself, and goes on mapping; the map grows where only the second session went.
+// itself, and goes on mapping; the map grows where only the second session went. Measured: found
+// at 9, max error after 0.045 m, 3299 occupied cells before and 4903 after (+49 %).
 TEST(Resume, ASecondSessionFindsItselfInTheSavedMapAndExtendsIt) {
   std::size_t total = 0;
   {
@@ -195,9 +205,9 @@ TEST(Resume, ASecondSessionFindsItselfInTheSavedMapAndExtendsIt) {
               "%zu occupied cells now\n",
               session1.frames, occupied_before, session2.frames, events.front().frame_index, max_error,
               map.grid->occupied_cells());
-  EXPECT_LT(events.front().frame_index, 30u);
-  EXPECT_LT(max_error, 0.3);
-  EXPECT_GT(map.grid->occupied_cells(), occupied_before + occupied_before / 10);
+  EXPECT_EQ(events.front().frame_index, EarliestFix());
+  EXPECT_LE(max_error, kSlack * 0.045);
+  EXPECT_GE(static_cast<double>(map.grid->occupied_cells()), 1.49 / kSlack * static_cast<double>(occupied_before));
   EXPECT_EQ(session2.grid, map.grid);
 }
 
@@ -208,54 +218,8 @@ TEST(Resume, RaslamLcCannotResume) {
   EXPECT_THROW(MakePipeline(options, &map), std::invalid_argument);
 }
 
-// Issue 7's goal: ACES localized on the map raslam+lc made from the same log, at or below
-// 0.060 m; and found from an unknown start halfway through the log.
-TEST(AcesLocalize, OnTheRaslamLcMapFromAStartAndWithout) {
-  std::string log, relations_path;
-  RASLAM_REQUIRE_DATA("aces/aces.clf.gz", log);
-  RASLAM_REQUIRE_DATA("aces/aces.relations", relations_path);
-  const auto relations = io::ReadRelations(relations_path);
-  RunOptions mapping;
-  mapping.mode = Mode::kRaslamLc;
-  io::CarmenReader mapping_reader(log);
-  const RunSummary mapped = pipeline::Run(mapping_reader, mapping);
-  const PriorMap map = SaveAndLoad(*mapped.grid);
-
-  RunOptions options;
-  options.mode = Mode::kLocalize;
-  options.start_map_from_robot = Pose2();
-  io::CarmenReader reader(log);
-  const RunSummary tracked = pipeline::Run(reader, options, {}, &map);
-  const eval::RelationErrors errors = eval::EvaluateRelations(relations, tracked.laser_trajectory);
-  std::printf("  from the start: relation error %.4f m, %zu frames lost, %.1fx real time\n",
-              errors.translation_meters.mean, tracked.localization.frames_lost,
-              tracked.log_duration_seconds / tracked.wall_seconds);
-  EXPECT_EQ(errors.relations_used, 1279u);
-  EXPECT_LT(errors.translation_meters.mean, 0.060);
-  EXPECT_EQ(tracked.localization.frames_lost, 0u);
-
-  // Halfway through, with no start: the pose must be found, and then agree with the map's own
-  // trajectory of the same scans.
-  const std::size_t half = mapped.laser_trajectory.size() / 2;
-  options.start_map_from_robot.reset();
-  io::CarmenReader second_reader(log);
-  SkippingSource second_half(second_reader, [&](std::size_t i) { return i < half; });
-  const RunSummary found = pipeline::Run(second_half, options, {}, &map);
-  const auto& events = found.localization.events;
-  ASSERT_FALSE(events.empty());
-  EXPECT_EQ(events.front().kind, LocalizationEvent::Kind::kFound);
-  std::size_t far = 0;
-  for (std::size_t i = events.front().frame_index; i < found.laser_trajectory.size(); ++i) {
-    const Pose2 error = Between(mapped.laser_trajectory[half + i].pose, found.laser_trajectory[i].pose);
-    far += error.translation().norm() > 0.2;
-  }
-  std::printf("  from halfway without a start: found after %zu scans (%.1f s), %zu events, %zu of %zu later scans "
-              "more than 0.2 m from the mapping trajectory\n",
-              events.front().frame_index, events.front().time_seconds - found.laser_trajectory.front().time_seconds,
-              events.size(), far, found.laser_trajectory.size() - events.front().frame_index);
-  EXPECT_LT(events.front().frame_index, 100u);
-  EXPECT_LT(far, (found.laser_trajectory.size() - events.front().frame_index) / 50);
-}
+// ACES localized on its own raslam+lc map, from the start and from the middle without one: in
+// tests/tools/published_figures_test.cpp (PublishedFigures/AcesLocalize), held to the published figures.
 
 }  // namespace
 }  // namespace raslam::pipeline

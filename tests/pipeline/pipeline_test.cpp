@@ -6,11 +6,7 @@
 #include <limits>
 
 #include "raslam/core/errors.hpp"
-#include "raslam/eval/absolute_trajectory_error.hpp"
 #include "raslam/eval/relation_metric.hpp"
-#include "raslam/io/carmen_reader.hpp"
-#include "raslam/io/trajectory_io.hpp"
-#include "raslam/io/victoria_park_reader.hpp"
 #include "raslam/pipeline/config.hpp"
 #include "raslam/pipeline/runner.hpp"
 #include "raslam/sim/simulator.hpp"
@@ -281,103 +277,8 @@ TEST(Mode, ParsesKnownAndRejectsUnknown) {
   EXPECT_THROW(ParseMode("gmapping"), std::invalid_argument);
 }
 
-// The published figure for scan matching alone on ACES is 0.173 m (Kümmerle et al. 2009);
-// issue 2 asks for better. The bound here leaves margin over the measured value (BENCHMARKS.md).
-TEST(AcesEndToEnd, IcpWithOdometryBeatsPublishedScanMatching) {
-  std::string log, relations_path;
-  RASLAM_REQUIRE_DATA("aces/aces.clf.gz", log);
-  RASLAM_REQUIRE_DATA("aces/aces.relations", relations_path);
-  io::CarmenReader reader(log);
-  const RunSummary summary = pipeline::Run(reader, IcpOptions());
-  EXPECT_EQ(summary.frames, 7374u);
-  const auto errors = eval::EvaluateRelations(io::ReadRelations(relations_path), summary.laser_trajectory);
-  EXPECT_EQ(errors.relations_used, 1279u);
-  EXPECT_LT(errors.translation_meters.mean, 0.173);
-}
-
-// ACES in `mode`, with or without odometry, scored against its relations.
-struct AcesRun {
-  RunSummary summary;
-  eval::RelationErrors errors;
-};
-AcesRun RunAces(const std::string& log, const std::vector<Relation>& relations, Mode mode, bool with_odometry) {
-  io::CarmenReaderOptions reader_options;
-  reader_options.use_odometry = with_odometry;
-  io::CarmenReader reader(log, reader_options);
-  RunOptions options;
-  options.mode = mode;
-  AcesRun run;
-  run.summary = pipeline::Run(reader, options);
-  run.errors = eval::EvaluateRelations(relations, run.summary.laser_trajectory);
-  return run;
-}
-
-// Issue 3's goal: mode raslam on ACES at or below GMapping's published 0.060 m with odometry and
-// 0.070 m without. The bounds are the goal itself, not the measured values (BENCHMARKS.md).
-TEST(AcesEndToEnd, RaslamMeetsTheGoalWithAndWithoutOdometry) {
-  std::string log, relations_path;
-  RASLAM_REQUIRE_DATA("aces/aces.clf.gz", log);
-  RASLAM_REQUIRE_DATA("aces/aces.relations", relations_path);
-  const auto relations = io::ReadRelations(relations_path);
-  for (const bool with_odometry : {true, false}) {
-    const AcesRun run = RunAces(log, relations, Mode::kRaslam, with_odometry);
-    EXPECT_EQ(run.errors.relations_used, 1279u);
-    EXPECT_LT(run.errors.translation_meters.mean, with_odometry ? 0.060 : 0.070)
-        << (with_odometry ? "with" : "without") << " odometry";
-  }
-}
-
-// Issue 5: ACES in mode raslam+lc. The issue's goals are 0.035 m with odometry and 0.045 m
-// without; measured 0.0374 and 0.0376 m, so the test holds what is reached with odometry
-// (0.040 m, short of the goal; BENCHMARKS.md says why) and the goal without.
-TEST(AcesEndToEnd, RaslamLcWithAndWithoutOdometry) {
-  std::string log, relations_path;
-  RASLAM_REQUIRE_DATA("aces/aces.clf.gz", log);
-  RASLAM_REQUIRE_DATA("aces/aces.relations", relations_path);
-  const auto relations = io::ReadRelations(relations_path);
-  for (const bool with_odometry : {true, false}) {
-    const AcesRun run = RunAces(log, relations, Mode::kRaslamLc, with_odometry);
-    EXPECT_EQ(run.errors.relations_used, 1279u);
-    ASSERT_TRUE(run.summary.loop_closer);
-    EXPECT_GT(run.summary.loop_closer->loop_edges().size(), 50u);
-    EXPECT_LT(run.errors.translation_meters.mean, with_odometry ? 0.040 : 0.045)
-        << (with_odometry ? "with" : "without") << " odometry";
-  }
-}
-
-// Issue 4's goal: Victoria Park in mode raslam (odometry and tree detections, no grid) within
-// 4.0 m RMSE of GPS, scored with the speed gate alone (the residual gate also trims real error)
-// and with both gates; dead reckoning is far worse.
-TEST(VictoriaParkEndToEnd, RaslamMeetsTheGoalAgainstGps) {
-  std::string folder, gps_path;
-  RASLAM_REQUIRE_DATA("victoria_park", folder);
-  RASLAM_REQUIRE_DATA("victoria_park/original_mat/aa3_gpsx.txt.gz", gps_path);
-  std::vector<eval::PositionFix> fixes;
-  for (const io::VictoriaParkGpsFix& fix : io::ReadVictoriaParkGps(gps_path))
-    fixes.push_back({fix.time_seconds, fix.position_meters});
-  RunOptions options;
-  options.grid_enabled = false;
-  io::VictoriaParkReader reader(folder);
-  const RunSummary summary = pipeline::Run(reader, options);
-  EXPECT_EQ(summary.frames, 7230u);
-  ASSERT_TRUE(summary.features);
-  EXPECT_GT(summary.features->confirmed_count(), 100u);
-  eval::AbsoluteTrajectoryOptions speed_only;
-  speed_only.residual_gate_rounds = 0;
-  const auto slam = eval::EvaluateAbsoluteTrajectory(summary.laser_trajectory, fixes, speed_only);
-  const auto slam_gated = eval::EvaluateAbsoluteTrajectory(summary.laser_trajectory, fixes);
-  EXPECT_LT(slam.rmse_meters, 4.0);
-  EXPECT_LT(slam_gated.rmse_meters, 4.0);
-
-  RunOptions dead_reckoning = options;
-  dead_reckoning.mode = Mode::kIcp;  // no scans: every frame keeps the odometry increment
-  io::VictoriaParkReader reader_again(folder);
-  const RunSummary odometry = pipeline::Run(reader_again, dead_reckoning);
-  const auto odometry_errors = eval::EvaluateAbsoluteTrajectory(odometry.laser_trajectory, fixes, speed_only);
-  EXPECT_GT(odometry_errors.rmse_meters, 10.0 * slam.rmse_meters);
-  std::printf("Victoria Park ATE: raslam %.3f m (speed gate), %.3f m (both gates); dead reckoning %.3f m\n",
-              slam.rmse_meters, slam_gated.rmse_meters, odometry_errors.rmse_meters);
-}
+// The end-to-end runs of the real logs (ACES in every mode, Victoria Park) are in
+// tests/tools/published_figures_test.cpp, held to the published figures.
 
 }  // namespace
 }  // namespace raslam::pipeline

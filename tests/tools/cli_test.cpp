@@ -14,7 +14,10 @@
 #include <string>
 #include <vector>
 
+#include "raslam/eval/relation_metric.hpp"
 #include "raslam/io/pcd_scan.hpp"
+#include "raslam/io/trajectory_io.hpp"
+#include "raslam/sim/simulator.hpp"
 #include "test_support.hpp"
 
 namespace raslam {
@@ -94,25 +97,37 @@ TEST(Cli, RunWritesTrajectoryWithExactTimestampsAndReport) {
       << testing::ReadText(out + "/map.yaml");
 }
 
+// The first command of the README: the demo needs no data and scores itself against the exact
+// truth it writes. What it prints and reports is recomputed here from the two files it writes,
+// and the filter must beat the odometry it starts from by a clear margin.
 TEST(Cli, DemoRunsWithoutDataAndReportsItsError) {
   const std::string out = testing::MakeTempDir() + "/demo";
   const Outcome o = RunTool("demo --out " + out);
   ASSERT_EQ(o.status, 0) << o.err;
-  EXPECT_NE(o.out.find("translation"), std::string::npos) << o.out;
-  EXPECT_TRUE(fs::exists(out + "/trajectory.tum"));
-  EXPECT_TRUE(fs::exists(out + "/ground_truth.tum"));
-}
-
-TEST(Cli, EvalScoresAcesTrajectoryAgainstRelations) {
-  std::string log, relations;
-  RASLAM_REQUIRE_DATA("aces/aces.clf.gz", log);
-  RASLAM_REQUIRE_DATA("aces/aces.relations", relations);
-  const std::string out = testing::MakeTempDir() + "/aces";
-  const Outcome run = RunTool("run " + log + " --out " + out + " --quiet");
-  ASSERT_EQ(run.status, 0) << run.err;
-  const Outcome eval = RunTool("eval " + relations + " " + out + "/trajectory.tum --json");
-  ASSERT_EQ(eval.status, 0) << eval.err;
-  EXPECT_NE(eval.out.find("\"relations_used\": 1279"), std::string::npos) << eval.out;
+  for (const char* file : {"trajectory.tum", "ground_truth.tum", "options.yaml", "report.json", "map.pgm", "map.yaml",
+                           "map.bt", "map.png", "landmarks.csv"}) {
+    EXPECT_GT(fs::exists(out + "/" + file) ? fs::file_size(out + "/" + file) : 0u, 0u) << file;
+  }
+  const Trajectory estimate = io::ReadTum(out + "/trajectory.tum");
+  const Trajectory truth = io::ReadTum(out + "/ground_truth.tum");
+  ASSERT_EQ(estimate.size(), truth.size());
+  ASSERT_GT(truth.size(), 1000u);
+  for (std::size_t i = 0; i < truth.size(); ++i) ASSERT_EQ(estimate[i].timestamp, truth[i].timestamp) << i;
+  const std::vector<Relation> relations = sim::RelationsFromTruth(truth);
+  const eval::RelationErrors e = eval::EvaluateRelations(relations, estimate);
+  EXPECT_NE(o.out.find("relations used " + std::to_string(relations.size()) + ", missing 0"), std::string::npos) << o.out;
+  char printed[64];
+  std::snprintf(printed, sizeof printed, "translation  abs %.4f ± %.4f m", e.translation_meters.mean,
+                e.translation_meters.stddev);
+  EXPECT_NE(o.out.find(printed), std::string::npos) << "expected '" << printed << "' in\n" << o.out;
+  const std::string report = testing::ReadText(out + "/report.json");
+  const std::size_t at = report.find("\"translation_mean_meters\": ");
+  ASSERT_NE(at, std::string::npos) << report;
+  EXPECT_NEAR(std::strtod(report.c_str() + at + 27, nullptr), e.translation_meters.mean, 1e-4);
+  const std::size_t odometry_at = o.out.find("(odometry alone: translation ");
+  ASSERT_NE(odometry_at, std::string::npos) << o.out;
+  const double odometry_error = std::strtod(o.out.c_str() + odometry_at + 29, nullptr);
+  EXPECT_LT(e.translation_meters.mean, 0.5 * odometry_error) << o.out;
 }
 
 TEST(Cli, ConfigDefaultsRoundTripsThroughConfigFlag) {
@@ -376,16 +391,21 @@ TEST(Cli, BadInputsGiveOneLineExitOneAndNoOutput) {
   EXPECT_TRUE(fs::exists(out + "/trajectory.tum"));
 }
 
-// Issue 6, determinism: the same log and seed give byte-identical outputs on repeated runs.
+// Determinism: the same log and seed give byte-identical outputs on repeated runs. MIT-CSAIL's
+// first 700 scans in raslam+lc: every stage runs, loop edges are kept and the graph is optimized.
 TEST(Cli, SameLogSameOutputsByteForByte) {
   std::string log;
   RASLAM_REQUIRE_DATA("mit-csail/mit-csail.clf.gz", log);
   std::array<std::string, 2> outs;
   for (std::string& out : outs) {
     out = testing::MakeTempDir() + "/out";
-    ASSERT_EQ(RunTool("run " + log + " --mode raslam+lc --out " + out + " --quiet").status, 0);
+    ASSERT_EQ(RunTool("run " + log + " --mode raslam+lc --max-scans 700 --out " + out + " --quiet").status, 0);
   }
-  for (const char* file : {"trajectory.tum", "graph.g2o", "landmarks.csv", "map.pgm"}) {
+  const std::string report = testing::ReadText(outs[0] + "/report.json");
+  EXPECT_NE(report.find("\"scans\": 700"), std::string::npos) << report;
+  EXPECT_EQ(report.find("\"loop_edges\": 0,"), std::string::npos) << "no loop edge kept:\n" << report;
+  EXPECT_EQ(report.find("\"graph_optimizations\": 0,"), std::string::npos) << "no optimization:\n" << report;
+  for (const char* file : {"trajectory.tum", "graph.g2o", "landmarks.csv", "map.pgm", "map.bt"}) {
     const std::string a = testing::ReadText(outs[0] + "/" + file), b = testing::ReadText(outs[1] + "/" + file);
     EXPECT_FALSE(a.empty()) << file;
     EXPECT_TRUE(a == b) << file << " differs between two runs";

@@ -15,6 +15,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <optional>
 #include <regex>
 #include <sstream>
@@ -429,6 +430,112 @@ TEST_P(SimulatedPark, ScoresAsPublished) {
 
 INSTANTIATE_TEST_SUITE_P(PublishedFigures, SimulatedPark, ::testing::ValuesIn(kParkFigures),
                          [](const ::testing::TestParamInfo<ParkFigure>& info) { return info.param.name; });
+
+// ---------------------------------------------------------------------------------------------
+// `raslam eval`, which bench/run scores ACES with, computes the metric as defined: here the
+// relation error is computed from its definition (DESIGN.md, Kümmerle et al. 2009: e =
+// (x_t1⁻¹ · x_t2) · δ*⁻¹, mean and population std of |t(e)| and |θ(e)|, and of their squares)
+// straight from the text of aces.relations and of the TUM file, and compared with what the tool
+// prints for the shared raslam+lc run, whole and with every tenth pose left out.
+
+struct PlanarPose {
+  double x = 0.0, y = 0.0, theta = 0.0;
+};
+
+PlanarPose Compose(const PlanarPose& a, const PlanarPose& b) {
+  return {a.x + std::cos(a.theta) * b.x - std::sin(a.theta) * b.y,
+          a.y + std::sin(a.theta) * b.x + std::cos(a.theta) * b.y, a.theta + b.theta};
+}
+
+PlanarPose Inverse(const PlanarPose& p) {
+  return {-std::cos(p.theta) * p.x - std::sin(p.theta) * p.y, std::sin(p.theta) * p.x - std::cos(p.theta) * p.y,
+          -p.theta};
+}
+
+struct MeanAndStd {
+  double mean = 0.0, stddev = 0.0;
+};
+
+MeanAndStd Population(const std::vector<double>& values) {
+  MeanAndStd out;
+  for (const double v : values) out.mean += v / static_cast<double>(values.size());
+  for (const double v : values) out.stddev += (v - out.mean) * (v - out.mean) / static_cast<double>(values.size());
+  out.stddev = std::sqrt(out.stddev);
+  return out;
+}
+
+/// The relation metric computed from the files' text; the JSON keys of `raslam eval --json`.
+std::vector<std::pair<std::string, double>> MetricFromDefinition(const std::string& relations_path,
+                                                                   const std::string& tum_path) {
+  std::map<std::string, PlanarPose> poses;
+  std::ifstream tum(tum_path);
+  for (std::string line; std::getline(tum, line);) {
+    std::istringstream f(line);
+    std::string stamp;
+    double x, y, z, qx, qy, qz, qw;
+    if (f >> stamp >> x >> y >> z >> qx >> qy >> qz >> qw) poses[stamp] = {x, y, 2.0 * std::atan2(qz, qw)};
+  }
+  std::vector<double> translation, rotation, translation_squared, rotation_squared;
+  double missing = 0.0;
+  std::ifstream relations(relations_path);
+  for (std::string line; std::getline(relations, line);) {
+    std::istringstream f(line);
+    std::string t1, t2;
+    double x, y, z, roll, pitch, yaw;
+    if (!(f >> t1 >> t2 >> x >> y >> z >> roll >> pitch >> yaw)) continue;
+    if (!poses.count(t1) || !poses.count(t2)) {
+      missing += 1.0;
+      continue;
+    }
+    const PlanarPose e = Compose(Compose(Inverse(poses[t1]), poses[t2]), Inverse(PlanarPose{x, y, yaw}));
+    translation.push_back(std::hypot(e.x, e.y));
+    rotation.push_back(std::abs(std::remainder(e.theta, 2.0 * M_PI)));
+    translation_squared.push_back(translation.back() * translation.back());
+    rotation_squared.push_back(rotation.back() * rotation.back());
+  }
+  const MeanAndStd t = Population(translation), r = Population(rotation);
+  const MeanAndStd t2 = Population(translation_squared), r2 = Population(rotation_squared);
+  return {{"relations_used", static_cast<double>(translation.size())},
+          {"relations_missing", missing},
+          {"translation_mean_meters", t.mean},
+          {"translation_stddev_meters", t.stddev},
+          {"translation_squared_mean_square_meters", t2.mean},
+          {"translation_squared_stddev_square_meters", t2.stddev},
+          {"rotation_mean_radians", r.mean},
+          {"rotation_stddev_radians", r.stddev},
+          {"rotation_squared_mean_square_radians", r2.mean},
+          {"rotation_squared_stddev_square_radians", r2.stddev}};
+}
+
+TEST(RaslamEval, ScoresTheAcesRunAsTheMetricIsDefined) {
+  std::string log, relations;
+  RASLAM_REQUIRE_DATA("aces/aces.clf.gz", log);
+  RASLAM_REQUIRE_DATA("aces/aces.relations", relations);
+  const std::string whole = AcesRaslamLc(log) + "/trajectory.tum";
+  std::string thinned_text;
+  {
+    std::ifstream in(whole);
+    std::size_t n = 0;
+    for (std::string line; std::getline(in, line); ++n)
+      if (n % 10 != 5) thinned_text += line + "\n";
+  }
+  const std::string thinned = testing::WriteText("thinned.tum", thinned_text);
+  for (const std::string& trajectory : {whole, thinned}) {
+    SCOPED_TRACE(trajectory);
+    const testing::ProgramOutcome o = testing::RunProgram("raslam", "eval " + Quote(relations) + " " + Quote(trajectory) + " --json");
+    ASSERT_EQ(o.status, 0) << o.err;
+    const auto expected = MetricFromDefinition(relations, trajectory);
+    for (const auto& [key, value] : expected) {
+      const double printed = JsonNumber(o.out, key);
+      EXPECT_NEAR(printed, value, 1e-8 * std::abs(value) + 1e-15) << key << " in\n" << o.out;
+    }
+    if (trajectory == whole && !ScanLimit()) {
+      EXPECT_EQ(expected.front().second, static_cast<double>(kAcesRelations));
+    }
+  }
+  const auto thinned_metric = MetricFromDefinition(relations, thinned);
+  EXPECT_GT(thinned_metric[1].second, 0.0) << "leaving poses out leaves relations without their scans";
+}
 
 // ---------------------------------------------------------------------------------------------
 // The figures above are the ones BENCHMARKS.md's tables and README.md's text give.
