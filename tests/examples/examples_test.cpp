@@ -168,18 +168,21 @@ TEST(Examples, PcdSlamTakesModeAndNoOdometryFlags) {
 // The real log: ACES's first 1000 scans (37 m of corridor), once as CARMEN and once through the
 // PCD directory. The two inputs differ only by float rounding of the points, the beams
 // before the first and after the last return of each scan, and odometry rounded to the TUM
-// file's 6 decimals.
+// file's 6 decimals. README.md gives the figures (path 37.08 m against 37.03 m, poses at most
+// 5.2 cm apart, relation error 0.0336 m against 0.0333 m); they hold here to 10 %. Under
+// RASLAM_TEST_SCAN_LIMIT (the sanitizer run) the first that many scans, figures not checked.
 TEST(Examples, PcdSlamOnFirst1000AcesScansMatchesTheCarmenRun) {
   std::string log, relations_path;
   RASLAM_REQUIRE_DATA("aces/aces.clf.gz", log);
   RASLAM_REQUIRE_DATA("aces/aces.relations", relations_path);
-  constexpr std::size_t kScans = 1000;
-  const PcdRun run = ConvertAndMap(log, "--max-scans " + std::to_string(kScans));
-  const Trajectory carmen = RunCarmen(log, kScans);
-  ASSERT_EQ(run.trajectory.size(), kScans);
-  ASSERT_EQ(carmen.size(), kScans);
+  const char* limit = std::getenv("RASLAM_TEST_SCAN_LIMIT");
+  const std::size_t scans = limit != nullptr && *limit != '\0' ? std::stoul(limit) : 1000;
+  const PcdRun run = ConvertAndMap(log, "--max-scans " + std::to_string(scans));
+  const Trajectory carmen = RunCarmen(log, scans);
+  ASSERT_EQ(run.trajectory.size(), scans);
+  ASSERT_EQ(carmen.size(), scans);
   double max_difference = 0.0;
-  for (std::size_t i = 0; i < kScans; ++i) {
+  for (std::size_t i = 0; i < scans; ++i) {
     ASSERT_EQ(run.trajectory[i].timestamp, carmen[i].timestamp) << "pose " << i;
     max_difference = std::max(max_difference,
                               (run.trajectory[i].pose.translation() - carmen[i].pose.translation()).norm());
@@ -193,12 +196,15 @@ TEST(Examples, PcdSlamOnFirst1000AcesScansMatchesTheCarmenRun) {
               carmen_length, max_difference);
   std::printf("relations (%zu used): PCD %.4f m, CARMEN %.4f m\n", pcd_errors.relations_used,
               pcd_errors.translation_meters.mean, carmen_errors.translation_meters.mean);
-  EXPECT_GT(carmen_length, 30.0);
-  EXPECT_NEAR(pcd_length, carmen_length, 0.01 * carmen_length);
-  EXPECT_LT(max_difference, 0.10);
-  ASSERT_GT(pcd_errors.relations_used, 0u);
   EXPECT_EQ(pcd_errors.relations_used, carmen_errors.relations_used);
-  EXPECT_LT(pcd_errors.translation_meters.mean, carmen_errors.translation_meters.mean + 0.005);
+  if (scans != 1000) return;
+  const auto near = [](double measured, double published) { return std::abs(measured - published) <= 0.1 * published; };
+  EXPECT_PRED2(near, carmen_length, 37.03);
+  EXPECT_PRED2(near, pcd_length, 37.08);
+  EXPECT_LE(max_difference, 1.1 * 0.052);
+  EXPECT_EQ(pcd_errors.relations_used, 141u);
+  EXPECT_PRED2(near, pcd_errors.translation_meters.mean, 0.0336);
+  EXPECT_PRED2(near, carmen_errors.translation_meters.mean, 0.0333);
 }
 
 struct CsvTree {

@@ -272,14 +272,15 @@ TEST_P(AcesLocalize, FindsItselfFromTheMiddleAsPublished) {
   ASSERT_TRUE(Raslam("run " + Quote(SecondHalfOf(log)) + " --out " + Quote(out) + " --mode localize --map " +
                      Quote(map) + (figure.with_odometry ? "" : " --no-odometry") + " --quiet" + LimitFlag()));
   const std::string report = testing::ReadText(out + "/report.json");
+  const Trajectory track = io::ReadTum(out + "/trajectory.tum");
+  if (ScanLimit()) {  // the cut map need not hold the middle of the log
+    EXPECT_EQ(track.size(), *ScanLimit());
+    EXPECT_GE(JsonNumber(report, "searches"), 1.0) << report;
+    return;
+  }
   const std::size_t found = report.find("\"kind\": \"found\"");
   ASSERT_NE(found, std::string::npos) << "never found:\n" << report;
   const double found_at = JsonNumber(report, "scan", found);
-  const Trajectory track = io::ReadTum(out + "/trajectory.tum");
-  if (ScanLimit()) {
-    EXPECT_EQ(track.size(), *ScanLimit());
-    return;
-  }
   const Trajectory mapped = io::ReadTum(map + "/trajectory.tum");
   ASSERT_EQ(mapped.size(), kAcesScans);
   ASSERT_EQ(track.size(), kAcesScans - kAcesScans / 2);
