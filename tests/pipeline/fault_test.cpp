@@ -92,9 +92,9 @@ FaultRun RunWithFaults(sim::World world, std::vector<Eigen::Vector2d> path, sim:
     run.max_position_error_meters = std::max(
         run.max_position_error_meters, (estimate.translation() - truth[i].pose.translation()).norm());
   }
-  std::printf("  %s: relation error %.4f m, max position error %.3f m, %zu degenerate matches, faults: %zu gaps, "
-              "%zu blind scans, %zu NaN odometry, %zu odometry jumps\n",
-              ToString(mode).c_str(), run.relation_error_meters, run.max_position_error_meters,
+  std::printf("  %s, %s odometry: relation error %.4f m, max position error %.3f m, %zu degenerate matches, faults: "
+              "%zu gaps, %zu blind scans, %zu NaN odometry, %zu odometry jumps\n",
+              ToString(mode).c_str(), sim_options.with_odometry ? "with" : "without", run.relation_error_meters, run.max_position_error_meters,
               run.summary.degenerate_matches, run.summary.faults.time_gaps,
               run.summary.faults.scans_without_returns, run.summary.faults.non_finite_odometry,
               run.summary.faults.odometry_jumps);
@@ -113,16 +113,22 @@ const char* OdometryName(bool with_odometry) { return with_odometry ? "with odom
 
 constexpr double kSlack = 1.10;  ///< over a measured figure
 
-/// The same run without a fault, mode raslam (0.0038 m / 0.046 m with and without odometry).
+/// The same run without a fault, mode raslam: 0.0034 m / 0.045 m with odometry, 0.0038 m / 0.046 m
+/// without.
 const FaultRun& Unbroken(bool with_odometry) {
-  static const FaultRun with = RunDemoWithFaults(true, Mode::kRaslam, {});
-  static const FaultRun without = RunDemoWithFaults(false, Mode::kRaslam, {});
+  const auto unbroken = [](bool odometry) {
+    std::printf("  the unbroken run:\n");
+    return RunDemoWithFaults(odometry, Mode::kRaslam, {});
+  };
+  static const FaultRun with = unbroken(true);
+  static const FaultRun without = unbroken(false);
   return with_odometry ? with : without;
 }
 
 // A third of the scans lost at random: longer intervals, and where several in a row are lost
 // a gap of more than 1 s, which the report counts. Measured: relation error 0.0035 / 0.0051 m,
-// max position error 0.048 / 0.335 m with / without odometry (0.0038 / 0.046 m unbroken).
+// max position error 0.048 / 0.335 m with / without odometry (unbroken: 0.0034 / 0.045 m and
+// 0.0038 / 0.046 m).
 TEST(Faults, DroppedScans) {
   for (const bool with_odometry : {true, false}) {
     std::mt19937 rng(7);
@@ -183,7 +189,7 @@ TEST(Faults, ThirtySecondGapWithoutOdometry) {
 
 // The odometry frame jumps by 3.6 m and 1 rad between two scans (a reset, or the odometry
 // kidnapped) and stays moved: one increment is rejected, the ones after it are fine.
-// Measured: relation error 0.0033 m, max position error 0.045 m (0.0038 / 0.046 m unbroken).
+// Measured: relation error 0.0033 m, max position error 0.045 m (unbroken: 0.0034 / 0.045 m).
 TEST(Faults, OdometryJump) {
   const Pose2 moved(3.0, -2.0, 1.0);
   const FaultRun run = RunDemoWithFaults(true, Mode::kRaslam, {}, [&](Frame& frame) {
@@ -263,7 +269,7 @@ sim::World CorridorWorld() {
 // Along a bare corridor the scan fixes the pose across it and not along it, and the report counts
 // those matches as degenerate. With odometry the odometry carries the motion along it, but the
 // grid term still pulls back at the ends of the mapped walls: measured 3.96 m short at the end,
-// 10 % of the corridor (mode icp, without the grid term: 0.26 m). Without odometry the motion
+// 10 % of the corridor (mode icp, without the grid term: 0.275 m). Without odometry the motion
 // along it is not observable: the constant-velocity prediction decays and the robot seems to
 // stop (measured 35.8 m off at the end, a known limit in README.md).
 TEST(Faults, FortyMetreFeaturelessCorridor) {
@@ -279,6 +285,11 @@ TEST(Faults, FortyMetreFeaturelessCorridor) {
     EXPECT_GE(run.summary.degenerate_matches, with_odometry ? 283u : 11u);  // 314 / 12, less 10 %
     EXPECT_LE(run.max_position_error_meters, kSlack * (with_odometry ? 3.964 : 35.825));
   }
+  // Mode icp, with odometry: no grid term to pull back at the ends of the walls.
+  sim::SimulatorOptions sim_options;
+  sim_options.laser.max_range_meters = 8.0;
+  const FaultRun icp = RunWithFaults(CorridorWorld(), path, sim_options, Mode::kIcp, {}, {});
+  EXPECT_LE(icp.max_position_error_meters, kSlack * 0.275);
 }
 
 }  // namespace
