@@ -100,6 +100,15 @@ std::string AcesRaslamLc(const std::string& log) {
   return SharedRun("aces-raslam-lc", "run " + Quote(log) + " --mode raslam+lc");
 }
 
+/// `raslam run LOG FLAGS` (and --no-odometry without odometry) into a fresh folder; a failed run
+/// fails the test and gives "".
+std::string RunLog(const std::string& log, const std::string& flags, bool with_odometry) {
+  const std::string out = testing::MakeTempDir() + "/out";
+  const bool ran = Raslam("run " + Quote(log) + " --out " + Quote(out) + " " + flags +
+                          (with_odometry ? "" : " --no-odometry") + " --quiet" + LimitFlag());
+  return ran ? out : "";
+}
+
 eval::RelationErrors ScoreAces(const std::string& relations_path, const Trajectory& trajectory) {
   return eval::EvaluateRelations(io::ReadRelations(relations_path), trajectory);
 }
@@ -135,14 +144,10 @@ TEST_P(AcesMode, ScoresAsPublished) {
   std::string log, relations;
   RASLAM_REQUIRE_DATA("aces/aces.clf.gz", log);
   RASLAM_REQUIRE_DATA("aces/aces.relations", relations);
-  std::string out;
-  if (std::string(figure.mode) == "raslam+lc" && figure.with_odometry) {
-    out = AcesRaslamLc(log);
-  } else {
-    out = testing::MakeTempDir() + "/out";
-    ASSERT_TRUE(Raslam("run " + Quote(log) + " --out " + Quote(out) + " --mode " + figure.mode +
-                       (figure.with_odometry ? "" : " --no-odometry") + " --quiet" + LimitFlag()));
-  }
+  const std::string out = std::string(figure.mode) == "raslam+lc" && figure.with_odometry
+                              ? AcesRaslamLc(log)
+                              : RunLog(log, std::string("--mode ") + figure.mode, figure.with_odometry);
+  ASSERT_FALSE(out.empty());
   const Trajectory trajectory = io::ReadTum(out + "/trajectory.tum");
   if (ScanLimit()) {
     EXPECT_EQ(trajectory.size(), *ScanLimit());
@@ -185,9 +190,8 @@ TEST_P(AcesFeaturesOff, ScoresAsPublished) {
   RASLAM_REQUIRE_DATA("aces/aces.clf.gz", log);
   RASLAM_REQUIRE_DATA("aces/aces.relations", relations);
   const std::string config = testing::WriteText("features_off.yaml", "features:\n  enabled: false\n");
-  const std::string out = testing::MakeTempDir() + "/out";
-  ASSERT_TRUE(Raslam("run " + Quote(log) + " --out " + Quote(out) + " --mode raslam --config " + Quote(config) +
-                     (figure.with_odometry ? "" : " --no-odometry") + " --quiet" + LimitFlag()));
+  const std::string out = RunLog(log, "--mode raslam --config " + Quote(config), figure.with_odometry);
+  ASSERT_FALSE(out.empty());
   const Trajectory trajectory = io::ReadTum(out + "/trajectory.tum");
   const std::string report = testing::ReadText(out + "/report.json");
   EXPECT_EQ(JsonNumber(report, "landmarks"), 0.0) << report;  // features off: no landmark map
@@ -229,10 +233,9 @@ TEST_P(AcesLocalize, TracksFromTheStartAsPublished) {
   std::string log, relations;
   RASLAM_REQUIRE_DATA("aces/aces.clf.gz", log);
   RASLAM_REQUIRE_DATA("aces/aces.relations", relations);
-  const std::string map = AcesRaslamLc(log);
-  const std::string out = testing::MakeTempDir() + "/out";
-  ASSERT_TRUE(Raslam("run " + Quote(log) + " --out " + Quote(out) + " --mode localize --map " + Quote(map) +
-                     " --start 0,0,0" + (figure.with_odometry ? "" : " --no-odometry") + " --quiet" + LimitFlag()));
+  const std::string out = RunLog(log, "--mode localize --map " + Quote(AcesRaslamLc(log)) + " --start 0,0,0",
+                                 figure.with_odometry);
+  ASSERT_FALSE(out.empty());
   const std::string report = testing::ReadText(out + "/report.json");
   EXPECT_EQ(JsonNumber(report, "frames_lost"), 0.0) << report;
   const Trajectory trajectory = io::ReadTum(out + "/trajectory.tum");
@@ -268,9 +271,8 @@ TEST_P(AcesLocalize, FindsItselfFromTheMiddleAsPublished) {
   std::string log;
   RASLAM_REQUIRE_DATA("aces/aces.clf.gz", log);
   const std::string map = AcesRaslamLc(log);
-  const std::string out = testing::MakeTempDir() + "/out";
-  ASSERT_TRUE(Raslam("run " + Quote(SecondHalfOf(log)) + " --out " + Quote(out) + " --mode localize --map " +
-                     Quote(map) + (figure.with_odometry ? "" : " --no-odometry") + " --quiet" + LimitFlag()));
+  const std::string out = RunLog(SecondHalfOf(log), "--mode localize --map " + Quote(map), figure.with_odometry);
+  ASSERT_FALSE(out.empty());
   const std::string report = testing::ReadText(out + "/report.json");
   const Trajectory track = io::ReadTum(out + "/trajectory.tum");
   if (ScanLimit()) {  // the cut map need not hold the middle of the log
