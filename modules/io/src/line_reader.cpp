@@ -1,8 +1,13 @@
 #include "raslam/io/line_reader.hpp"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
 #include <zlib.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <utility>
@@ -12,7 +17,18 @@
 namespace raslam::io {
 namespace {
 
-constexpr unsigned kGzBufferBytes = 128 * 1024;
+// zlib allocates its read buffer and twice that for the inflated data when the first line is
+// read. Large logs read faster through 128 KiB; a file smaller than that gets a buffer of its own
+// size (at least zlib's default 8 KiB), so reading a small file does not allocate 384 KiB.
+constexpr std::uintmax_t kMinGzBufferBytes = 8 * 1024;
+constexpr std::uintmax_t kMaxGzBufferBytes = 128 * 1024;
+
+unsigned GzBufferBytes(int fd) {
+  struct stat status {};
+  if (::fstat(fd, &status) != 0 || !S_ISREG(status.st_mode)) return kMaxGzBufferBytes;
+  return static_cast<unsigned>(std::clamp(static_cast<std::uintmax_t>(status.st_size),
+                                          kMinGzBufferBytes, kMaxGzBufferBytes));
+}
 
 // Control bytes other than whitespace never occur in a text file.
 bool IsBinary(unsigned char c) {
@@ -29,13 +45,14 @@ std::string BinaryMessage(unsigned char c, std::size_t column) {
 
 LineReader::LineReader(std::string path, std::size_t max_line_bytes)
     : path_(std::move(path)), max_line_bytes_(max_line_bytes) {
-  errno = 0;
-  file_ = gzopen(path_.c_str(), "rb");
+  const int fd = ::open(path_.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw InputError(path_, 0, std::string("cannot open: ") + std::strerror(errno));
+  file_ = gzdopen(fd, "rb");
   if (file_ == nullptr) {
-    throw InputError(path_, 0,
-                     std::string("cannot open: ") + (errno != 0 ? std::strerror(errno) : "out of memory"));
+    ::close(fd);
+    throw InputError(path_, 0, "cannot open: out of memory");
   }
-  gzbuffer(file_, kGzBufferBytes);
+  gzbuffer(file_, GzBufferBytes(fd));
 }
 
 LineReader::~LineReader() { gzclose(file_); }
