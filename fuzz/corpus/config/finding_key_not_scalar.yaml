@@ -1,0 +1,3 @@
+submap:
+  ? [max_scans, 3]
+  : 4
