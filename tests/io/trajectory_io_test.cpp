@@ -3,6 +3,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <string>
 
@@ -99,6 +100,21 @@ TEST(TrajectoryIoTest, WriteTumRejectsWhatItCannotWrite) {
   EXPECT_THROW(WriteTum(dir + "/c.tum", {{"1", 1.0, Pose2(NAN, 0, 0)}}), OutputError);
   EXPECT_THROW(WriteTum(dir + "/no/such/dir/d.tum", {{"1", 1.0, Pose2()}}), OutputError);
   EXPECT_TRUE(std::filesystem::is_empty(dir));
+}
+
+// Found by fuzz/tum_fuzzer.cpp: a pose whose x needs more than 64 characters in fixed notation
+// (6.7e93) made WriteTum throw std::logic_error.
+TEST(TrajectoryIoTest, TumRoundTripKeepsTheLargestPoses) {
+  const double largest = std::numeric_limits<double>::max();
+  const Trajectory trajectory = {{"1", 1.0, Pose2(6.666e93, -largest, 0.5)}, {"2", 2.0, Pose2(largest, 1e-300, 0.0)}};
+  const std::string path = testing::MakeTempDir() + "/trajectory.tum";
+  WriteTum(path, trajectory);
+  const Trajectory read = ReadTum(path);
+  ASSERT_EQ(read.size(), 2u);
+  EXPECT_EQ(read[0].pose.x(), 6.666e93);
+  EXPECT_EQ(read[0].pose.y(), -largest);
+  EXPECT_EQ(read[1].pose.x(), largest);
+  EXPECT_EQ(read[1].pose.y(), 0.0);  // six decimals
 }
 
 TEST(TrajectoryIoTest, ReadRelationsKeepsTimestampText) {

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -88,9 +89,10 @@ class RecordReader {
   std::vector<std::string_view> tokens_;
 };
 
-// Appends `value` with `decimals` digits after the point, independent of the C locale.
+// Appends `value` with `decimals` (at most 9) digits after the point, independent of the C locale.
 void AppendFixed(double value, int decimals, std::string* out) {
-  std::array<char, 64> buffer;
+  // The longest: a sign, the 309 digits of the largest double, the point and the decimals.
+  std::array<char, 1 + std::numeric_limits<double>::max_exponent10 + 1 + 1 + 9> buffer;
   const auto [end, error] = std::to_chars(buffer.data(), buffer.data() + buffer.size(), value,
                                           std::chars_format::fixed, decimals);
   if (error != std::errc()) throw std::logic_error("AppendFixed: value too large");
