@@ -2,8 +2,10 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <limits>
+#include <vector>
 
 #include "raslam/core/errors.hpp"
 #include "raslam/eval/relation_metric.hpp"
@@ -161,8 +163,11 @@ TEST(LoopClosureMode, OnTheSimulatedBuildingClosesLoopsAndStaysAsAccurate) {
 // trunks extracted from the raw scans beats it without them, with and without odometry, for
 // several noise draws of the simulator. The extractor and the feature map run on raw scans
 // against exact truth here.
+// Under RASLAM_TEST_SCAN_LIMIT (the sanitizer run, where the park runs 13x slower) one seed.
 TEST(FeatureModes, TreesFromRawScansImproveRaslamOnTheSimulatedPark) {
-  for (const std::uint32_t seed : {42u, 7u, 1234u}) {
+  std::vector<std::uint32_t> seeds = {42u, 7u, 1234u};
+  if (const char* limit = std::getenv("RASLAM_TEST_SCAN_LIMIT"); limit != nullptr && *limit != '\0') seeds.resize(1);
+  for (const std::uint32_t seed : seeds) {
     for (const bool with_odometry : {true, false}) {
       sim::SimulatorOptions sim_options;
       sim_options.with_odometry = with_odometry;

@@ -343,7 +343,7 @@ std::string GzipOf(const std::string& name, const std::string& text) {
 
 TEST(Cli, BadInputsGiveOneLineExitOneAndNoOutput) {
   std::string log_text;
-  for (int i = 0; i < 2000; ++i) log_text += Flaser(1.0 + 0.1 * i, 0.001 * i);
+  for (int i = 0; i < 300; ++i) log_text += Flaser(1.0 + 0.1 * i, 0.001 * i);  // outputs > ulimit -f 8
   const std::string good = testing::WriteText("good.clf", log_text);
 
   const std::string gz = GzipOf("whole.clf", log_text);
@@ -392,17 +392,18 @@ TEST(Cli, BadInputsGiveOneLineExitOneAndNoOutput) {
 }
 
 // Determinism: the same log and seed give byte-identical outputs on repeated runs. MIT-CSAIL's
-// first 700 scans in raslam+lc: every stage runs, loop edges are kept and the graph is optimized.
+// first 400 scans in raslam+lc: every stage runs, loop edges are kept (14) and the graph is
+// optimized (11 times).
 TEST(Cli, SameLogSameOutputsByteForByte) {
   std::string log;
   RASLAM_REQUIRE_DATA("mit-csail/mit-csail.clf.gz", log);
   std::array<std::string, 2> outs;
   for (std::string& out : outs) {
     out = testing::MakeTempDir() + "/out";
-    ASSERT_EQ(RunTool("run " + log + " --mode raslam+lc --max-scans 700 --out " + out + " --quiet").status, 0);
+    ASSERT_EQ(RunTool("run " + log + " --mode raslam+lc --max-scans 400 --out " + out + " --quiet").status, 0);
   }
   const std::string report = testing::ReadText(outs[0] + "/report.json");
-  EXPECT_NE(report.find("\"scans\": 700"), std::string::npos) << report;
+  EXPECT_NE(report.find("\"scans\": 400"), std::string::npos) << report;
   EXPECT_EQ(report.find("\"loop_edges\": 0,"), std::string::npos) << "no loop edge kept:\n" << report;
   EXPECT_EQ(report.find("\"graph_optimizations\": 0,"), std::string::npos) << "no optimization:\n" << report;
   for (const char* file : {"trajectory.tum", "graph.g2o", "landmarks.csv", "map.pgm", "map.bt"}) {

@@ -38,8 +38,9 @@ std::string EncodePngRgb8(int width, int height, const std::vector<std::uint8_t>
   for (std::size_t y = 0; y < static_cast<std::size_t>(height); ++y) {
     filtered.push_back(2);
     const std::uint8_t* row = rgb.data() + y * stride;
+    const std::uint8_t* row_above = y > 0 ? row - stride : nullptr;
     for (std::size_t i = 0; i < stride; ++i) {
-      const std::uint8_t above = y > 0 ? row[i - stride] : 0;
+      const std::uint8_t above = row_above != nullptr ? row_above[i] : 0;
       filtered.push_back(static_cast<char>(static_cast<std::uint8_t>(row[i] - above)));
     }
   }
