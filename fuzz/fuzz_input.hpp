@@ -5,12 +5,12 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
-#include <fstream>
 #include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include <fcntl.h>
 #include <unistd.h>
 
 namespace raslam::fuzz {
@@ -31,11 +31,16 @@ inline const std::string& ScratchFolder() {
 }
 
 /// Replaces the file's contents with `bytes`. An I/O failure here is the harness's, so it aborts.
+/// POSIX calls rather than an ofstream, whose 8 KiB buffer each input would allocate.
 inline void WriteBytes(const std::string& path, std::string_view bytes) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  out.close();
-  if (!out) std::abort();
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0600);
+  if (fd < 0) std::abort();
+  for (std::size_t done = 0; done < bytes.size();) {
+    const ssize_t written = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (written <= 0) std::abort();
+    done += static_cast<std::size_t>(written);
+  }
+  if (::close(fd) != 0) std::abort();
 }
 
 /// The input split at lines that read exactly "%%" into at most `parts` parts (the last part keeps
