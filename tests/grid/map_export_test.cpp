@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -300,6 +301,40 @@ TEST(Bt, ReadBtRefusesBadFilesNamingThem) {
   std::string bad_res = bytes;
   bad_res.replace(bad_res.find("res "), 4, "res -");
   expect_error(WriteText("res.bt", bad_res), "'res'");
+}
+
+// Found by fuzz/bt_fuzzer.cpp: WriteBt wrote the resolution with six digits, so a map of
+// resolution 0.0058888888888888 (or 1/30 m) read back on a slightly different lattice.
+TEST(Bt, ResolutionReadsBackExactly) {
+  OccupancyGridOptions options;
+  options.resolution_meters = 1.0 / 30.0;
+  OccupancyGrid grid(options);
+  DemoGrid(grid, 5);
+  const std::string path = MakeTempDir() + "/map.bt";
+  WriteBt(grid, path);
+  const OccupancyGrid back = ReadBt(path);
+  EXPECT_EQ(back.resolution_meters(), grid.resolution_meters());
+  EXPECT_EQ(back.occupied_cells(), grid.occupied_cells());
+  EXPECT_EQ(back.known_bounds().min_cx, grid.known_bounds().min_cx);
+  EXPECT_EQ(back.known_bounds().width, grid.known_bounds().width);
+}
+
+// Found by fuzz/bt_fuzzer.cpp: a resolution the grid options cannot take ('res 0.0005': 30 m of
+// range would leave the key range) escaped ReadBt as the options' std::invalid_argument.
+TEST(Bt, ResolutionTheOptionsCannotTakeIsAnInputErrorOnItsLine) {
+  const std::string path = WriteText("fine.bt",
+                                     "# Octomap OcTree binary file\nid OcTree\nsize 0\nres 0.0005\ndata\n");
+  try {
+    ReadBt(path);
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.line(), 4u);
+    EXPECT_NE(std::string(e.what()).find("'res' 0.0005 does not suit the grid options"), std::string::npos)
+        << e.what();
+  }
+  OccupancyGridOptions invalid;
+  invalid.hit_probability = 2.0;
+  EXPECT_THROW(ReadBt(path, invalid), std::invalid_argument);
 }
 
 // A PNG read back: every chunk's CRC checked, IDAT inflated and unfiltered (types 0 and 2).

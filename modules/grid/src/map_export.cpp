@@ -40,6 +40,14 @@ std::string FormatNumber(double value) {
   return std::string();  // not reached
 }
 
+// The shortest decimal that reads back as exactly `value` (%g-style: 0.0005, 1e-05). Independent
+// of the locale.
+std::string ExactNumber(double value) {
+  char buffer[32];
+  return std::string(
+      buffer, std::to_chars(buffer, buffer + sizeof(buffer), value, std::chars_format::general).ptr);
+}
+
 CellBox ExportBox(const OccupancyGrid& grid) {
   const CellBox& known = grid.known_bounds();
   return known.empty() ? CellBox{0, 0, 1, 1} : known;
@@ -446,7 +454,7 @@ void WriteBt(const OccupancyGrid& grid, const std::string& path) {
       << "# written by raslam\n"
       << "id " << tree.getTreeType() << "\n"
       << "size " << tree.size() << "\n"
-      << "res " << tree.getResolution() << "\n"
+      << "res " << ExactNumber(tree.getResolution()) << "\n"
       << "data\n";
   if (tree.getRoot() != nullptr) tree.writeBinaryNode(out, tree.getRoot());
   if (!out) throw OutputError(path, "writing the OcTree failed");
@@ -510,6 +518,22 @@ class BtNodeReader {
   std::vector<OccupancyGrid::CellValue>* cells_;
 };
 
+// The grid for a map of the file's `resolution` (its header line `line`). Options invalid as given
+// are the caller's std::invalid_argument; a resolution they cannot take (so fine that
+// max_range_meters leaves the key range) is the file's InputError.
+OccupancyGrid GridForMap(const std::string& path, std::size_t line, double resolution,
+                         const OccupancyGridOptions& given) {
+  OccupancyGridOptions options = given;
+  options.resolution_meters = resolution;
+  try {
+    return OccupancyGrid(options);
+  } catch (const std::invalid_argument& error) {
+    const OccupancyGrid as_given(given);  // throws when `given` itself is invalid
+    throw InputError(path, line, "'res' " + ExactNumber(resolution) +
+                                     " does not suit the grid options: " + error.what());
+  }
+}
+
 }  // namespace
 
 OccupancyGrid ReadBt(const std::string& path, OccupancyGridOptions options) {
@@ -519,6 +543,7 @@ OccupancyGrid ReadBt(const std::string& path, OccupancyGridOptions options) {
   std::size_t line_number = 0;
   std::string id;
   double resolution = 0.0;
+  std::size_t resolution_line = 0;
   bool have_size = false;
   while (true) {
     if (!std::getline(in, line))
@@ -540,14 +565,14 @@ OccupancyGrid ReadBt(const std::string& path, OccupancyGridOptions options) {
     } else if (key == "res") {
       if (!(fields >> resolution) || !(resolution > 0.0) || !std::isfinite(resolution))
         throw InputError(path, line_number, "'res' needs a positive resolution in metres");
+      resolution_line = line_number;
     } else {
       throw InputError(path, line_number, "unknown header line '" + line + "'");
     }
   }
   if (id != "OcTree") throw InputError(path, 0, "the tree type is '" + id + "', not OcTree");
   if (!(resolution > 0.0) || !have_size) throw InputError(path, 0, "the header has no 'res' or no 'size' line");
-  options.resolution_meters = resolution;
-  OccupancyGrid grid(options);
+  OccupancyGrid grid = GridForMap(path, resolution_line, resolution, options);
   std::vector<OccupancyGrid::CellValue> cells;
   const float occupied = octomap::logodds(options.clamp_max_probability);
   const float free = octomap::logodds(options.clamp_min_probability);

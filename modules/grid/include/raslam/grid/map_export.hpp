@@ -73,7 +73,8 @@ void WriteBt(const OccupancyGrid& grid, const std::string& path);
 /// them. Reads the z = 0 layer
 /// as OccupancyGrid keeps it; a pruned tree (leaves above the finest depth) or cells off that
 /// layer are refused. Throws InputError naming the file and the header line (0 for the node
-/// data), std::invalid_argument when `options` are invalid.
+/// data), also for a resolution `options` cannot take (so fine that max_range_meters leaves the
+/// representable square), and std::invalid_argument when `options` are invalid as given.
 OccupancyGrid ReadBt(const std::string& path, OccupancyGridOptions options = {});
 
 /// Where the PNG's pixels come from: the known area and the trajectory plus a 1 m margin, each
