@@ -169,7 +169,9 @@ void WriteLandmarksCsv(const FeatureMap& map, const std::string& path);
 
 /// Reads landmarks.csv as WriteLandmarksCsv writes it (header line, then one landmark per line):
 /// position, radius and times seen as written, covariance diag(sigma_x², sigma_y²), radius
-/// variance 0. Throws InputError with the file and line for a malformed line.
+/// variance 0; every landmark read is one FeatureMap::AddSaved takes. Throws InputError with the
+/// file and line for a malformed line, a sigma whose square is 0 or infinite, an id listed twice
+/// and the largest long as an id (no id would be left for a new landmark).
 std::vector<Landmark, Eigen::aligned_allocator<Landmark>> ReadLandmarksCsv(const std::string& path);
 
 }  // namespace raslam::ramf
