@@ -154,7 +154,11 @@ World MakeParkWorld() {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> x(1.0, 59.0), y(1.0, 39.0), radius(0.1, 0.5);
   for (int attempt = 0; attempt < 5000 && world.pillars.size() < 90; ++attempt) {
-    const Eigen::Vector2d c(x(rng), y(rng));
+    // Drawn one statement each: in one argument list the order is unspecified (gcc drew y first,
+    // clang x), and the park must not depend on the compiler. y first keeps gcc's park.
+    const double cy = y(rng);
+    const double cx = x(rng);
+    const Eigen::Vector2d c(cx, cy);
     const double r = radius(rng);
     bool clear = true;
     for (std::size_t k = 0; k + 1 < path.size() && clear; ++k)
