@@ -48,5 +48,43 @@ TEST(GivenRadius, ObservationWithoutRadiusVarianceIsUnchanged) {
   EXPECT_EQ(given.radius_meters, o.radius_meters);
 }
 
+/// Frames 0, 1, ..., count - 1 (their index), then the end.
+class CountingSource : public FrameSource {
+ public:
+  explicit CountingSource(std::size_t count) : count_(count) {}
+  bool Next(Frame& frame) override {
+    if (next_ == count_) return false;
+    frame.index = next_++;
+    return true;
+  }
+  std::size_t read() const { return next_; }
+
+ private:
+  std::size_t count_;
+  std::size_t next_ = 0;
+};
+
+TEST(FirstFrames, PassesTheFirstFramesThenEndsWithoutReadingFurther) {
+  CountingSource source(10);
+  FirstFrames first(source, 3);
+  Frame frame;
+  for (std::size_t i = 0; i < 3; ++i) {
+    ASSERT_TRUE(first.Next(frame));
+    EXPECT_EQ(frame.index, i);
+  }
+  EXPECT_FALSE(first.Next(frame));
+  EXPECT_FALSE(first.Next(frame));
+  EXPECT_EQ(source.read(), 3u);  // the fourth frame is never read
+}
+
+TEST(FirstFrames, EndsWithAShorterSource) {
+  CountingSource source(2);
+  FirstFrames first(source, 5);
+  Frame frame;
+  EXPECT_TRUE(first.Next(frame));
+  EXPECT_TRUE(first.Next(frame));
+  EXPECT_FALSE(first.Next(frame));
+}
+
 }  // namespace
 }  // namespace raslam

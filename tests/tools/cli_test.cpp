@@ -258,6 +258,23 @@ TEST(Cli, RunReadsAFolderOfPcdScans) {
   EXPECT_EQ(lines, 20);
 }
 
+TEST(Cli, MaxScansReadsTheFirstScansOnly) {
+  std::string text;
+  for (int k = 0; k < 20; ++k) text += Flaser(10.5 + 0.25 * k, 0.0);
+  const std::string log = testing::WriteText("still.clf", text);
+  const std::string out = testing::MakeTempDir() + "/out";
+  const Outcome o = RunTool("run " + log + " --out " + out + " --max-scans 5 --quiet");
+  ASSERT_EQ(o.status, 0) << o.err;
+  EXPECT_NE(o.out.find("5 scans"), std::string::npos) << o.out;
+  EXPECT_EQ(io::ReadTum(out + "/trajectory.tum").size(), 5u);
+  for (const char* bad : {"0", "-3", "5x", ""}) {
+    const Outcome rejected = RunTool("run " + log + " --out " + out + "2 --max-scans '" + bad + "'");
+    EXPECT_EQ(rejected.status, 2) << bad;
+    EXPECT_NE(rejected.err.find("--max-scans needs a count >= 1"), std::string::npos) << rejected.err;
+    EXPECT_FALSE(fs::exists(out + "2"));
+  }
+}
+
 TEST(Cli, UnknownFormatIsAUsageError) {
   const std::string log = testing::WriteText("log.clf", Flaser(1.0, 0.0));
   const Outcome o = RunTool("run " + log + " --out " + testing::MakeTempDir() + "/out --format rosbag");
