@@ -109,8 +109,20 @@ std::string RunLog(const std::string& log, const std::string& flags, bool with_o
   return ran ? out : "";
 }
 
-eval::RelationErrors ScoreAces(const std::string& relations_path, const Trajectory& trajectory) {
-  return eval::EvaluateRelations(io::ReadRelations(relations_path), trajectory);
+/// The relation errors of the ACES run in `out` (its trajectory.tum), every relation used; nullopt
+/// when the scans are limited (the trajectory then holds exactly that many poses) or when the
+/// trajectory is not one pose per scan of the log (a failure).
+std::optional<eval::RelationErrors> ScoreAcesRun(const std::string& out, const std::string& relations_path) {
+  const Trajectory trajectory = io::ReadTum(out + "/trajectory.tum");
+  if (ScanLimit()) {
+    EXPECT_EQ(trajectory.size(), *ScanLimit());
+    return std::nullopt;
+  }
+  EXPECT_EQ(trajectory.size(), kAcesScans);
+  if (trajectory.size() != kAcesScans) return std::nullopt;
+  const eval::RelationErrors e = eval::EvaluateRelations(io::ReadRelations(relations_path), trajectory);
+  EXPECT_EQ(e.relations_used, kAcesRelations);
+  return e;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -148,20 +160,14 @@ TEST_P(AcesMode, ScoresAsPublished) {
                               ? AcesRaslamLc(log)
                               : RunLog(log, std::string("--mode ") + figure.mode, figure.with_odometry);
   ASSERT_FALSE(out.empty());
-  const Trajectory trajectory = io::ReadTum(out + "/trajectory.tum");
-  if (ScanLimit()) {
-    EXPECT_EQ(trajectory.size(), *ScanLimit());
-    return;
-  }
-  ASSERT_EQ(trajectory.size(), kAcesScans);
+  const std::optional<eval::RelationErrors> e = ScoreAcesRun(out, relations);
+  if (!e) return;
   if (std::string(figure.mode) == "raslam+lc") {  // the loops are closed: ACES has many
     EXPECT_GT(JsonNumber(testing::ReadText(out + "/report.json"), "loop_edges"), 50.0);
   }
-  const eval::RelationErrors e = ScoreAces(relations, trajectory);
-  EXPECT_EQ(e.relations_used, kAcesRelations);
-  EXPECT_TRUE(AsPublished("translation mean (m)", e.translation_meters.mean, figure.translation_mean_meters));
-  EXPECT_TRUE(AsPublished("translation std (m)", e.translation_meters.stddev, figure.translation_stddev_meters));
-  EXPECT_TRUE(AsPublished("rotation mean (deg)", e.rotation_radians.mean * 180.0 / M_PI, figure.rotation_mean_degrees));
+  EXPECT_TRUE(AsPublished("translation mean (m)", e->translation_meters.mean, figure.translation_mean_meters));
+  EXPECT_TRUE(AsPublished("translation std (m)", e->translation_meters.stddev, figure.translation_stddev_meters));
+  EXPECT_TRUE(AsPublished("rotation mean (deg)", e->rotation_radians.mean * 180.0 / M_PI, figure.rotation_mean_degrees));
 }
 
 INSTANTIATE_TEST_SUITE_P(PublishedFigures, AcesMode, ::testing::ValuesIn(kAcesModeFigures),
@@ -192,16 +198,11 @@ TEST_P(AcesFeaturesOff, ScoresAsPublished) {
   const std::string config = testing::WriteText("features_off.yaml", "features:\n  enabled: false\n");
   const std::string out = RunLog(log, "--mode raslam --config " + Quote(config), figure.with_odometry);
   ASSERT_FALSE(out.empty());
-  const Trajectory trajectory = io::ReadTum(out + "/trajectory.tum");
   const std::string report = testing::ReadText(out + "/report.json");
   EXPECT_EQ(JsonNumber(report, "landmarks"), 0.0) << report;  // features off: no landmark map
-  if (ScanLimit()) {
-    EXPECT_EQ(trajectory.size(), *ScanLimit());
-    return;
-  }
-  const eval::RelationErrors e = ScoreAces(relations, trajectory);
-  EXPECT_EQ(e.relations_used, kAcesRelations);
-  EXPECT_TRUE(AsPublished("translation mean (m)", e.translation_meters.mean, figure.translation_mean_meters));
+  const std::optional<eval::RelationErrors> e = ScoreAcesRun(out, relations);
+  if (!e) return;
+  EXPECT_TRUE(AsPublished("translation mean (m)", e->translation_meters.mean, figure.translation_mean_meters));
 }
 
 INSTANTIATE_TEST_SUITE_P(PublishedFigures, AcesFeaturesOff, ::testing::ValuesIn(kFeaturesOffFigures),
@@ -238,14 +239,9 @@ TEST_P(AcesLocalize, TracksFromTheStartAsPublished) {
   ASSERT_FALSE(out.empty());
   const std::string report = testing::ReadText(out + "/report.json");
   EXPECT_EQ(JsonNumber(report, "frames_lost"), 0.0) << report;
-  const Trajectory trajectory = io::ReadTum(out + "/trajectory.tum");
-  if (ScanLimit()) {
-    EXPECT_EQ(trajectory.size(), *ScanLimit());
-    return;
-  }
-  const eval::RelationErrors e = ScoreAces(relations, trajectory);
-  EXPECT_EQ(e.relations_used, kAcesRelations);
-  EXPECT_TRUE(AsPublished("translation mean (m)", e.translation_meters.mean, figure.translation_mean_meters));
+  const std::optional<eval::RelationErrors> e = ScoreAcesRun(out, relations);
+  if (!e) return;
+  EXPECT_TRUE(AsPublished("translation mean (m)", e->translation_meters.mean, figure.translation_mean_meters));
 }
 
 /// Writes the log from its middle laser scan on, keeping the PARAM and comment lines before it,
@@ -317,16 +313,10 @@ TEST(PublishedFigures, AcesThroughAPcdDirectory) {
       testing::RunProgram("raslam_example_05_carmen_to_pcd", Quote(log) + " " + Quote(dir + "/scans") + limit);
   ASSERT_EQ(convert.status, 0) << convert.err;
   ASSERT_TRUE(Raslam("run " + Quote(dir + "/scans") + " --format pcd --out " + Quote(dir + "/out") + " --quiet"));
-  const Trajectory trajectory = io::ReadTum(dir + "/out/trajectory.tum");
   fs::remove_all(dir + "/scans");
-  if (ScanLimit()) {
-    EXPECT_EQ(trajectory.size(), *ScanLimit());
-    return;
-  }
-  ASSERT_EQ(trajectory.size(), kAcesScans);
-  const eval::RelationErrors e = ScoreAces(relations, trajectory);
-  EXPECT_EQ(e.relations_used, kAcesRelations);
-  EXPECT_TRUE(AsPublished("translation mean (m)", e.translation_meters.mean, kPcdDirectoryTranslationMeanMeters));
+  const std::optional<eval::RelationErrors> e = ScoreAcesRun(dir + "/out", relations);
+  if (!e) return;
+  EXPECT_TRUE(AsPublished("translation mean (m)", e->translation_meters.mean, kPcdDirectoryTranslationMeanMeters));
 }
 
 // ---------------------------------------------------------------------------------------------
