@@ -384,5 +384,220 @@ TEST_F(DemoRun, RelationsFromTruthAreTheExactRelativePoses) {
   EXPECT_THROW(RelationsFromTruth(truth(), 0), std::invalid_argument);
 }
 
+// ---------------------------------------------------------------------------------------------
+// The robot and laser models beyond Gaussian noise: odometry bias (scale errors, heading drift, a
+// change of bias), wheel slip, range-proportional noise, short returns, jittered stamps, walkers.
+
+// A long room (x in [-5, 105], y in [-5, 5]) with a straight path along its axis and, when
+// `with_turn`, a quarter turn to the left at x = 50 on the way.
+World LongRoom() {
+  World world;
+  world.walls = {{{-5.0, -5.0}, {105.0, -5.0}}, {{105.0, -5.0}, {105.0, 5.0}},
+                 {{105.0, 5.0}, {-5.0, 5.0}}, {{-5.0, 5.0}, {-5.0, -5.0}}};
+  return world;
+}
+
+SimulatorOptions NoiseFree() {
+  SimulatorOptions options;
+  options.odometry.translation_noise_per_meter = 0.0;
+  options.odometry.rotation_noise_per_radian = 0.0;
+  options.odometry.rotation_noise_per_meter_radians = 0.0;
+  options.laser.range_noise_stddev_meters = 0.0;
+  options.laser.dropout_probability = 0.0;
+  return options;
+}
+
+// Distance the odometry reports over the run: the sum of its increments' lengths.
+double OdometryDistance(const std::vector<Frame>& frames) {
+  double sum = 0.0;
+  for (std::size_t k = 1; k < frames.size(); ++k)
+    sum += Between(*frames[k - 1].odom_from_robot, *frames[k].odom_from_robot).translation().norm();
+  return sum;
+}
+
+TEST(OdometryBias, ScaleErrorsStretchTheDistanceAndTheTurns) {
+  SimulatorOptions options = NoiseFree();
+  options.odometry.bias.translation_scale_error = 0.02;
+  options.odometry.bias.rotation_scale_error = -0.03;
+  Simulator simulator(LongRoom(), {{0.0, 0.0}, {50.0, 0.0}, {50.0, 3.0}}, options);
+  const std::vector<Frame> frames = RunAll(simulator);
+  EXPECT_NEAR(OdometryDistance(frames), 1.02 * 53.0, 1e-6);
+  // The quarter turn at (50, 0) is reported as 0.97 of it.
+  EXPECT_NEAR(frames.back().odom_from_robot->theta(), 0.97 * M_PI / 2.0, 1e-6);
+  EXPECT_NEAR(simulator.ground_truth().back().pose.theta(), M_PI / 2.0, 1e-9);
+}
+
+TEST(OdometryBias, HeadingDriftTurnsTheOdometryPerMetreAndCanChangeMidRun) {
+  SimulatorOptions options = NoiseFree();
+  options.odometry.bias.heading_drift_radians_per_meter = 0.001;
+  options.odometry.bias_change_after_meters = 40.0;
+  options.odometry.bias_after_change.heading_drift_radians_per_meter = -0.002;
+  options.odometry.bias_after_change.translation_scale_error = 0.05;
+  Simulator simulator(LongRoom(), {{0.0, 0.0}, {100.0, 0.0}}, options);
+  const std::vector<Frame> frames = RunAll(simulator);
+  // 40 m at +1 mrad/m, then 60 m at -2 mrad/m; the change lands on a step boundary (0.12 m).
+  const double step = options.speed_meters_per_second * options.scan_period_seconds;
+  EXPECT_NEAR(frames.back().odom_from_robot->theta(), 0.04 - 0.12, 0.003 * step);
+  EXPECT_NEAR(OdometryDistance(frames), 40.0 + 1.05 * 60.0, 0.05 * step + 1e-6);
+}
+
+TEST(OdometryBias, WheelSlipsAddDistanceAboutAsOftenAsAsked) {
+  SimulatorOptions options = NoiseFree();
+  options.odometry.slips_per_100_meters = 20.0;
+  options.odometry.slip_translation_meters = 0.3;
+  options.odometry.slip_rotation_radians = 0.1;
+  Simulator simulator(LongRoom(), {{0.0, 0.0}, {100.0, 0.0}, {0.0, 0.0}}, options);
+  const std::vector<Frame> frames = RunAll(simulator);
+  std::size_t slips = 0;
+  double extra_turn = 0.0;
+  for (std::size_t k = 1; k < frames.size(); ++k) {
+    const Pose2 reported = Between(*frames[k - 1].odom_from_robot, *frames[k].odom_from_robot);
+    const Pose2 truth = Between(simulator.ground_truth()[k - 1].pose, simulator.ground_truth()[k].pose);
+    const double excess = reported.translation().norm() - truth.translation().norm();
+    if (excess > 1e-9) {
+      ++slips;
+      EXPECT_NEAR(excess, 0.3, 1e-9);
+      extra_turn = std::max(extra_turn, std::abs(NormalizeAngle(reported.theta() - truth.theta())));
+    }
+  }
+  // 200 m at 20 per 100 m: 40 expected; Poisson, 40 +- 3 sigma is about [21, 59].
+  EXPECT_GE(slips, 21u);
+  EXPECT_LE(slips, 59u);
+  EXPECT_GT(extra_turn, 0.0);
+  EXPECT_LE(extra_turn, 0.1 + 1e-12);
+}
+
+TEST(LaserModel, RangeNoiseGrowsWithTheRange) {
+  SimulatorOptions options = NoiseFree();
+  options.laser.range_noise_fraction_of_range = 0.01;
+  // Creeping along 20 m in front of the wall at x = 105, the laser's centre beam on it.
+  options.laser.max_range_meters = 40.0;
+  options.laser.no_return_range_meters = 50.0;
+  options.speed_meters_per_second = 0.05;
+  Simulator simulator(LongRoom(), {{85.0, 0.0}, {85.5, 0.0}}, options);
+  const std::vector<Frame> frames = RunAll(simulator);
+  const std::size_t centre = static_cast<std::size_t>(options.laser.beam_count / 2);  // angle 0
+  double sum = 0.0, sum_squares = 0.0;
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    const double truth = 105.0 - simulator.ground_truth()[k].pose.x();
+    const double error = frames[k].scan.ranges_meters[centre] - truth;
+    sum += error;
+    sum_squares += error * error;
+  }
+  const double n = static_cast<double>(frames.size());
+  ASSERT_GE(n, 40.0);
+  const double stddev = std::sqrt(sum_squares / n - (sum / n) * (sum / n));
+  EXPECT_NEAR(stddev, 0.01 * 19.75, 0.3 * 0.01 * 19.75);  // about 20 m: 0.2 m, within 30 % for ~50 draws
+}
+
+TEST(LaserModel, ShortReturnsFallBetweenFiveCentimetresAndTheSurface) {
+  SimulatorOptions options = NoiseFree();
+  options.laser.short_return_probability = 0.2;
+  Simulator simulator(MakeDemoWorld(), MakeDemoPath(), options);
+  const std::vector<Frame> frames = RunAll(simulator);
+  std::size_t beams = 0, short_ones = 0;
+  for (std::size_t k = 0; k < frames.size(); k += 10) {
+    const Pose2& pose = simulator.ground_truth()[k].pose;
+    for (int i = 0; i < options.laser.beam_count; ++i) {
+      const double angle = pose.theta() + options.laser.angle_min_radians + i * options.laser.angle_increment_radians;
+      const auto hit = simulator.world().CastRay(pose.translation(), angle, options.laser.max_range_meters);
+      if (!hit || *hit < 1.0) continue;
+      const float range = frames[k].scan.ranges_meters[static_cast<std::size_t>(i)];
+      ++beams;
+      EXPECT_GE(range, 0.05f);
+      EXPECT_LE(range, static_cast<float>(*hit) + 1e-4f);
+      short_ones += range < static_cast<float>(*hit) - 1e-3f;
+    }
+  }
+  ASSERT_GT(beams, 10000u);
+  EXPECT_NEAR(static_cast<double>(short_ones) / static_cast<double>(beams), 0.2, 0.02);
+}
+
+TEST(Simulator, JitteredStampsAreIrregularAndTheTruthIsThePoseAtTheStamp) {
+  SimulatorOptions options = NoiseFree();
+  options.scan_period_jitter_stddev_seconds = 0.02;
+  Simulator simulator(LongRoom(), {{0.0, 0.0}, {60.0, 0.0}}, options);
+  const std::vector<Frame> frames = RunAll(simulator);
+  double sum = 0.0, sum_squares = 0.0;
+  for (std::size_t k = 1; k < frames.size(); ++k) {
+    const double dt = frames[k].time_seconds - frames[k - 1].time_seconds;
+    sum += dt;
+    sum_squares += dt * dt;
+    // Straight ahead at constant speed: the true distance between stamps is speed x dt.
+    const double moved = simulator.ground_truth()[k].pose.x() - simulator.ground_truth()[k - 1].pose.x();
+    if (k + 1 < frames.size()) {  // the last step stops at the waypoint
+      EXPECT_NEAR(moved, options.speed_meters_per_second * dt, 1e-9);
+    }
+    EXPECT_EQ(simulator.ground_truth()[k].time_seconds, frames[k].time_seconds);
+  }
+  const double n = static_cast<double>(frames.size() - 1);
+  EXPECT_NEAR(sum / n, 0.2, 0.005);
+  EXPECT_NEAR(std::sqrt(sum_squares / n - (sum / n) * (sum / n)), 0.02, 0.004);
+}
+
+TEST(Walker, WalksToTheEndOfItsPathAndBack) {
+  Walker walker;
+  walker.path = {{0.0, 0.0}, {3.0, 0.0}, {3.0, 4.0}};  // 7 m one way
+  walker.speed_meters_per_second = 1.0;
+  EXPECT_TRUE(walker.PositionAt(0.0).isApprox(Eigen::Vector2d(0.0, 0.0)));
+  EXPECT_TRUE(walker.PositionAt(5.0).isApprox(Eigen::Vector2d(3.0, 2.0)));
+  EXPECT_TRUE(walker.PositionAt(7.0).isApprox(Eigen::Vector2d(3.0, 4.0)));
+  EXPECT_TRUE(walker.PositionAt(9.0).isApprox(Eigen::Vector2d(3.0, 2.0)));  // on the way back
+  EXPECT_TRUE(walker.PositionAt(14.0).isApprox(Eigen::Vector2d(0.0, 0.0)));
+  walker.start_offset_meters = 1.5;
+  EXPECT_TRUE(walker.PositionAt(0.0).isApprox(Eigen::Vector2d(1.5, 0.0)));
+}
+
+TEST(Walker, TheLaserSeesAPersonCrossingInFrontAndNotAfterwards) {
+  World world = LongRoom();
+  Walker walker;
+  walker.path = {{10.0, -4.0}, {10.0, 4.0}};  // crosses the robot's axis at x = 10 after 4 s
+  walker.speed_meters_per_second = 1.0;
+  world.walkers.push_back(walker);
+  SimulatorOptions options = NoiseFree();
+  options.laser.max_range_meters = 120.0;  // sees the far wall at x = 105
+  options.laser.no_return_range_meters = 130.0;
+  options.speed_meters_per_second = 0.05;  // nearly standing at x = 0
+  Simulator simulator(world, {{0.0, 0.0}, {0.5, 0.0}}, options);
+  const std::vector<Frame> frames = RunAll(simulator);
+  const std::size_t centre = static_cast<std::size_t>(options.laser.beam_count / 2);
+  const auto range_at = [&](double seconds) {
+    const std::size_t k = static_cast<std::size_t>(std::lround(seconds / options.scan_period_seconds));
+    return frames.at(k).scan.ranges_meters[centre] + simulator.ground_truth()[k].pose.x();
+  };
+  EXPECT_NEAR(range_at(4.0), 10.0 - walker.radius_meters, 1e-3);  // the person, in front
+  EXPECT_NEAR(range_at(1.0), 105.0, 1e-3);                        // the far wall: the person is aside
+  EXPECT_NEAR(range_at(8.0), 105.0, 1e-3);
+}
+
+TEST(Simulator, RejectsInvalidModelOptionsNamingTheField) {
+  const auto message = [](const SimulatorOptions& options) {
+    try {
+      Simulator simulator(MakeDemoWorld(), MakeDemoPath(), options);
+    } catch (const std::invalid_argument& error) {
+      return std::string(error.what());
+    }
+    return std::string("no error");
+  };
+  SimulatorOptions options;
+  options.odometry.bias.translation_scale_error = -1.0;
+  EXPECT_NE(message(options).find("odometry.bias.translation_scale_error"), std::string::npos);
+  options = {};
+  options.odometry.bias_after_change.heading_drift_radians_per_meter = std::nan("");
+  EXPECT_NE(message(options).find("odometry.bias_after_change.heading_drift"), std::string::npos);
+  options = {};
+  options.odometry.slips_per_100_meters = -1.0;
+  EXPECT_NE(message(options).find("slips_per_100_meters"), std::string::npos);
+  options = {};
+  options.laser.short_return_probability = 1.5;
+  EXPECT_NE(message(options).find("short_return_probability"), std::string::npos);
+  options = {};
+  options.laser.range_noise_fraction_of_range = -0.1;
+  EXPECT_NE(message(options).find("range_noise_fraction_of_range"), std::string::npos);
+  options = {};
+  options.scan_period_jitter_stddev_seconds = -0.1;
+  EXPECT_NE(message(options).find("scan_period_jitter_stddev_seconds"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace raslam::sim

@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string>
 #include <utility>
+#include <vector>
 
 namespace raslam::sim {
 namespace {
@@ -17,6 +18,8 @@ constexpr double kHeadingToleranceRadians = 1e-3;
 // kLoopMinSeparationFrames later.
 constexpr std::size_t kLoopSampleEvery = 10;
 constexpr std::size_t kLoopMinSeparationFrames = 50;
+// A spurious short return lies between this and the surface the beam looks at.
+constexpr double kShortestReturnMeters = 0.05;
 
 void Require(bool ok, const std::string& field, const std::string& requirement) {
   if (!ok) throw std::invalid_argument("SimulatorOptions." + field + " must be " + requirement);
@@ -33,19 +36,43 @@ void Validate(const SimulatorOptions& options, std::size_t waypoint_count) {
   Require(laser.range_noise_stddev_meters >= 0.0, "laser.range_noise_stddev_meters", ">= 0");
   Require(laser.dropout_probability >= 0.0 && laser.dropout_probability <= 1.0,
           "laser.dropout_probability", "in [0, 1]");
+  Require(laser.range_noise_fraction_of_range >= 0.0, "laser.range_noise_fraction_of_range", ">= 0");
+  Require(laser.short_return_probability >= 0.0 && laser.short_return_probability <= 1.0,
+          "laser.short_return_probability", "in [0, 1]");
   const OdometryModelOptions& odometry = options.odometry;
   Require(odometry.translation_noise_per_meter >= 0.0, "odometry.translation_noise_per_meter",
           ">= 0");
   Require(odometry.rotation_noise_per_radian >= 0.0, "odometry.rotation_noise_per_radian", ">= 0");
   Require(odometry.rotation_noise_per_meter_radians >= 0.0,
           "odometry.rotation_noise_per_meter_radians", ">= 0");
+  for (const auto& [bias, name] : {std::pair{&odometry.bias, "odometry.bias"},
+                                   std::pair{&odometry.bias_after_change, "odometry.bias_after_change"}}) {
+    const std::string field(name);
+    Require(std::isfinite(bias->translation_scale_error) && bias->translation_scale_error > -1.0,
+            field + ".translation_scale_error", "finite and > -1");
+    Require(std::isfinite(bias->rotation_scale_error) && bias->rotation_scale_error > -1.0,
+            field + ".rotation_scale_error", "finite and > -1");
+    Require(std::isfinite(bias->heading_drift_radians_per_meter), field + ".heading_drift_radians_per_meter",
+            "finite");
+  }
+  Require(odometry.bias_change_after_meters >= 0.0, "odometry.bias_change_after_meters", ">= 0");
+  Require(odometry.slips_per_100_meters >= 0.0 && std::isfinite(odometry.slips_per_100_meters),
+          "odometry.slips_per_100_meters", "finite and >= 0");
+  Require(odometry.slip_translation_meters >= 0.0, "odometry.slip_translation_meters", ">= 0");
+  Require(odometry.slip_rotation_radians >= 0.0, "odometry.slip_rotation_radians", ">= 0");
   Require(options.scan_period_seconds > 0.0, "scan_period_seconds", "> 0");
+  Require(options.scan_period_jitter_stddev_seconds >= 0.0, "scan_period_jitter_stddev_seconds", ">= 0");
   Require(options.speed_meters_per_second > 0.0, "speed_meters_per_second", "> 0");
   Require(options.turn_rate_radians_per_second > 0.0, "turn_rate_radians_per_second", "> 0");
 }
 
 std::mt19937 MakeOdometryRng(std::uint32_t seed) {
   std::seed_seq sequence{seed, 0x6f646f6du};
+  return std::mt19937(sequence);
+}
+
+std::mt19937 MakeTimingRng(std::uint32_t seed) {
+  std::seed_seq sequence{seed, 0x74696d65u};
   return std::mt19937(sequence);
 }
 
@@ -56,7 +83,8 @@ Simulator::Simulator(World world, std::vector<Eigen::Vector2d> waypoints, Simula
       waypoints_(std::move(waypoints)),
       options_(options),
       laser_rng_(options.seed),
-      odometry_rng_(MakeOdometryRng(options.seed)) {
+      odometry_rng_(MakeOdometryRng(options.seed)),
+      timing_rng_(MakeTimingRng(options.seed)) {
   Validate(options_, waypoints_.size());
   const Eigen::Vector2d first_leg = waypoints_[1] - waypoints_[0];
   map_from_robot_ = Pose2(waypoints_[0].x(), waypoints_[0].y(),
@@ -67,21 +95,25 @@ Simulator::Simulator(World world, std::vector<Eigen::Vector2d> waypoints, Simula
 bool Simulator::Next(Frame& frame) {
   if (frames_emitted_ > 0) {
     const Pose2 previous = map_from_robot_;
-    if (!Advance()) return false;
-    if (options_.with_odometry) {
-      odom_from_robot_ =
-          odom_from_robot_ * NoisyOdometryIncrement(Between(previous, map_from_robot_));
-    }
+    const double dt = NextScanPeriod();
+    if (!Advance(dt)) return false;
+    elapsed_seconds_ += dt;
+    const Pose2 true_increment = Between(previous, map_from_robot_);
+    if (options_.with_odometry) odom_from_robot_ = odom_from_robot_ * NoisyOdometryIncrement(true_increment);
+    driven_meters_ += true_increment.translation().norm();
   }
 
   frame = Frame{};
   frame.index = frames_emitted_;
-  frame.time_seconds = options_.start_time_seconds +
-                       static_cast<double>(frames_emitted_) * options_.scan_period_seconds;
+  // Without jitter the stamps are multiples of the period exactly (no summed rounding).
+  frame.time_seconds = options_.scan_period_jitter_stddev_seconds > 0.0
+                           ? options_.start_time_seconds + elapsed_seconds_
+                           : options_.start_time_seconds +
+                                 static_cast<double>(frames_emitted_) * options_.scan_period_seconds;
   char text[64];
   std::snprintf(text, sizeof(text), "%.6f", frame.time_seconds);
   frame.timestamp = text;
-  frame.scan = CastScan();
+  frame.scan = CastScan(elapsed_seconds_);
   frame.robot_from_laser = Pose2();
   if (options_.with_odometry) frame.odom_from_robot = odom_from_robot_;
 
@@ -90,8 +122,14 @@ bool Simulator::Next(Frame& frame) {
   return true;
 }
 
-bool Simulator::Advance() {
-  const double dt = options_.scan_period_seconds;
+double Simulator::NextScanPeriod() {
+  const double period = options_.scan_period_seconds;
+  if (options_.scan_period_jitter_stddev_seconds <= 0.0) return period;
+  std::normal_distribution<double> jitter(period, options_.scan_period_jitter_stddev_seconds);
+  return std::max(0.1 * period, jitter(timing_rng_));
+}
+
+bool Simulator::Advance(double dt) {
   while (next_waypoint_ < waypoints_.size()) {
     const Eigen::Vector2d& target = waypoints_[next_waypoint_];
     const Eigen::Vector2d to_target = target - map_from_robot_.translation();
@@ -123,7 +161,7 @@ bool Simulator::Advance() {
   return false;
 }
 
-LaserScan Simulator::CastScan() {
+LaserScan Simulator::CastScan(double time_seconds) {
   const LaserModelOptions& laser = options_.laser;
   LaserScan scan;
   scan.angle_min_radians = laser.angle_min_radians;
@@ -134,38 +172,61 @@ LaserScan Simulator::CastScan() {
   std::normal_distribution<double> unit_normal(0.0, 1.0);
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
   const Eigen::Vector2d origin = map_from_robot_.translation();  // the laser sits at the robot
+  const std::vector<Pillar> walkers = world_.WalkersAt(time_seconds);
+  const std::vector<Pillar>* moving = walkers.empty() ? nullptr : &walkers;
   for (int i = 0; i < laser.beam_count; ++i) {
     const double angle = map_from_robot_.theta() + laser.angle_min_radians +
                          static_cast<double>(i) * laser.angle_increment_radians;
-    const std::optional<double> hit = world_.CastRay(origin, angle, laser.max_range_meters);
-    // Both draws happen for every beam, so the random stream does not depend on the world.
-    const double noise = laser.range_noise_stddev_meters * unit_normal(laser_rng_);
+    const std::optional<double> hit = world_.CastRay(origin, angle, laser.max_range_meters, moving);
+    // These draws happen for every beam, so the random stream does not depend on the world; the
+    // short-return draws only when short returns are on, so that runs without them stay as they were.
+    const double unit_noise = unit_normal(laser_rng_);
     const bool dropout = uniform(laser_rng_) < laser.dropout_probability;
+    const bool short_return = laser.short_return_probability > 0.0 && uniform(laser_rng_) < laser.short_return_probability;
+    const double short_fraction = short_return ? uniform(laser_rng_) : 0.0;
     double range = laser.no_return_range_meters;
     if (dropout) {
       range = 0.0;
     } else if (hit) {
-      const double noisy = std::max(0.0, *hit + noise);
+      const double sigma = laser.range_noise_stddev_meters + laser.range_noise_fraction_of_range * *hit;
+      const double noisy = std::max(0.0, *hit + sigma * unit_noise);
       if (noisy < laser.max_range_meters) range = noisy;
+      if (short_return) range = kShortestReturnMeters + short_fraction * std::max(0.0, *hit - kShortestReturnMeters);
     }
     scan.ranges_meters.push_back(static_cast<float>(range));
   }
   return scan;
 }
 
-// The true increment with independent Gaussian errors whose standard deviations grow with the
-// distance driven and the angle turned in this step.
+// The true increment, biased (scale errors and heading drift; the bias in force for the distance
+// driven so far), with independent Gaussian errors whose standard deviations grow with the
+// distance driven and the angle turned in this step, and now and then a wheel slip.
 Pose2 Simulator::NoisyOdometryIncrement(const Pose2& true_increment) {
   const OdometryModelOptions& model = options_.odometry;
+  const OdometryBias& bias = driven_meters_ < model.bias_change_after_meters ? model.bias : model.bias_after_change;
   const double distance = true_increment.translation().norm();
   const double rotation = std::abs(true_increment.theta());
   const double translation_sigma = model.translation_noise_per_meter * distance;
   const double rotation_sigma = std::hypot(model.rotation_noise_per_radian * rotation,
                                            model.rotation_noise_per_meter_radians * distance);
+  const double scale = 1.0 + bias.translation_scale_error;
+  const double biased_theta = (1.0 + bias.rotation_scale_error) * true_increment.theta() +
+                              bias.heading_drift_radians_per_meter * distance;
   std::normal_distribution<double> unit_normal(0.0, 1.0);
-  const double x = true_increment.x() + translation_sigma * unit_normal(odometry_rng_);
-  const double y = true_increment.y() + translation_sigma * unit_normal(odometry_rng_);
-  const double theta = true_increment.theta() + rotation_sigma * unit_normal(odometry_rng_);
+  double x = scale * true_increment.x() + translation_sigma * unit_normal(odometry_rng_);
+  double y = scale * true_increment.y() + translation_sigma * unit_normal(odometry_rng_);
+  double theta = biased_theta + rotation_sigma * unit_normal(odometry_rng_);
+  if (model.slips_per_100_meters > 0.0 && distance > 0.0) {
+    std::uniform_real_distribution<double> uniform(0.0, 1.0);
+    const bool slip = uniform(odometry_rng_) < model.slips_per_100_meters * distance / 100.0;
+    const double turn = slip ? model.slip_rotation_radians * (2.0 * uniform(odometry_rng_) - 1.0) : 0.0;
+    if (slip) {
+      const Eigen::Vector2d along = true_increment.translation() / distance;
+      x += model.slip_translation_meters * along.x();
+      y += model.slip_translation_meters * along.y();
+      theta += turn;
+    }
+  }
   return Pose2(x, y, theta);
 }
 

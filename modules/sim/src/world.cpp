@@ -4,6 +4,7 @@
 #include <cmath>
 #include <initializer_list>
 #include <random>
+#include <vector>
 
 namespace raslam::sim {
 namespace {
@@ -56,8 +57,37 @@ void AddBox(World& world, double x_min, double y_min, double x_max, double y_max
 
 }  // namespace
 
+Eigen::Vector2d Walker::PositionAt(double time_seconds) const {
+  std::vector<double> leg_lengths;
+  double one_way = 0.0;
+  for (std::size_t i = 1; i < path.size(); ++i) {
+    leg_lengths.push_back((path[i] - path[i - 1]).norm());
+    one_way += leg_lengths.back();
+  }
+  if (path.size() < 2 || one_way <= 0.0) return path.empty() ? Eigen::Vector2d::Zero() : path.front();
+  // Distance walked, folded onto one way: the walk goes out along the path and back.
+  double along = std::fmod(start_offset_meters + speed_meters_per_second * time_seconds, 2.0 * one_way);
+  if (along < 0.0) along += 2.0 * one_way;
+  if (along > one_way) along = 2.0 * one_way - along;
+  for (std::size_t i = 0; i < leg_lengths.size(); ++i) {
+    if (along <= leg_lengths[i] || i + 1 == leg_lengths.size()) {
+      const double fraction = leg_lengths[i] > 0.0 ? std::min(1.0, along / leg_lengths[i]) : 0.0;
+      return path[i] + fraction * (path[i + 1] - path[i]);
+    }
+    along -= leg_lengths[i];
+  }
+  return path.back();
+}
+
+std::vector<Pillar> World::WalkersAt(double time_seconds) const {
+  std::vector<Pillar> now;
+  now.reserve(walkers.size());
+  for (const Walker& walker : walkers) now.push_back({walker.PositionAt(time_seconds), walker.radius_meters});
+  return now;
+}
+
 std::optional<double> World::CastRay(const Eigen::Vector2d& origin, double angle_radians,
-                                     double max_range_meters) const {
+                                     double max_range_meters, const std::vector<Pillar>* moving) const {
   const double ox = origin.x(), oy = origin.y();
   const double dx = std::cos(angle_radians), dy = std::sin(angle_radians);
   std::optional<double> nearest;
@@ -66,6 +96,12 @@ std::optional<double> World::CastRay(const Eigen::Vector2d& origin, double angle
   };
   for (const Wall& wall : walls) keep_nearer(RaySegment(ox, oy, dx, dy, wall));
   for (const Pillar& pillar : pillars) keep_nearer(RayCircle(ox, oy, dx, dy, pillar));
+  if (moving != nullptr) {
+    // A person the laser stands inside of has stepped aside (the robot does not drive into people).
+    for (const Pillar& pillar : *moving) {
+      if ((origin - pillar.center).norm() > pillar.radius_meters) keep_nearer(RayCircle(ox, oy, dx, dy, pillar));
+    }
+  }
   return nearest;
 }
 

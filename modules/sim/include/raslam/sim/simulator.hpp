@@ -2,6 +2,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -22,12 +23,39 @@ struct LaserModelOptions {
   /// measurement): it carries no information. A dropout written as a no-return would tell the
   /// map that the beam passed through the wall it failed to see.
   double dropout_probability = 0.02;
+  /// Range noise that grows with the range: the stddev is range_noise_stddev_meters +
+  /// range_noise_fraction_of_range x range (lasers quote e.g. 1 cm + 0.5 %).
+  double range_noise_fraction_of_range = 0.0;
+  /// A beam randomly returns short of the surface it looks at (dust, rain, a reflection off
+  /// glass): a range drawn uniformly between 0.05 m and the true range.
+  double short_return_probability = 0.0;
+};
+
+/// Systematic odometry errors: the odometry reports (1 + translation_scale_error) times the distance
+/// driven and (1 + rotation_scale_error) times the angle turned (wheel diameters and wheel base
+/// off), and turns by heading_drift_radians_per_meter more per metre driven (the two wheels'
+/// diameters differ).
+struct OdometryBias {
+  double translation_scale_error = 0.0;
+  double rotation_scale_error = 0.0;
+  double heading_drift_radians_per_meter = 0.0;
 };
 
 struct OdometryModelOptions {
   double translation_noise_per_meter = 0.05;     ///< stddev of translation error per metre driven
   double rotation_noise_per_radian = 0.05;       ///< stddev of heading error per radian turned
-  double rotation_noise_per_meter_radians = 0.01;  ///< heading drift per metre driven
+  double rotation_noise_per_meter_radians = 0.01;  ///< stddev of heading error per metre driven
+  OdometryBias bias;
+  /// After this distance driven the bias becomes bias_after_change (a load put on the robot, a
+  /// tyre losing pressure); infinity: never.
+  double bias_change_after_meters = std::numeric_limits<double>::infinity();
+  OdometryBias bias_after_change;
+  /// Wheel slip: on average this many events per 100 m driven. In an event the wheels spin for one
+  /// scan period: the odometry reports slip_translation_meters more along the direction of travel
+  /// and a turn drawn uniformly within +-slip_rotation_radians that did not happen.
+  double slips_per_100_meters = 0.0;
+  double slip_translation_meters = 0.3;
+  double slip_rotation_radians = 0.1;
 };
 
 struct SimulatorOptions {
@@ -35,6 +63,10 @@ struct SimulatorOptions {
   OdometryModelOptions odometry;
   bool with_odometry = true;
   double scan_period_seconds = 0.2;
+  /// The time from one scan to the next is drawn from N(scan_period_seconds, this) (at least a
+  /// tenth of the period): irregular stamps, as a busy logging computer writes them. The robot
+  /// moves on continuously and the truth is its pose at the stamp.
+  double scan_period_jitter_stddev_seconds = 0.0;
   double speed_meters_per_second = 0.6;
   double turn_rate_radians_per_second = 0.8;
   double start_time_seconds = 100.0;
@@ -60,8 +92,9 @@ class Simulator : public FrameSource {
  private:
   /// Advances the true pose by one scan period: turn on the spot until facing the next waypoint,
   /// then drive straight to it. Returns false once the last waypoint has been reached.
-  bool Advance();
-  LaserScan CastScan();
+  bool Advance(double dt_seconds);
+  double NextScanPeriod();
+  LaserScan CastScan(double time_seconds);
   Pose2 NoisyOdometryIncrement(const Pose2& true_increment);
 
   World world_;
@@ -71,10 +104,13 @@ class Simulator : public FrameSource {
 
   std::mt19937 laser_rng_;     ///< range noise and dropouts
   std::mt19937 odometry_rng_;  ///< separate, so scans do not depend on with_odometry
+  std::mt19937 timing_rng_;    ///< scan period jitter
   Pose2 map_from_robot_;       ///< true pose
   Pose2 odom_from_robot_;      ///< accumulated noisy odometry; starts equal to the true pose
   std::size_t next_waypoint_ = 1;
   std::size_t frames_emitted_ = 0;
+  double elapsed_seconds_ = 0.0;  ///< since the first frame
+  double driven_meters_ = 0.0;    ///< true distance driven so far
 };
 
 /// The demo path through MakeDemoWorld(): one loop of the corridors and a pass through the hall,

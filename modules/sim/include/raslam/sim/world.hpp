@@ -17,15 +17,32 @@ struct Pillar {
   double radius_meters = 0.0;
 };
 
-/// A planar world of wall segments and round pillars, in metres.
+/// A person walking to and fro along a polyline (from the first point to the last and back, over
+/// and over) at a constant speed: a round obstacle that moves, which the map must not keep.
+struct Walker {
+  std::vector<Eigen::Vector2d> path;  ///< at least two points
+  double speed_meters_per_second = 1.0;
+  double radius_meters = 0.25;
+  double start_offset_meters = 0.0;  ///< how far along the to-and-fro walk it is at time 0
+
+  /// Where it is at `time_seconds` (seconds from the start of the run).
+  Eigen::Vector2d PositionAt(double time_seconds) const;
+};
+
+/// A planar world of wall segments and round pillars, in metres, and the people walking in it.
 struct World {
   std::vector<Wall> walls;
   std::vector<Pillar> pillars;
+  std::vector<Walker> walkers;
 
   /// Distance from `origin` along the unit direction at `angle_radians` to the first surface
-  /// within `max_range_meters`, or nullopt when the ray hits nothing.
+  /// within `max_range_meters`, or nullopt when the ray hits nothing. `moving`: more round
+  /// obstacles for this ray (the walkers where they are now); the static world alone when null.
   std::optional<double> CastRay(const Eigen::Vector2d& origin, double angle_radians,
-                                double max_range_meters) const;
+                                double max_range_meters, const std::vector<Pillar>* moving = nullptr) const;
+
+  /// The walkers at `time_seconds`, as pillars.
+  std::vector<Pillar> WalkersAt(double time_seconds) const;
 };
 
 /// The built-in demo world: a building of about 30 m x 20 m with a corridor loop around a central
