@@ -1,5 +1,5 @@
 raslam_add_gtest(io_test
-  SOURCES carmen_reader_test.cpp trajectory_io_test.cpp atomic_file_test.cpp pcd_scan_test.cpp
+  SOURCES carmen_reader_test.cpp carmen_writer_test.cpp trajectory_io_test.cpp atomic_file_test.cpp pcd_scan_test.cpp
     pcd_directory_reader_test.cpp
     victoria_park_reader_test.cpp
   LIBRARIES raslam::io ZLIB::ZLIB)

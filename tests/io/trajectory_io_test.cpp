@@ -158,5 +158,27 @@ TEST(TrajectoryIoTest, ReadRelationsErrorsNameTheLine) {
   }
 }
 
+TEST(WriteRelations, WritesWhatReadRelationsReadsBack) {
+  const std::vector<Relation> relations = {{"100.000000", "101.000000", Pose2(0.123456789, -2.5, 0.25)},
+                                           {"100.5", "190.25", Pose2(-31.0, 1e-9, -3.0)}};
+  const std::string path = testing::MakeTempDir() + "/relations.txt";
+  WriteRelations(path, relations);
+  const std::vector<Relation> back = ReadRelations(path);
+  ASSERT_EQ(back.size(), relations.size());
+  for (std::size_t i = 0; i < back.size(); ++i) {
+    EXPECT_EQ(back[i].timestamp1, relations[i].timestamp1);
+    EXPECT_EQ(back[i].timestamp2, relations[i].timestamp2);
+    EXPECT_TRUE(testing::PosesNear(back[i].first_from_second, relations[i].first_from_second, 1e-9, 1e-9));
+  }
+}
+
+TEST(WriteRelations, RefusesATimestampThatIsNotOneFieldAndANonFiniteRelation) {
+  const std::string dir = testing::MakeTempDir();
+  EXPECT_THROW(WriteRelations(dir + "/a.txt", {{"1 2", "3", Pose2()}}), OutputError);
+  EXPECT_THROW(WriteRelations(dir + "/b.txt", {{"1", "#3", Pose2()}}), OutputError);
+  EXPECT_THROW(WriteRelations(dir + "/c.txt", {{"1", "3", Pose2(std::nan(""), 0.0, 0.0)}}), OutputError);
+  EXPECT_TRUE(std::filesystem::is_empty(dir));
+}
+
 }  // namespace
 }  // namespace raslam::io

@@ -25,6 +25,8 @@ namespace {
 // |z|, |roll|, |pitch| above this make a relation non-planar.
 constexpr double kPlanarTolerance = 1e-9;
 
+using internal::AppendFixed;
+using internal::IsOneField;
 using internal::IsSpace;
 
 // Reads a whitespace-separated text file of fixed-width records, skipping '#' and blank lines.
@@ -89,16 +91,6 @@ class RecordReader {
   std::vector<std::string_view> tokens_;
 };
 
-// Appends `value` with `decimals` (at most 9) digits after the point, independent of the C locale.
-void AppendFixed(double value, int decimals, std::string* out) {
-  // The longest: a sign, the 309 digits of the largest double, the point and the decimals.
-  std::array<char, 1 + std::numeric_limits<double>::max_exponent10 + 1 + 1 + 9> buffer;
-  const auto [end, error] = std::to_chars(buffer.data(), buffer.data() + buffer.size(), value,
-                                          std::chars_format::fixed, decimals);
-  if (error != std::errc()) throw std::logic_error("AppendFixed: value too large");
-  out->append(buffer.data(), end);
-}
-
 }  // namespace
 
 std::vector<Relation> ReadRelations(const std::string& path) {
@@ -151,11 +143,7 @@ void WriteTum(const std::string& path, const Trajectory& trajectory) {
   for (std::size_t i = 0; i < trajectory.size(); ++i) {
     const StampedPose& stamped = trajectory[i];
     const Pose2& pose = stamped.pose;
-    const bool bad_timestamp =
-        stamped.timestamp.empty() || stamped.timestamp[0] == '#' ||
-        std::any_of(stamped.timestamp.begin(), stamped.timestamp.end(),
-                    [](char c) { return IsSpace(c) || c == '\n'; });
-    if (bad_timestamp) {
+    if (!IsOneField(stamped.timestamp)) {
       throw OutputError(path, "pose " + std::to_string(i) + ": timestamp '" + stamped.timestamp +
                                   "' cannot be written as a TUM field");
     }
@@ -172,6 +160,34 @@ void WriteTum(const std::string& path, const Trajectory& trajectory) {
     AppendFixed(std::sin(pose.theta() / 2.0), 9, &text);
     text += ' ';
     AppendFixed(std::cos(pose.theta() / 2.0), 9, &text);
+    text += '\n';
+  }
+  WriteFileAtomically(path, text);
+}
+
+void WriteRelations(const std::string& path, const std::vector<Relation>& relations) {
+  std::string text;
+  text.reserve(relations.size() * 100);
+  for (std::size_t i = 0; i < relations.size(); ++i) {
+    const Relation& relation = relations[i];
+    const Pose2& pose = relation.first_from_second;
+    if (!IsOneField(relation.timestamp1) || !IsOneField(relation.timestamp2)) {
+      throw OutputError(path, "relation " + std::to_string(i) + ": timestamp '" +
+                                  (IsOneField(relation.timestamp1) ? relation.timestamp2 : relation.timestamp1) +
+                                  "' cannot be written as a field");
+    }
+    if (!std::isfinite(pose.x()) || !std::isfinite(pose.y()) || !std::isfinite(pose.theta())) {
+      throw OutputError(path, "relation " + std::to_string(i) + " is not finite");
+    }
+    text += relation.timestamp1;
+    text += ' ';
+    text += relation.timestamp2;
+    text += ' ';
+    AppendFixed(pose.x(), 9, &text);
+    text += ' ';
+    AppendFixed(pose.y(), 9, &text);
+    text += " 0.000000 0.000000 0.000000 ";
+    AppendFixed(pose.theta(), 9, &text);
     text += '\n';
   }
   WriteFileAtomically(path, text);

@@ -23,4 +23,9 @@ Trajectory ReadTum(const std::string& path);
 /// Throws OutputError when the file cannot be written.
 void WriteTum(const std::string& path, const Trajectory& trajectory);
 
+/// Writes relations in the format ReadRelations reads (`t1 t2 x y 0 0 0 yaw`, 9 decimals),
+/// atomically. Throws OutputError for a timestamp that is not one field or a non-finite relation,
+/// and when the file cannot be written.
+void WriteRelations(const std::string& path, const std::vector<Relation>& relations);
+
 }  // namespace raslam::io
