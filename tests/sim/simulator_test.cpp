@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <map>
 #include <stdexcept>
 #include <vector>
 
@@ -597,6 +598,33 @@ TEST(Simulator, RejectsInvalidModelOptionsNamingTheField) {
   options = {};
   options.scan_period_jitter_stddev_seconds = -0.1;
   EXPECT_NE(message(options).find("scan_period_jitter_stddev_seconds"), std::string::npos);
+}
+
+TEST_F(DemoRun, RelationsBySecondsPairPosesOneSecondApartAndRevisitsAMinuteApart) {
+  const Trajectory& truth = DemoRun::truth();
+  const std::vector<Relation> relations = RelationsBySeconds(truth);
+  std::map<std::string, std::size_t> index;
+  for (std::size_t i = 0; i < truth.size(); ++i) index[truth[i].timestamp] = i;
+  std::size_t consecutive = 0, loops = 0;
+  for (const Relation& relation : relations) {
+    const std::size_t i = index.at(relation.timestamp1), j = index.at(relation.timestamp2);
+    ASSERT_LT(i, j);
+    const double seconds = truth[j].time_seconds - truth[i].time_seconds;
+    EXPECT_TRUE(PosesNear(Between(truth[i].pose, truth[j].pose), relation.first_from_second, 1e-12, 1e-12));
+    if (seconds < 60.0) {
+      ++consecutive;
+      EXPECT_NEAR(seconds, 1.0, 1e-6);  // at 0.2 s per scan, 1 s later exactly  // the first pose at least 1 s later: within a scan period
+    } else {
+      ++loops;
+      EXPECT_LE((truth[j].pose.translation() - truth[i].pose.translation()).norm(), 2.5);
+    }
+  }
+  // One per pose but those of the last second (5 frames at 0.2 s).
+  EXPECT_EQ(consecutive, truth.size() - 5);
+  EXPECT_GT(loops, 0u);  // the demo path comes back along its first corridor
+  RelationSpec bad;
+  bad.loop_min_seconds = 0.0;
+  EXPECT_THROW(RelationsBySeconds(truth, bad), std::invalid_argument);
 }
 
 }  // namespace

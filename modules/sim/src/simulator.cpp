@@ -20,6 +20,8 @@ constexpr std::size_t kLoopSampleEvery = 10;
 constexpr std::size_t kLoopMinSeparationFrames = 50;
 // A spurious short return lies between this and the surface the beam looks at.
 constexpr double kShortestReturnMeters = 0.05;
+// Stamps that differ by this little are the same time (sums of periods round).
+constexpr double kStampToleranceSeconds = 1e-6;
 
 void Require(bool ok, const std::string& field, const std::string& requirement) {
   if (!ok) throw std::invalid_argument("SimulatorOptions." + field + " must be " + requirement);
@@ -259,6 +261,44 @@ std::vector<Relation> RelationsFromTruth(const Trajectory& truth, int step,
       if (distance <= loop_distance_meters) {
         relations.push_back(
             {truth[i].timestamp, truth[j].timestamp, Between(truth[i].pose, truth[j].pose)});
+        break;
+      }
+    }
+  }
+  return relations;
+}
+
+std::vector<Relation> RelationsBySeconds(const Trajectory& truth, const RelationSpec& spec) {
+  const auto require_positive = [](double value, const char* field) {
+    if (!(value > 0.0) || !std::isfinite(value)) {
+      throw std::invalid_argument(std::string("RelationSpec.") + field + " must be finite and > 0");
+    }
+  };
+  require_positive(spec.consecutive_seconds, "consecutive_seconds");
+  require_positive(spec.loop_min_seconds, "loop_min_seconds");
+  require_positive(spec.loop_max_distance_meters, "loop_max_distance_meters");
+  require_positive(spec.loop_sample_seconds, "loop_sample_seconds");
+  const auto relation = [&truth](std::size_t i, std::size_t j) {
+    return Relation{truth[i].timestamp, truth[j].timestamp, Between(truth[i].pose, truth[j].pose)};
+  };
+  std::vector<Relation> relations;
+  std::size_t j = 0;
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    j = std::max(j, i + 1);
+    while (j < truth.size() &&
+           truth[j].time_seconds - truth[i].time_seconds < spec.consecutive_seconds - kStampToleranceSeconds)
+      ++j;
+    if (j == truth.size()) break;
+    relations.push_back(relation(i, j));
+  }
+  double next_sample_seconds = truth.empty() ? 0.0 : truth.front().time_seconds;
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    if (truth[i].time_seconds < next_sample_seconds) continue;
+    next_sample_seconds = truth[i].time_seconds + spec.loop_sample_seconds;
+    for (std::size_t k = i + 1; k < truth.size(); ++k) {
+      if (truth[k].time_seconds - truth[i].time_seconds < spec.loop_min_seconds) continue;
+      if ((truth[k].pose.translation() - truth[i].pose.translation()).norm() <= spec.loop_max_distance_meters) {
+        relations.push_back(relation(i, k));
         break;
       }
     }

@@ -125,4 +125,19 @@ std::vector<Eigen::Vector2d> MakeDemoPath();
 std::vector<Relation> RelationsFromTruth(const Trajectory& truth, int step = 1,
                                          double loop_distance_meters = 2.0);
 
+/// Which relations RelationsBySeconds makes, by time rather than by frame count, so that logs of
+/// lasers at 5 Hz and at 40 Hz are scored on the same pairs.
+struct RelationSpec {
+  double consecutive_seconds = 1.0;  ///< each pose to the first pose at least this much later
+  double loop_min_seconds = 60.0;    ///< a loop pair is at least this far apart in time ...
+  double loop_max_distance_meters = 2.5;  ///< ... and at most this far apart in space
+  double loop_sample_seconds = 1.0;  ///< one pose per this interval looks for a loop partner
+};
+
+/// Exact relations from the truth: every pose to the first pose at least consecutive_seconds
+/// later; and for one pose per loop_sample_seconds, the first pose at least loop_min_seconds
+/// later that lies within loop_max_distance_meters (a revisit). Throws std::invalid_argument for
+/// a spec field that is not positive.
+std::vector<Relation> RelationsBySeconds(const Trajectory& truth, const RelationSpec& spec = {});
+
 }  // namespace raslam::sim
