@@ -1,4 +1,4 @@
-raslam_add_gtest(cli_test SOURCES cli_test.cpp LIBRARIES raslam::io raslam::sim raslam::eval)
+raslam_add_gtest(cli_test SOURCES cli_test.cpp simulate_cli_test.cpp LIBRARIES raslam::io raslam::sim raslam::eval)
 add_dependencies(cli_test raslam_cli)
 
 # Every published accuracy figure, made again by the bench scripts' commands. The ACES raslam+lc

@@ -79,6 +79,40 @@ Eigen::Vector2d Walker::PositionAt(double time_seconds) const {
   return path.back();
 }
 
+std::vector<Walker> MakeWalkersAlong(const std::vector<Eigen::Vector2d>& route, int count, std::uint32_t seed) {
+  constexpr double kShortestWalkMeters = 8.0, kLongestWalkMeters = 20.0;
+  constexpr double kSlowestMetersPerSecond = 0.8, kFastestMetersPerSecond = 1.4;
+  std::vector<double> at = {0.0};  // distance along the route of each waypoint
+  for (std::size_t i = 1; i < route.size(); ++i) at.push_back(at.back() + (route[i] - route[i - 1]).norm());
+  std::vector<Walker> walkers;
+  if (count <= 0 || at.back() < kShortestWalkMeters) return walkers;
+  std::seed_seq sequence{seed, 0x77616c6bu};
+  std::mt19937 rng(sequence);
+  const auto unit = [&rng] { return static_cast<double>(rng()) / 4294967296.0; };  // [0, 1)
+  // The point `distance` along the route.
+  const auto point_at = [&](double distance) {
+    const std::size_t leg = static_cast<std::size_t>(std::upper_bound(at.begin(), at.end(), distance) - at.begin());
+    const std::size_t i = std::clamp<std::size_t>(leg, 1, route.size() - 1);
+    const double length = at[i] - at[i - 1];
+    const double fraction = length > 0.0 ? std::clamp((distance - at[i - 1]) / length, 0.0, 1.0) : 0.0;
+    return Eigen::Vector2d(route[i - 1] + fraction * (route[i] - route[i - 1]));
+  };
+  for (int k = 0; k < count; ++k) {
+    const double length = std::min(at.back(), kShortestWalkMeters + unit() * (kLongestWalkMeters - kShortestWalkMeters));
+    const double start = unit() * (at.back() - length);
+    Walker walker;
+    walker.path.push_back(point_at(start));
+    for (std::size_t i = 0; i < route.size(); ++i) {
+      if (at[i] > start && at[i] < start + length) walker.path.push_back(route[i]);
+    }
+    walker.path.push_back(point_at(start + length));
+    walker.speed_meters_per_second = kSlowestMetersPerSecond + unit() * (kFastestMetersPerSecond - kSlowestMetersPerSecond);
+    walker.start_offset_meters = unit() * 2.0 * length;
+    walkers.push_back(walker);
+  }
+  return walkers;
+}
+
 std::vector<Pillar> World::WalkersAt(double time_seconds) const {
   std::vector<Pillar> now;
   now.reserve(walkers.size());

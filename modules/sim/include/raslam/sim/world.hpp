@@ -1,5 +1,6 @@
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <vector>
 
@@ -44,6 +45,12 @@ struct World {
   /// The walkers at `time_seconds`, as pillars.
   std::vector<Pillar> WalkersAt(double time_seconds) const;
 };
+
+/// `count` people walking to and fro along stretches of `route` (where the robot drives, so it
+/// meets them), each 8 to 20 m of the route long, at 0.8 to 1.4 m/s, radius 0.25 m, starting at
+/// different points of their walk. Deterministic from `seed` on every standard library (no std
+/// distributions). Empty for count 0 or a route shorter than 8 m.
+std::vector<Walker> MakeWalkersAlong(const std::vector<Eigen::Vector2d>& route, int count, std::uint32_t seed);
 
 /// The built-in demo world: a building of about 30 m x 20 m with a corridor loop around a central
 /// block, a few rooms, and round pillars in the hall. The demo path runs inside it.
