@@ -610,7 +610,9 @@ std::pair<std::size_t, double> FlaserTimeRegressions(const std::string& path) {
     previous = t;
     seen = true;
   }
-  if (text != nullptr) EXPECT_EQ(::pclose(text), 0);
+  if (text != nullptr) {
+    EXPECT_EQ(::pclose(text), 0);
+  }
   return {count, largest};
 }
 
