@@ -181,27 +181,14 @@ void WriteSummaryJson(JsonWriter& json, const pipeline::RunSummary& summary) {
   json.EndArray();
 }
 
-// Of the per-relation errors; 0 for none.
-double Median(std::vector<double> values) {
-  if (values.empty()) return 0.0;
-  const std::size_t middle = values.size() / 2;
-  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(middle), values.end());
-  if (values.size() % 2 == 1) return values[middle];
-  return 0.5 * (values[middle] + *std::max_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(middle)));
-}
-
-double Largest(const std::vector<double>& values) {
-  return values.empty() ? 0.0 : *std::max_element(values.begin(), values.end());
-}
-
 void WriteErrorsJson(JsonWriter& json, const char* key, const eval::RelationErrors& e) {
   json.BeginObject(key)
       .Field("relations_used", e.relations_used)
       .Field("relations_missing", e.relations_missing)
       .Field("translation_mean_meters", e.translation_meters.mean)
       .Field("translation_stddev_meters", e.translation_meters.stddev)
-      .Field("translation_median_meters", Median(e.translation_errors_meters))
-      .Field("translation_max_meters", Largest(e.translation_errors_meters))
+      .Field("translation_median_meters", e.translation_median_meters)
+      .Field("translation_max_meters", e.translation_max_meters)
       .Field("translation_squared_mean_square_meters", e.translation_squared_square_meters.mean)
       .Field("translation_squared_stddev_square_meters", e.translation_squared_square_meters.stddev)
       .Field("rotation_mean_radians", e.rotation_radians.mean)

@@ -205,7 +205,8 @@ int SimulateCommand(int argc, char** argv, int first) {
                 robot.odometry.slips_per_100_meters, relations.size(),
                 static_cast<std::size_t>(std::count_if(relations.begin(), relations.end(),
                                                        [](const Relation& r) {
-                                                         return std::stod(r.timestamp2) - std::stod(r.timestamp1) >= 60.0;
+                                                         return std::stod(r.timestamp2) - std::stod(r.timestamp1) >=
+                                                                sim::RelationSpec{}.loop_min_seconds;
                                                        })),
                 dead_reckoning.translation_meters.mean, dead_reckoning.rotation_radians.mean,
                 drift.translation().norm(), std::abs(drift.theta()) / kDegree);

@@ -9,6 +9,8 @@
 #include <utility>
 #include <vector>
 
+#include "raslam/eval/relation_metric.hpp"  // Median
+
 namespace raslam::eval {
 namespace {
 
@@ -54,18 +56,6 @@ bool PositionAt(const std::vector<TimedPosition>& poses, double time, double max
   const double w = (time - before->time_seconds) / span;
   *position = (1.0 - w) * before->position + w * after->position;
   return true;
-}
-
-double Median(std::vector<double> values) {
-  if (values.empty()) return 0.0;
-  const std::size_t middle = values.size() / 2;
-  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(middle),
-                   values.end());
-  const double upper = values[middle];
-  if (values.size() % 2 == 1) return upper;
-  const double lower = *std::max_element(values.begin(),
-                                         values.begin() + static_cast<std::ptrdiff_t>(middle));
-  return 0.5 * (lower + upper);
 }
 
 }  // namespace

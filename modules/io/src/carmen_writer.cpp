@@ -28,10 +28,6 @@ void AppendPose(const Pose2& pose, std::string* line) {
   AppendField(pose.theta(), 6, line);
 }
 
-bool Finite(const Pose2& pose) {
-  return std::isfinite(pose.x()) && std::isfinite(pose.y()) && std::isfinite(pose.theta());
-}
-
 }  // namespace
 
 CarmenLogWriter::CarmenLogWriter(const std::string& path, double maximum_range_meters)
@@ -45,13 +41,13 @@ CarmenLogWriter::CarmenLogWriter(const std::string& path, double maximum_range_m
 CarmenLogWriter::~CarmenLogWriter() = default;
 
 void CarmenLogWriter::Write(const Frame& frame) {
-  const std::string where = "frame " + std::to_string(frame.index) + " (" + frame.timestamp + ")";
-  if (!internal::IsOneField(frame.timestamp)) {
-    throw OutputError(path_, where + ": the timestamp cannot be written as a field");
-  }
+  const auto fail = [&](const std::string& what) {
+    throw OutputError(path_, "frame " + std::to_string(frame.index) + " (" + frame.timestamp + "): " + what);
+  };
+  if (!internal::IsOneField(frame.timestamp)) fail("the timestamp cannot be written as a field");
   const Pose2 robot = frame.odom_from_robot.value_or(Pose2());
   const Pose2 laser = robot * frame.robot_from_laser;
-  if (!Finite(robot) || !Finite(laser)) throw OutputError(path_, where + ": a pose is not finite");
+  if (!IsFinite(robot) || !IsFinite(laser)) fail("a pose is not finite");
   const LaserScan& scan = frame.scan;
   const std::size_t n = scan.ranges_meters.size();
   line_.assign("ROBOTLASER1 0");
@@ -64,7 +60,7 @@ void CarmenLogWriter::Write(const Frame& frame) {
   for (std::size_t i = 0; i < n; ++i) {
     const float range = scan.ranges_meters[i];
     if (!std::isfinite(range) || range < 0.0f) {
-      throw OutputError(path_, where + ": range " + std::to_string(i) + " is not a finite distance");
+      fail("range " + std::to_string(i) + " is not a finite distance");
     }
     // A no-return (at or beyond the maximum range) is written as the maximum range itself.
     AppendField(std::min(static_cast<double>(range), maximum_range_meters_), 3, &line_);

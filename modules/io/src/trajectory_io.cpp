@@ -147,7 +147,7 @@ void WriteTum(const std::string& path, const Trajectory& trajectory) {
       throw OutputError(path, "pose " + std::to_string(i) + ": timestamp '" + stamped.timestamp +
                                   "' cannot be written as a TUM field");
     }
-    if (!std::isfinite(pose.x()) || !std::isfinite(pose.y()) || !std::isfinite(pose.theta())) {
+    if (!IsFinite(pose)) {
       throw OutputError(path, "pose " + std::to_string(i) + " (" + stamped.timestamp +
                                   ") is not finite");
     }
@@ -176,7 +176,7 @@ void WriteRelations(const std::string& path, const std::vector<Relation>& relati
                                   (IsOneField(relation.timestamp1) ? relation.timestamp2 : relation.timestamp1) +
                                   "' cannot be written as a field");
     }
-    if (!std::isfinite(pose.x()) || !std::isfinite(pose.y()) || !std::isfinite(pose.theta())) {
+    if (!IsFinite(pose)) {
       throw OutputError(path, "relation " + std::to_string(i) + " is not finite");
     }
     text += relation.timestamp1;

@@ -55,57 +55,57 @@ void AddBox(World& world, double x_min, double y_min, double x_max, double y_max
   AddPolyline(world, {{x_min, y_min}, {x_max, y_min}, {x_max, y_max}, {x_min, y_max}, {x_min, y_min}});
 }
 
+// How far along `path` each of its points lies, metres (0 for the first).
+std::vector<double> DistancesAlong(const std::vector<Eigen::Vector2d>& path) {
+  std::vector<double> at;
+  at.reserve(path.size());
+  for (std::size_t i = 0; i < path.size(); ++i) at.push_back(i == 0 ? 0.0 : at.back() + (path[i] - path[i - 1]).norm());
+  return at;
+}
+
+// The point `distance` metres along `path` (at least two points), clamped to its ends; `at` is
+// DistancesAlong(path).
+Eigen::Vector2d PointAlong(const std::vector<Eigen::Vector2d>& path, const std::vector<double>& at, double distance) {
+  const std::size_t after = static_cast<std::size_t>(std::upper_bound(at.begin(), at.end(), distance) - at.begin());
+  const std::size_t i = std::clamp<std::size_t>(after, 1, path.size() - 1);
+  const double length = at[i] - at[i - 1];
+  const double fraction = length > 0.0 ? std::clamp((distance - at[i - 1]) / length, 0.0, 1.0) : 0.0;
+  return path[i - 1] + fraction * (path[i] - path[i - 1]);
+}
+
 }  // namespace
 
 Eigen::Vector2d Walker::PositionAt(double time_seconds) const {
-  std::vector<double> leg_lengths;
-  double one_way = 0.0;
-  for (std::size_t i = 1; i < path.size(); ++i) {
-    leg_lengths.push_back((path[i] - path[i - 1]).norm());
-    one_way += leg_lengths.back();
-  }
-  if (path.size() < 2 || one_way <= 0.0) return path.empty() ? Eigen::Vector2d::Zero() : path.front();
+  if (path.size() < 2) return path.empty() ? Eigen::Vector2d::Zero() : path.front();
+  const std::vector<double> at = DistancesAlong(path);
+  const double one_way = at.back();
+  if (one_way <= 0.0) return path.front();
   // Distance walked, folded onto one way: the walk goes out along the path and back.
   double along = std::fmod(start_offset_meters + speed_meters_per_second * time_seconds, 2.0 * one_way);
   if (along < 0.0) along += 2.0 * one_way;
   if (along > one_way) along = 2.0 * one_way - along;
-  for (std::size_t i = 0; i < leg_lengths.size(); ++i) {
-    if (along <= leg_lengths[i] || i + 1 == leg_lengths.size()) {
-      const double fraction = leg_lengths[i] > 0.0 ? std::min(1.0, along / leg_lengths[i]) : 0.0;
-      return path[i] + fraction * (path[i + 1] - path[i]);
-    }
-    along -= leg_lengths[i];
-  }
-  return path.back();
+  return PointAlong(path, at, along);
 }
 
 std::vector<Walker> MakeWalkersAlong(const std::vector<Eigen::Vector2d>& route, int count, std::uint32_t seed) {
   constexpr double kShortestWalkMeters = 8.0, kLongestWalkMeters = 20.0;
   constexpr double kSlowestMetersPerSecond = 0.8, kFastestMetersPerSecond = 1.4;
-  std::vector<double> at = {0.0};  // distance along the route of each waypoint
-  for (std::size_t i = 1; i < route.size(); ++i) at.push_back(at.back() + (route[i] - route[i - 1]).norm());
   std::vector<Walker> walkers;
+  if (route.size() < 2) return walkers;
+  const std::vector<double> at = DistancesAlong(route);
   if (count <= 0 || at.back() < kShortestWalkMeters) return walkers;
   std::seed_seq sequence{seed, 0x77616c6bu};
   std::mt19937 rng(sequence);
   const auto unit = [&rng] { return static_cast<double>(rng()) / 4294967296.0; };  // [0, 1)
-  // The point `distance` along the route.
-  const auto point_at = [&](double distance) {
-    const std::size_t leg = static_cast<std::size_t>(std::upper_bound(at.begin(), at.end(), distance) - at.begin());
-    const std::size_t i = std::clamp<std::size_t>(leg, 1, route.size() - 1);
-    const double length = at[i] - at[i - 1];
-    const double fraction = length > 0.0 ? std::clamp((distance - at[i - 1]) / length, 0.0, 1.0) : 0.0;
-    return Eigen::Vector2d(route[i - 1] + fraction * (route[i] - route[i - 1]));
-  };
   for (int k = 0; k < count; ++k) {
     const double length = std::min(at.back(), kShortestWalkMeters + unit() * (kLongestWalkMeters - kShortestWalkMeters));
     const double start = unit() * (at.back() - length);
     Walker walker;
-    walker.path.push_back(point_at(start));
+    walker.path.push_back(PointAlong(route, at, start));
     for (std::size_t i = 0; i < route.size(); ++i) {
       if (at[i] > start && at[i] < start + length) walker.path.push_back(route[i]);
     }
-    walker.path.push_back(point_at(start + length));
+    walker.path.push_back(PointAlong(route, at, start + length));
     walker.speed_meters_per_second = kSlowestMetersPerSecond + unit() * (kFastestMetersPerSecond - kSlowestMetersPerSecond);
     walker.start_offset_meters = unit() * 2.0 * length;
     walkers.push_back(walker);

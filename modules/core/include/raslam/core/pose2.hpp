@@ -47,6 +47,11 @@ class Pose2 {
 /// `a.inverse() * b`: the motion from a to b expressed in a's frame.
 inline Pose2 Between(const Pose2& a, const Pose2& b) { return a.inverse() * b; }
 
+/// x, y and theta are all finite.
+inline bool IsFinite(const Pose2& pose) {
+  return std::isfinite(pose.x()) && std::isfinite(pose.y()) && std::isfinite(pose.theta());
+}
+
 /// Jacobians of `c = a * b` with respect to (x, y, theta) of a and of b, where the parameters are
 /// the plain coordinates (not a tangent space). Used for first-order covariance propagation.
 void ComposeJacobians(const Pose2& a, const Pose2& b, Eigen::Matrix3d* d_a, Eigen::Matrix3d* d_b);

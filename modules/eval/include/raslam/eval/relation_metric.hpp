@@ -13,6 +13,9 @@ struct MeanStd {
   double stddev = 0.0;
 };
 
+/// The median of `values`, the mean of the two middle ones for an even count; 0 for none.
+double Median(std::vector<double> values);
+
 /// The relation metric of Kümmerle et al. 2009 ("On measuring the accuracy of SLAM algorithms").
 /// For each relation (t1, t2, δ*): δ = x_t1⁻¹ · x_t2 from the trajectory, error e = δ · δ*⁻¹;
 /// the translational error is |trans(e)| and the rotational error |rot(e)|.
@@ -23,6 +26,8 @@ struct RelationErrors {
   MeanStd translation_squared_square_meters;  ///< of |trans(e)|²
   MeanStd rotation_radians;                   ///< of |rot(e)|
   MeanStd rotation_squared_square_radians;    ///< of |rot(e)|²
+  double translation_median_meters = 0.0;     ///< of |trans(e)|
+  double translation_max_meters = 0.0;        ///< the largest |trans(e)|
   std::vector<double> translation_errors_meters;  ///< per used relation, in input order
   std::vector<double> rotation_errors_radians;
 };
