@@ -20,3 +20,8 @@ add_dependencies(published_figures_test raslam_cli)
 if(RASLAM_BUILD_EXAMPLES)
   add_dependencies(published_figures_test raslam_example_05_carmen_to_pcd)
 endif()
+
+# One short simulated world per class (issue 15), held to its measured error plus 10 %.
+raslam_add_gtest(generalization_test SOURCES generalization_test.cpp LIBRARIES raslam::io raslam::eval
+  PROPERTIES COST 50)
+add_dependencies(generalization_test raslam_cli)

@@ -139,9 +139,9 @@ struct AcesModeFigure {
 };
 
 constexpr AcesModeFigure kAcesModeFigures[] = {
-    {"IcpWithOdometry", "icp", true, 0.0859, 0.2047, 0.476},
+    {"IcpWithOdometry", "icp", true, 0.0667, 0.1280, 0.423},
     {"IcpWithoutOdometry", "icp", false, 0.2023, 0.7835, 0.639},
-    {"IcpGridWithOdometry", "icp+grid", true, 0.0454, 0.0598, 0.335},
+    {"IcpGridWithOdometry", "icp+grid", true, 0.0503, 0.0756, 0.339},
     {"IcpGridWithoutOdometry", "icp+grid", false, 0.0441, 0.0568, 0.323},
     {"RaslamWithOdometry", "raslam", true, 0.0386, 0.0362, 0.327},
     {"RaslamWithoutOdometry", "raslam", false, 0.0383, 0.0406, 0.319},
@@ -224,7 +224,7 @@ struct LocalizeFigure {
 
 constexpr LocalizeFigure kLocalizeFigures[] = {
     {"WithOdometry", true, 0.0414, 9, 0},
-    {"WithoutOdometry", false, 0.0373, 9, 8},
+    {"WithoutOdometry", false, 0.0373, 9, 2},
 };
 
 class AcesLocalize : public ::testing::TestWithParam<LocalizeFigure> {};

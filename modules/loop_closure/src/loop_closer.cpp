@@ -9,6 +9,7 @@
 #include <utility>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 
 namespace raslam::loop_closure {
@@ -96,6 +97,7 @@ LoopCloser::LoopCloser(const LoopCloserOptions& options) : options_(options) {
   Require(o.agreement_meters > 0.0, "agreement_meters", "> 0");
   Require(o.agreement_radians > 0.0, "agreement_radians", "> 0");
   Require(o.loop_information_scale > 0.0, "loop_information_scale", "> 0");
+  Require(o.max_match_anisotropy == 0.0 || o.max_match_anisotropy >= 1.0, "max_match_anisotropy", "0 or >= 1");
   Require(o.max_loop_chi_square > 0.0, "max_loop_chi_square", "> 0");
   Require(o.rebuild_shift_meters >= 0.0, "rebuild_shift_meters", ">= 0");
   Require(o.rebuild_shift_radians >= 0.0, "rebuild_shift_radians", ">= 0");
@@ -283,9 +285,19 @@ bool LoopCloser::TryLoop(std::size_t candidate) {
       return false;  // ambiguous: the starts disagree
     }
   }
+  Eigen::Matrix3d covariance = best.covariance;
+  if (options_.max_match_anisotropy > 0.0) {
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> translation(covariance.topLeftCorner<2, 2>());
+    const Eigen::Vector2d variances = translation.eigenvalues().cwiseMax(0.0);  // increasing
+    if (variances(1) > options_.max_match_anisotropy * options_.max_match_anisotropy * variances(0)) {
+      Eigen::Vector3d axis = Eigen::Vector3d::Zero();
+      axis.head<2>() = translation.eigenvectors().col(1);
+      covariance += options_.max_search_radius_meters * options_.max_search_radius_meters * axis * axis.transpose();
+      ++degenerate_loops_;
+    }
+  }
   const Eigen::Matrix3d information =
-      options_.loop_information_scale *
-      Information(ErrorCovariance(best.target_from_source, best.covariance));
+      options_.loop_information_scale * Information(ErrorCovariance(best.target_from_source, covariance));
   graph_.AddEdge(candidate, current, best.target_from_source, information);
   loop_edges_.push_back(graph_.edges.size() - 1);
   return true;

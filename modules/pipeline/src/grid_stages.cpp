@@ -22,6 +22,16 @@ grid::LikelihoodFieldMatcherOptions ProposerOptions(const LocalizationOptions& o
   return proposer;
 }
 
+/// `corrected` with the component of its correction along the match's degenerate direction
+/// taken out (ScanMatchOptions::hold_degenerate_axis); unchanged when the match had none.
+Pose2 HoldDegenerateAxis(const MatchSummary& match, const Pose2& registered, const Pose2& corrected) {
+  const Eigen::Vector2d& axis = match.degenerate_direction_map;
+  if (axis.isZero()) return corrected;
+  const Eigen::Vector2d held =
+      corrected.translation() - axis * axis.dot(corrected.translation() - registered.translation());
+  return Pose2(held.x(), held.y(), corrected.theta());
+}
+
 }  // namespace
 
 GridRefineStage::GridRefineStage(std::shared_ptr<const grid::OccupancyGrid> grid,
@@ -33,10 +43,16 @@ GridRefineStage::GridRefineStage(std::shared_ptr<const grid::OccupancyGrid> grid
 void GridRefineStage::ProcessFrame(Frame& frame) {
   frame.correction = CorrectionSummary{};
   if (!frame.previous_map_from_robot) return;  // the first scan defines the map
+  // Along a held degenerate axis (ScanMatchOptions::hold_degenerate_axis) the likelihood field
+  // is biased, and the registered pose's uncertainty there is the odometry's: left alone.
+  frame.correction.attempted = true;
+  if (!frame.match.degenerate_direction_map.isZero()) {
+    frame.correction.failure = "a degenerate match with odometry: the registered pose stands";
+    return;
+  }
   const PoseGaussian registered = RegisteredPose(frame);
   const grid::LikelihoodFieldMatch match =
       matcher_.Match(*grid_, frame.points_robot, registered.mean, &registered);
-  frame.correction.attempted = true;
   frame.correction.map_matched = match.accepted;
   frame.correction.failure = match.failure;
   if (match.accepted) frame.map_from_robot.mean = match.map_from_robot;
@@ -121,6 +137,8 @@ void GpfStage::ProcessFrame(Frame& frame) {
         refiner_.Match(*grid_, frame.points_robot, frame.map_from_robot.mean);
     if (match.accepted) frame.map_from_robot.mean = match.map_from_robot;
   }
+  if (feature_term_.matches().empty())
+    frame.map_from_robot.mean = HoldDegenerateAxis(frame.match, RegisteredPose(frame).mean, frame.map_from_robot.mean);
 }
 
 FeatureMapUpdateStage::FeatureMapUpdateStage(std::shared_ptr<ramf::FeatureMap> features)

@@ -77,7 +77,11 @@ void OdometryStage::ProcessFrame(Frame& frame) {
 
 ScanMatchStage::ScanMatchStage(const ScanMatchOptions& options,
                                std::shared_ptr<const registration::LocalSubmap> submap)
-    : Stage("scan_match"), options_(options), submap_(std::move(submap)), matcher_(options.icp) {
+    : Stage("scan_match"),
+      options_(options),
+      submap_(std::move(submap)),
+      matcher_(options.icp),
+      calibration_(options.odometry_calibration) {
   if (!submap_) throw std::invalid_argument("ScanMatchStage needs a submap");
   if (!(options.prediction_translation_stddev_meters_per_second > 0.0))
     throw std::invalid_argument(
@@ -95,6 +99,8 @@ ScanMatchStage::ScanMatchStage(const ScanMatchOptions& options,
     throw std::invalid_argument("ScanMatchOptions.gap_search_min_gain must be >= 0");
   if (!(options.degenerate_stddev_meters > 0.0))
     throw std::invalid_argument("ScanMatchOptions.degenerate_stddev_meters must be > 0");
+  if (!(options.degenerate_anisotropy == 0.0 || options.degenerate_anisotropy >= 1.0))
+    throw std::invalid_argument("ScanMatchOptions.degenerate_anisotropy must be 0 or >= 1");
 }
 
 void ScanMatchStage::CheckInputs(const Frame& frame) const {
@@ -135,6 +141,26 @@ void ScanMatchStage::ProcessFrame(Frame& frame) {
     return;
   }
   const PoseGaussian& prior = *frame.previous_map_from_robot;
+  // The odometry as read, and with its estimated systematic errors taken out (which is what the
+  // prediction, the fusion and the later stages use).
+  std::optional<Pose2> odometry_as_read;
+  if (frame.odometry_increment) {
+    odometry_as_read = frame.odometry_increment->mean;
+    frame.odometry_increment->mean = calibration_.Correct(*odometry_as_read);
+  }
+  // The previous frames' final poses since the span began against the odometry over them: a
+  // span of a few metres, every frame of it well matched, is one observation of the odometry's
+  // errors (a frame's match alone is biased by a percent or more).
+  if (calibration_span_) {
+    const Pose2 estimated = Between(calibration_span_->start, prior.mean);
+    if (calibration_span_->odometry.translation().norm() >= kCalibrationSpanMeters ||
+        std::abs(calibration_span_->odometry.theta()) >= kCalibrationSpanRadians) {
+      calibration_.Observe(calibration_span_->odometry, estimated);
+      calibration_span_.reset();
+    }
+  }
+  if (!calibration_span_) calibration_span_ = CalibrationSpan{prior.mean, Pose2()};
+  bool extends_span = false;
   // The previous frame's final pose joins the velocity window; the motion across a gap is no
   // velocity, so a gap restarts the window, and so does a relocalization.
   if (frame.previous_belief_reset ||
@@ -200,8 +226,17 @@ void ScanMatchStage::ProcessFrame(Frame& frame) {
     frame.match.correspondences = result.correspondences;
     if (result.accepted) {
       const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> translation(result.covariance.topLeftCorner<2, 2>());
+      // Eigenvalues come in increasing order: the last is the weakest direction.
+      const double strong = std::max(translation.eigenvalues()(0), 0.0), weak = translation.eigenvalues()(1);
       frame.match.degenerate =
-          translation.eigenvalues().maxCoeff() > options_.degenerate_stddev_meters * options_.degenerate_stddev_meters;
+          weak > options_.degenerate_stddev_meters * options_.degenerate_stddev_meters ||
+          (frame.odometry_increment && options_.degenerate_anisotropy > 0.0 &&
+           weak > options_.degenerate_anisotropy * options_.degenerate_anisotropy * strong);
+      if (frame.match.degenerate && frame.odometry_increment && options_.hold_degenerate_axis) {
+        const Eigen::Vector2d axis = translation.eigenvectors().col(1);
+        frame.match.degenerate_direction_map = axis;
+        result.covariance.topLeftCorner<2, 2>() += options_.icp.covariance_scale * axis * axis.transpose();
+      }
       // The match is the map pose; as an increment from the (fixed) prior its covariance is
       // rotated into the previous robot frame.
       PoseGaussian matched;
@@ -209,6 +244,7 @@ void ScanMatchStage::ProcessFrame(Frame& frame) {
       Eigen::Matrix3d rotate = Eigen::Matrix3d::Identity();
       rotate.topLeftCorner<2, 2>() = prior.mean.rotation().transpose();
       matched.covariance = rotate * result.covariance * rotate.transpose();
+      extends_span = odometry_as_read && !frame.match.degenerate;
       if (options_.fuse_odometry && frame.odometry_increment) {
         frame.increment = registration::FuseIndependent(matched, *frame.odometry_increment);
         frame.motion_source = MotionSource::kScanMatchFused;
@@ -221,6 +257,10 @@ void ScanMatchStage::ProcessFrame(Frame& frame) {
       }
     }
   }
+  if (extends_span && !frame.previous_belief_reset)
+    calibration_span_->odometry = calibration_span_->odometry * *odometry_as_read;
+  else
+    calibration_span_.reset();  // the next frame starts a new span
   frame.map_from_robot = Compose(prior, frame.increment);
 }
 

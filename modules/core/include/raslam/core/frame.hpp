@@ -50,6 +50,9 @@ struct MatchSummary {
   /// Accepted, but the scan barely constrains one direction of the translation (a bare
   /// corridor's axis): the prediction carries the motion along it.
   bool degenerate = false;
+  /// When degenerate with odometry (ScanMatchOptions::hold_degenerate_axis): that direction, a
+  /// unit vector in the map frame, along which the GPF keeps the registered pose; else zero.
+  Eigen::Vector2d degenerate_direction_map = Eigen::Vector2d::Zero();
 };
 
 /// One point feature (a tree trunk, a pole, a column) seen in a scan, in the robot frame.

@@ -49,6 +49,14 @@ struct LoopCloserOptions {
   std::size_t max_points_per_scan = 180;
   /// Loop edge information: the inverse of the ICP covariance times this (< 1 weakens it).
   double loop_information_scale = 1.0;
+  /// A loop match whose translation is this many times less certain along its weakest direction
+  /// than along its strongest (ratio of standard deviations) is a corridor seen twice: it fixes
+  /// the lateral position and the heading, but its information along the axis comes from the
+  /// noise of the wall normals and from where the two clouds end, not from structure. Along that
+  /// axis the edge gets a standard deviation of max_search_radius_meters (0 = off). In a
+  /// simulated office, loop edges above 20 were off by 0.03-3.8 m along the axis (up to 28 of
+  /// their standard deviations); those below 5.1 by at most 0.04 m.
+  double max_match_anisotropy = 10.0;
   /// Consistency: new loop edges that raise the graph's χ² at the optimum by more than this each
   /// are taken back, and after an optimization a loop edge whose own χ² exceeds it disagrees with
   /// the rest of the graph and is removed (3 dof; 16.27 is the 99.9 % point).
@@ -137,6 +145,8 @@ class LoopCloser {
   /// disagreed; the edge failed the consistency check (when added, or later).
   std::size_t rejected_no_match() const { return rejected_no_match_; }
   std::size_t rejected_ambiguous() const { return rejected_ambiguous_; }
+  /// Loop matches whose axis was left free (max_match_anisotropy), kept or not.
+  std::size_t degenerate_loops() const { return degenerate_loops_; }
   std::size_t rejected_inconsistent() const { return rejected_inconsistent_; }
   std::size_t optimizations() const { return optimizations_; }
   /// Wall time spent verifying candidates (ICP) and optimizing the graph (with its checks).
@@ -168,6 +178,7 @@ class LoopCloser {
   std::size_t keyframes_since_search_ = 0;
   std::size_t proposed_ = 0, rejected_ = 0, optimizations_ = 0;
   std::size_t rejected_no_match_ = 0, rejected_ambiguous_ = 0, rejected_inconsistent_ = 0;
+  std::size_t degenerate_loops_ = 0;
   double verification_seconds_ = 0.0, optimization_seconds_ = 0.0;
   std::unique_ptr<registration::IcpScanMatcher> matcher_;
 };

@@ -18,6 +18,7 @@
 #include "raslam/registration/icp_scan_matcher.hpp"
 #include "raslam/registration/local_submap.hpp"
 #include "raslam/registration/motion.hpp"
+#include "raslam/registration/odometry_calibration.hpp"
 #include "raslam/relocalization/global_localizer.hpp"
 
 namespace raslam::pipeline {
@@ -97,6 +98,32 @@ struct ScanMatchOptions {
   /// An accepted match whose translation standard deviation along its weakest direction is above
   /// this is marked degenerate in MatchSummary (metres; typical matches are near 0.01).
   double degenerate_stddev_meters = 0.1;
+  /// With odometry, a match is also degenerate when the standard deviation along its weakest
+  /// direction is more than this many times that along its strongest (0 = off). The Hessian's
+  /// information along a bare corridor's axis comes from the noise of the wall normals and
+  /// grows with the number of points: a 361-beam scan claimed 2-3 cm along the axis of an 80 m
+  /// corridor, and fusing that with the odometry made the corridor 15 % short. Without
+  /// odometry the weak match stays: the constant-velocity prediction, the only other source
+  /// along the axis, took ACES from 0.037 m to 0.206 m.
+  double degenerate_anisotropy = 10.0;
+  /// With odometry, a degenerate match says nothing along its weak direction: its variance
+  /// there becomes icp.covariance_scale (m²) before the fusion, so the odometry carries the
+  /// motion along it, and the GPF keeps the registered pose along it. A likelihood field
+  /// scores a point by its distance to the nearest occupied cell, not to the wall's line, so in
+  /// a bare corridor it pulls the points that extend the mapped walls back onto their ends: a
+  /// simulated 58 m corridor came out 53 m long in mode raslam (54 m in icp+grid) while ICP
+  /// alone (point-to-line) had it right. The scan that cannot see the motion along the axis
+  /// does not see it against the grid either. Frames where landmarks were matched are left to
+  /// the filter (they can fix the position along the axis); mode icp+grid's grid_refine leaves
+  /// such a frame at its registered pose (holding only the axis, ACES icp+grid went from 0.045
+  /// to 0.10 m; skipping the refinement, to 0.050 m, while the office went 0.046 -> 0.016 m).
+  /// Not applied without odometry: the constant-velocity prediction is then the only other
+  /// source along the axis, and it is worse (ACES raslam 0.038 -> 0.045 m, a log with dropped
+  /// scans 13 m off).
+  bool hold_degenerate_axis = true;
+  /// The odometry's scale errors and heading drift, estimated from the frames whose match is
+  /// well constrained and taken out of every odometry increment before it is used.
+  registration::OdometryCalibrationOptions odometry_calibration;
   /// False: a frame with an odometry increment takes it as its motion without matching the scan
   /// (MotionSource::kOdometry). Not in the YAML; mode localize sets it from
   /// LocalizeOptions::match_scans_with_odometry, as the saved map corrects every scan anyway.
@@ -122,6 +149,15 @@ class ScanMatchStage : public Stage {
   const ScanMatchOptions options_;
   std::shared_ptr<const registration::LocalSubmap> submap_;
   registration::IcpScanMatcher matcher_;
+  registration::OdometryCalibration calibration_;
+  /// Frames well matched in a row: the final pose before the first, and the odometry since.
+  struct CalibrationSpan {
+    Pose2 start;
+    Pose2 odometry;
+  };
+  std::optional<CalibrationSpan> calibration_span_;
+  static constexpr double kCalibrationSpanMeters = 2.0;
+  static constexpr double kCalibrationSpanRadians = 0.5;
   std::size_t matcher_target_version_ = 0;
   /// Final poses of the recent frames with their times, oldest first: the velocity window.
   std::deque<std::pair<double, Pose2>> recent_poses_;

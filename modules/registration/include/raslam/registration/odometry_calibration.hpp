@@ -1,0 +1,74 @@
+#pragma once
+
+#include <cstddef>
+
+#include <Eigen/Core>
+
+#include "raslam/core/pose2.hpp"
+
+namespace raslam::registration {
+
+/// The systematic errors of wheel odometry (Borenstein & Feng 1996): a translation scale (a
+/// wheel radius off), a rotation scale (the wheel base off) and a heading drift per metre (the
+/// two wheels' radii unequal). Estimated online from the increments where a scan match is well
+/// constrained, so that where it is not (a bare corridor, where the odometry carries the
+/// motion along the axis) the odometry's own bias is taken out.
+struct OdometryCalibrationOptions {
+  /// Off by default: on bench/generalize's worlds with odometry it recovered a simulated
+  /// robot's +1 % / -1 % / 0.5 deg/m to within 0.2 % and 0.1 deg/m, but raslam+lc's family
+  /// mean went from 0.0498 to 0.0518 m (office-d 0.094 -> 0.147 m, park-d 0.036 -> 0.051 m;
+  /// office-a 0.014 -> 0.010 m): the errors that remain are the loop closure's and the
+  /// walkers', not the odometry's bias (BENCHMARKS.md, issue 15 notes).
+  bool enabled = false;
+  /// An observation made this many metres driven (or radians turned) ago weighs e⁻¹ of a new
+  /// one: a bias that changes (a load, a tyre) is followed within about this distance.
+  double memory_meters = 30.0;
+  double memory_radians = 30.0;
+  /// Until the robot has driven about this far (turned about this much) the estimate stays near
+  /// no error: a prior worth this many metres (radians) of observations, forgotten like them.
+  double prior_meters = 5.0;
+  double prior_radians = 3.0;
+  /// Estimates are clamped to 1 ± max_scale_error and ± max_drift_radians_per_meter.
+  double max_scale_error = 0.05;
+  double max_drift_radians_per_meter = 0.035;  ///< 2°/m
+  /// An increment whose match and corrected odometry differ by more than this part of the
+  /// motion (plus 0.02 m; in heading plus 0.02 rad and twice max_drift_radians_per_meter per
+  /// metre, so that a drift that changes sign is still followed) is a slip or a bad match and
+  /// is not used (a fraction).
+  double max_disagreement = 0.2;
+};
+
+/// Throws std::invalid_argument naming the offending field.
+void Validate(const OdometryCalibrationOptions& options);
+
+class OdometryCalibration {
+ public:
+  explicit OdometryCalibration(const OdometryCalibrationOptions& options = {});
+
+  /// One increment seen by both the odometry (as read, uncorrected) and a well-constrained scan
+  /// match, both in the previous robot frame. Returns false when it was not used (disabled, a
+  /// slip, or no motion).
+  bool Observe(const Pose2& odometry, const Pose2& matched);
+
+  /// `odometry` (an increment as read) with the estimated errors taken out.
+  Pose2 Correct(const Pose2& odometry) const;
+
+  double translation_scale() const { return translation_scale_; }
+  double rotation_scale() const { return rotation_scale_; }
+  double drift_radians_per_meter() const { return drift_radians_per_meter_; }
+  std::size_t observations() const { return observations_; }
+
+ private:
+  void Solve();
+
+  OdometryCalibrationOptions options_;
+  // Translation: Σ w·(m·o)/|o| over Σ w·|o| (each metre driven one vote), with forgetting.
+  double translation_weight_, translation_sum_;
+  // Rotation: least squares of m_θ = s_r·o_θ + d·|o| (normal equations), with forgetting.
+  Eigen::Matrix2d rotation_normal_;
+  Eigen::Vector2d rotation_rhs_;
+  double translation_scale_ = 1.0, rotation_scale_ = 1.0, drift_radians_per_meter_ = 0.0;
+  std::size_t observations_ = 0;
+};
+
+}  // namespace raslam::registration
