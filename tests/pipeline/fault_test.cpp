@@ -267,9 +267,10 @@ sim::World CorridorWorld() {
 }
 
 // Along a bare corridor the scan fixes the pose across it and not along it, and the report counts
-// those matches as degenerate. With odometry the odometry carries the motion along it, but the
-// grid term still pulls back at the ends of the mapped walls: measured 3.96 m short at the end,
-// 10 % of the corridor (mode icp, without the grid term: 0.275 m). Without odometry the motion
+// those matches as degenerate. With odometry the odometry carries the motion along it, and the
+// GPF keeps the registered pose along the axis (ScanMatchOptions::hold_degenerate_axis): measured
+// 0.086 m off at most (3.96 m short at the end, 10 % of the corridor, when the grid term pulled
+// back at the ends of the mapped walls; mode icp, without the grid term: 0.275 m). Without odometry the motion
 // along it is not observable: the constant-velocity prediction decays and the robot seems to
 // stop (measured 35.8 m off at the end, a known limit in README.md).
 TEST(Faults, FortyMetreFeaturelessCorridor) {
@@ -283,7 +284,7 @@ TEST(Faults, FortyMetreFeaturelessCorridor) {
     // Measured 314 of 412 frames with odometry; 12 without, where the stalled estimate keeps the
     // scan near the mapped ends of the walls, which constrain it.
     EXPECT_GE(run.summary.degenerate_matches, with_odometry ? 283u : 11u);  // 314 / 12, less 10 %
-    EXPECT_LE(run.max_position_error_meters, kSlack * (with_odometry ? 3.964 : 35.825));
+    EXPECT_LE(run.max_position_error_meters, kSlack * (with_odometry ? 0.086 : 35.825));
   }
   // Mode icp, with odometry: no grid term to pull back at the ends of the walls.
   sim::SimulatorOptions sim_options;

@@ -143,10 +143,10 @@ constexpr AcesModeFigure kAcesModeFigures[] = {
     {"IcpWithoutOdometry", "icp", false, 0.2023, 0.7835, 0.639},
     {"IcpGridWithOdometry", "icp+grid", true, 0.0503, 0.0756, 0.339},
     {"IcpGridWithoutOdometry", "icp+grid", false, 0.0441, 0.0568, 0.323},
-    {"RaslamWithOdometry", "raslam", true, 0.0386, 0.0362, 0.327},
+    {"RaslamWithOdometry", "raslam", true, 0.0393, 0.0370, 0.329},
     {"RaslamWithoutOdometry", "raslam", false, 0.0383, 0.0406, 0.319},
-    {"RaslamLcWithOdometry", "raslam+lc", true, 0.0372, 0.0329, 0.332},
-    {"RaslamLcWithoutOdometry", "raslam+lc", false, 0.0371, 0.0357, 0.321},
+    {"RaslamLcWithOdometry", "raslam+lc", true, 0.0372, 0.0333, 0.333},
+    {"RaslamLcWithoutOdometry", "raslam+lc", false, 0.0372, 0.0360, 0.322},
 };
 
 class AcesMode : public ::testing::TestWithParam<AcesModeFigure> {};
@@ -184,7 +184,7 @@ struct FeaturesOffFigure {
 };
 
 constexpr FeaturesOffFigure kFeaturesOffFigures[] = {
-    {"WithOdometry", true, 0.0399},
+    {"WithOdometry", true, 0.0421},
     {"WithoutOdometry", false, 0.0368},
 };
 
@@ -223,8 +223,8 @@ struct LocalizeFigure {
 };
 
 constexpr LocalizeFigure kLocalizeFigures[] = {
-    {"WithOdometry", true, 0.0414, 9, 0},
-    {"WithoutOdometry", false, 0.0373, 9, 2},
+    {"WithOdometry", true, 0.0413, 9, 0},
+    {"WithoutOdometry", false, 0.0379, 9, 2},
 };
 
 class AcesLocalize : public ::testing::TestWithParam<LocalizeFigure> {};
