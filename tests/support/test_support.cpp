@@ -60,6 +60,12 @@ std::string WriteText(const std::string& name, const std::string& text) {
   return path;
 }
 
+double JsonNumber(const std::string& json, const std::string& key, std::size_t from) {
+  const std::size_t at = json.find("\"" + key + "\": ", from);
+  if (at == std::string::npos) return std::nan("");
+  return std::strtod(json.c_str() + at + key.size() + 4, nullptr);
+}
+
 std::string ReadText(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   std::ostringstream text;

@@ -45,6 +45,9 @@ std::string WriteText(const std::string& name, const std::string& text);
 /// The whole file as bytes ("" when it cannot be read).
 std::string ReadText(const std::string& path);
 
+/// The number after `"key": ` in a JSON text (the first occurrence after `from`); NaN if absent.
+double JsonNumber(const std::string& json, const std::string& key, std::size_t from = 0);
+
 /// Pose matcher: |Δx|, |Δy| <= tolerance_meters and |Δθ| <= tolerance_radians; prints both poses.
 ::testing::AssertionResult PosesNear(const Pose2& expected, const Pose2& actual,
                                      double tolerance_meters, double tolerance_radians);

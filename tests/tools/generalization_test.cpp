@@ -8,7 +8,6 @@
 // are not checked.
 #include <gtest/gtest.h>
 
-#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -33,11 +32,6 @@ const char* ScanLimit() {
   return limit != nullptr && *limit != '\0' ? limit : nullptr;
 }
 
-double JsonNumber(const std::string& json, const std::string& key) {
-  const std::size_t at = json.find("\"" + key + "\": ");
-  return at == std::string::npos ? std::nan("") : std::strtod(json.c_str() + at + key.size() + 4, nullptr);
-}
-
 struct Outcome {
   double translation_mean_meters = 0.0;
   double loop_edges = 0.0;
@@ -57,7 +51,7 @@ Outcome SimulateAndRun(const World& world, const std::string& extra = "") {
   const eval::RelationErrors errors =
       eval::EvaluateRelations(io::ReadRelations(dir + "/sim/relations.txt"), io::ReadTum(dir + "/run/trajectory.tum"));
   outcome.translation_mean_meters = errors.translation_meters.mean;
-  outcome.loop_edges = JsonNumber(testing::ReadText(dir + "/run/report.json"), "loop_edges");
+  outcome.loop_edges = testing::JsonNumber(testing::ReadText(dir + "/run/report.json"), "loop_edges");
   std::printf("[ measured ] %s: relation error %.4f m (median %.4f, max %.3f), %.0f loop edges%s\n", world.name,
               errors.translation_meters.mean, errors.translation_median_meters, errors.translation_max_meters,
               outcome.loop_edges, extra.c_str());

@@ -70,13 +70,6 @@ bool Raslam(const std::string& arguments) {
                                           : " — a regression");
 }
 
-/// The number after `"key": ` in a JSON text (the first occurrence after `from`); NaN if absent.
-double JsonNumber(const std::string& json, const std::string& key, std::size_t from = 0) {
-  const std::size_t at = json.find("\"" + key + "\": ", from);
-  if (at == std::string::npos) return std::nan("");
-  return std::strtod(json.c_str() + at + key.size() + 4, nullptr);
-}
-
 /// The run of the fixture `name` (tests/tools/shared_run.sh, a CTest fixture: the folder is
 /// $RASLAM_SHARED_RUNS/name); outside ctest, made here once per process with `arguments`.
 std::string SharedRun(const std::string& name, const std::string& arguments) {
@@ -163,7 +156,7 @@ TEST_P(AcesMode, ScoresAsPublished) {
   const std::optional<eval::RelationErrors> e = ScoreAcesRun(out, relations);
   if (!e) return;
   if (std::string(figure.mode) == "raslam+lc") {  // the loops are closed: ACES has many
-    EXPECT_GT(JsonNumber(testing::ReadText(out + "/report.json"), "loop_edges"), 50.0);
+    EXPECT_GT(testing::JsonNumber(testing::ReadText(out + "/report.json"), "loop_edges"), 50.0);
   }
   EXPECT_TRUE(AsPublished("translation mean (m)", e->translation_meters.mean, figure.translation_mean_meters));
   EXPECT_TRUE(AsPublished("translation std (m)", e->translation_meters.stddev, figure.translation_stddev_meters));
@@ -199,7 +192,7 @@ TEST_P(AcesFeaturesOff, ScoresAsPublished) {
   const std::string out = RunLog(log, "--mode raslam --config " + Quote(config), figure.with_odometry);
   ASSERT_FALSE(out.empty());
   const std::string report = testing::ReadText(out + "/report.json");
-  EXPECT_EQ(JsonNumber(report, "landmarks"), 0.0) << report;  // features off: no landmark map
+  EXPECT_EQ(testing::JsonNumber(report, "landmarks"), 0.0) << report;  // features off: no landmark map
   const std::optional<eval::RelationErrors> e = ScoreAcesRun(out, relations);
   if (!e) return;
   EXPECT_TRUE(AsPublished("translation mean (m)", e->translation_meters.mean, figure.translation_mean_meters));
@@ -238,7 +231,7 @@ TEST_P(AcesLocalize, TracksFromTheStartAsPublished) {
                                  figure.with_odometry);
   ASSERT_FALSE(out.empty());
   const std::string report = testing::ReadText(out + "/report.json");
-  EXPECT_EQ(JsonNumber(report, "frames_lost"), 0.0) << report;
+  EXPECT_EQ(testing::JsonNumber(report, "frames_lost"), 0.0) << report;
   const std::optional<eval::RelationErrors> e = ScoreAcesRun(out, relations);
   if (!e) return;
   EXPECT_TRUE(AsPublished("translation mean (m)", e->translation_meters.mean, figure.translation_mean_meters));
@@ -273,12 +266,12 @@ TEST_P(AcesLocalize, FindsItselfFromTheMiddleAsPublished) {
   const Trajectory track = io::ReadTum(out + "/trajectory.tum");
   if (ScanLimit()) {  // the cut map need not hold the middle of the log
     EXPECT_EQ(track.size(), *ScanLimit());
-    EXPECT_GE(JsonNumber(report, "searches"), 1.0) << report;
+    EXPECT_GE(testing::JsonNumber(report, "searches"), 1.0) << report;
     return;
   }
   const std::size_t found = report.find("\"kind\": \"found\"");
   ASSERT_NE(found, std::string::npos) << "never found:\n" << report;
-  const double found_at = JsonNumber(report, "scan", found);
+  const double found_at = testing::JsonNumber(report, "scan", found);
   const Trajectory mapped = io::ReadTum(map + "/trajectory.tum");
   ASSERT_EQ(mapped.size(), kAcesScans);
   ASSERT_EQ(track.size(), kAcesScans - kAcesScans / 2);
@@ -364,7 +357,7 @@ TEST(PublishedFigures, VictoriaParkAgainstGps) {
     const Trajectory trajectory = io::ReadTum(out + "/trajectory.tum");
     ASSERT_EQ(trajectory.size(), expected_scans);
     if (seed == 1 && !ScanLimit()) {
-      EXPECT_TRUE(AsPublished("landmarks, seed 1", JsonNumber(testing::ReadText(out + "/report.json"), "landmarks"),
+      EXPECT_TRUE(AsPublished("landmarks, seed 1", testing::JsonNumber(testing::ReadText(out + "/report.json"), "landmarks"),
                               kVictoriaParkLandmarks));
     }
     const GpsErrors e = ScoreAgainstGps(trajectory, fixes);
@@ -417,7 +410,7 @@ TEST_P(SimulatedPark, ScoresAsPublished) {
   const std::string out = testing::MakeTempDir() + "/park";
   ASSERT_TRUE(Raslam("demo --world park --mode raslam --out " + Quote(out) + " --config " + Quote(config) +
                      (figure.with_odometry ? "" : " --no-odometry")));
-  const double error = JsonNumber(testing::ReadText(out + "/report.json"), "translation_mean_meters");
+  const double error = testing::JsonNumber(testing::ReadText(out + "/report.json"), "translation_mean_meters");
   EXPECT_TRUE(AsPublished("translation mean (m)", error, figure.translation_mean_meters));
 }
 
@@ -519,7 +512,7 @@ TEST(RaslamEval, ScoresTheAcesRunAsTheMetricIsDefined) {
     ASSERT_EQ(o.status, 0) << o.err;
     const auto expected = MetricFromDefinition(relations, trajectory);
     for (const auto& [key, value] : expected) {
-      const double printed = JsonNumber(o.out, key);
+      const double printed = testing::JsonNumber(o.out, key);
       EXPECT_NEAR(printed, value, 1e-8 * std::abs(value) + 1e-15) << key << " in\n" << o.out;
     }
     if (trajectory == whole && !ScanLimit()) {

@@ -9,8 +9,9 @@
 #include <utility>
 
 #include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
+
+#include "raslam/registration/motion.hpp"
 
 namespace raslam::loop_closure {
 namespace {
@@ -286,15 +287,10 @@ bool LoopCloser::TryLoop(std::size_t candidate) {
     }
   }
   Eigen::Matrix3d covariance = best.covariance;
-  if (options_.max_match_anisotropy > 0.0) {
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> translation(covariance.topLeftCorner<2, 2>());
-    const Eigen::Vector2d variances = translation.eigenvalues().cwiseMax(0.0);  // increasing
-    if (variances(1) > options_.max_match_anisotropy * options_.max_match_anisotropy * variances(0)) {
-      Eigen::Vector3d axis = Eigen::Vector3d::Zero();
-      axis.head<2>() = translation.eigenvectors().col(1);
-      covariance += options_.max_search_radius_meters * options_.max_search_radius_meters * axis * axis.transpose();
-      ++degenerate_loops_;
-    }
+  if (const auto axis = registration::DegenerateTranslationAxis(covariance, options_.max_match_anisotropy)) {
+    registration::FreeTranslationAxis(*axis, options_.max_search_radius_meters * options_.max_search_radius_meters,
+                                      &covariance);
+    ++degenerate_loops_;
   }
   const Eigen::Matrix3d information =
       options_.loop_information_scale * Information(ErrorCovariance(best.target_from_source, covariance));

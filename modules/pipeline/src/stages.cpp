@@ -148,19 +148,8 @@ void ScanMatchStage::ProcessFrame(Frame& frame) {
     odometry_as_read = frame.odometry_increment->mean;
     frame.odometry_increment->mean = calibration_.Correct(*odometry_as_read);
   }
-  // The previous frames' final poses since the span began against the odometry over them: a
-  // span of a few metres, every frame of it well matched, is one observation of the odometry's
-  // errors (a frame's match alone is biased by a percent or more).
-  if (calibration_span_) {
-    const Pose2 estimated = Between(calibration_span_->start, prior.mean);
-    if (calibration_span_->odometry.translation().norm() >= kCalibrationSpanMeters ||
-        std::abs(calibration_span_->odometry.theta()) >= kCalibrationSpanRadians) {
-      calibration_.Observe(calibration_span_->odometry, estimated);
-      calibration_span_.reset();
-    }
-  }
-  if (!calibration_span_) calibration_span_ = CalibrationSpan{prior.mean, Pose2()};
-  bool extends_span = false;
+  calibration_.StartFrame(prior.mean);
+  bool well_matched = false;  // with odometry, accepted and not degenerate: the span goes on
   // The previous frame's final pose joins the velocity window; the motion across a gap is no
   // velocity, so a gap restarts the window, and so does a relocalization.
   if (frame.previous_belief_reset ||
@@ -225,17 +214,14 @@ void ScanMatchStage::ProcessFrame(Frame& frame) {
     frame.match.fitness_square_meters = result.fitness_square_meters;
     frame.match.correspondences = result.correspondences;
     if (result.accepted) {
-      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> translation(result.covariance.topLeftCorner<2, 2>());
-      // Eigenvalues come in increasing order: the last is the weakest direction.
-      const double strong = std::max(translation.eigenvalues()(0), 0.0), weak = translation.eigenvalues()(1);
-      frame.match.degenerate =
-          weak > options_.degenerate_stddev_meters * options_.degenerate_stddev_meters ||
-          (frame.odometry_increment && options_.degenerate_anisotropy > 0.0 &&
-           weak > options_.degenerate_anisotropy * options_.degenerate_anisotropy * strong);
-      if (frame.match.degenerate && frame.odometry_increment && options_.hold_degenerate_axis) {
-        const Eigen::Vector2d axis = translation.eigenvectors().col(1);
-        frame.match.degenerate_direction_map = axis;
-        result.covariance.topLeftCorner<2, 2>() += options_.icp.covariance_scale * axis * axis.transpose();
+      // The anisotropy test only with odometry: without it the weak match is the best there is.
+      const std::optional<Eigen::Vector2d> axis = registration::DegenerateTranslationAxis(
+          result.covariance, frame.odometry_increment ? options_.degenerate_anisotropy : 0.0,
+          options_.degenerate_stddev_meters);
+      frame.match.degenerate = axis.has_value();
+      if (axis && frame.odometry_increment && options_.hold_degenerate_axis) {
+        frame.match.degenerate_direction_map = *axis;
+        registration::FreeTranslationAxis(*axis, options_.icp.covariance_scale, &result.covariance);
       }
       // The match is the map pose; as an increment from the (fixed) prior its covariance is
       // rotated into the previous robot frame.
@@ -244,7 +230,7 @@ void ScanMatchStage::ProcessFrame(Frame& frame) {
       Eigen::Matrix3d rotate = Eigen::Matrix3d::Identity();
       rotate.topLeftCorner<2, 2>() = prior.mean.rotation().transpose();
       matched.covariance = rotate * result.covariance * rotate.transpose();
-      extends_span = odometry_as_read && !frame.match.degenerate;
+      well_matched = odometry_as_read && !frame.match.degenerate && !frame.previous_belief_reset;
       if (options_.fuse_odometry && frame.odometry_increment) {
         frame.increment = registration::FuseIndependent(matched, *frame.odometry_increment);
         frame.motion_source = MotionSource::kScanMatchFused;
@@ -257,10 +243,7 @@ void ScanMatchStage::ProcessFrame(Frame& frame) {
       }
     }
   }
-  if (extends_span && !frame.previous_belief_reset)
-    calibration_span_->odometry = calibration_span_->odometry * *odometry_as_read;
-  else
-    calibration_span_.reset();  // the next frame starts a new span
+  calibration_.FinishFrame(well_matched ? odometry_as_read : std::nullopt);
   frame.map_from_robot = Compose(prior, frame.increment);
 }
 

@@ -1,9 +1,11 @@
 #include "raslam/registration/motion.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 
 namespace raslam::registration {
@@ -56,6 +58,21 @@ PoseGaussian FuseIndependent(const PoseGaussian& a, const PoseGaussian& b) {
   fused.mean = Pose2::FromVector(mean);
   fused.covariance = 0.5 * (fused.covariance + fused.covariance.transpose());
   return fused;
+}
+
+std::optional<Eigen::Vector2d> DegenerateTranslationAxis(const Eigen::Matrix3d& covariance, double max_anisotropy,
+                                                         double max_stddev_meters) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> translation(covariance.topLeftCorner<2, 2>());
+  // Eigenvalues come in increasing order: the last is the weakest direction.
+  const double strong = std::max(translation.eigenvalues()(0), 0.0), weak = translation.eigenvalues()(1);
+  const bool degenerate = weak > max_stddev_meters * max_stddev_meters ||
+                          (max_anisotropy > 0.0 && weak > max_anisotropy * max_anisotropy * strong);
+  if (!degenerate) return std::nullopt;
+  return Eigen::Vector2d(translation.eigenvectors().col(1));
+}
+
+void FreeTranslationAxis(const Eigen::Vector2d& axis, double variance_square_meters, Eigen::Matrix3d* covariance) {
+  covariance->topLeftCorner<2, 2>() += variance_square_meters * axis * axis.transpose();
 }
 
 }  // namespace raslam::registration

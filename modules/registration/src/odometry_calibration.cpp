@@ -70,6 +70,23 @@ bool OdometryCalibration::Observe(const Pose2& odometry, const Pose2& matched) {
   return true;
 }
 
+void OdometryCalibration::StartFrame(const Pose2& previous_final_pose) {
+  if (!options_.enabled) return;
+  if (span_ && (span_->odometry.translation().norm() >= kSpanMeters || std::abs(span_->odometry.theta()) >= kSpanRadians)) {
+    Observe(span_->odometry, Between(span_->start, previous_final_pose));
+    span_.reset();
+  }
+  if (!span_) span_ = Span{previous_final_pose, Pose2()};
+}
+
+void OdometryCalibration::FinishFrame(const std::optional<Pose2>& well_matched_odometry) {
+  if (!options_.enabled) return;
+  if (well_matched_odometry && span_)
+    span_->odometry = span_->odometry * *well_matched_odometry;
+  else
+    span_.reset();
+}
+
 void OdometryCalibration::Solve() {
   const double s = options_.max_scale_error, d = options_.max_drift_radians_per_meter;
   translation_scale_ = std::clamp(translation_sum_ / translation_weight_, 1.0 - s, 1.0 + s);

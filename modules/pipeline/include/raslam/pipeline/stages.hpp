@@ -150,14 +150,6 @@ class ScanMatchStage : public Stage {
   std::shared_ptr<const registration::LocalSubmap> submap_;
   registration::IcpScanMatcher matcher_;
   registration::OdometryCalibration calibration_;
-  /// Frames well matched in a row: the final pose before the first, and the odometry since.
-  struct CalibrationSpan {
-    Pose2 start;
-    Pose2 odometry;
-  };
-  std::optional<CalibrationSpan> calibration_span_;
-  static constexpr double kCalibrationSpanMeters = 2.0;
-  static constexpr double kCalibrationSpanRadians = 0.5;
   std::size_t matcher_target_version_ = 0;
   /// Final poses of the recent frames with their times, oldest first: the velocity window.
   std::deque<std::pair<double, Pose2>> recent_poses_;

@@ -1,5 +1,10 @@
 #pragma once
 
+#include <limits>
+#include <optional>
+
+#include <Eigen/Core>
+
 #include "raslam/core/pose2.hpp"
 
 namespace raslam::registration {
@@ -26,5 +31,19 @@ PoseGaussian OdometryIncrement(const Pose2& odom_from_previous, const Pose2& odo
 /// (Lu & Milios 1997): Σ = (Σa⁻¹ + Σb⁻¹)⁻¹, μ = Σ (Σa⁻¹ μa + Σb⁻¹ μb), headings taken relative
 /// to `a` so that the wrap at ±π does not matter.
 PoseGaussian FuseIndependent(const PoseGaussian& a, const PoseGaussian& b);
+
+/// The weakest direction of the translation part of a pose covariance (a unit vector in the
+/// covariance's frame) when the match it describes is degenerate there: its standard deviation
+/// is above `max_stddev_meters`, or more than `max_anisotropy` times the strongest direction's
+/// (0 = that test off). A point-to-line match in a bare corridor claims information along the
+/// axis from the noise of the wall normals, so the ratio finds a corridor where the absolute
+/// figure does not. nullopt when neither test fires.
+std::optional<Eigen::Vector2d> DegenerateTranslationAxis(
+    const Eigen::Matrix3d& covariance, double max_anisotropy,
+    double max_stddev_meters = std::numeric_limits<double>::infinity());
+
+/// Adds `variance_square_meters` to `covariance` along the translation direction `axis` (unit):
+/// what a degenerate match says along its axis is then as good as nothing.
+void FreeTranslationAxis(const Eigen::Vector2d& axis, double variance_square_meters, Eigen::Matrix3d* covariance);
 
 }  // namespace raslam::registration

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstddef>
+#include <optional>
 
 #include <Eigen/Core>
 
@@ -53,6 +54,15 @@ class OdometryCalibration {
   /// `odometry` (an increment as read) with the estimated errors taken out.
   Pose2 Correct(const Pose2& odometry) const;
 
+  /// Frame by frame, the way ScanMatchStage feeds it: a span of frames well matched in a row,
+  /// 2 m driven or 0.5 rad turned, is one Observe() of the odometry over it against the final
+  /// poses at its ends (a single frame's match is biased by a percent or more). StartFrame
+  /// takes the final pose of the frame before (it ends a span that is long enough and starts
+  /// one); FinishFrame the frame's increment as read when it was well matched (the span goes
+  /// on), else nullopt (the next frame starts a new span). Nothing when disabled.
+  void StartFrame(const Pose2& previous_final_pose);
+  void FinishFrame(const std::optional<Pose2>& well_matched_odometry);
+
   double translation_scale() const { return translation_scale_; }
   double rotation_scale() const { return rotation_scale_; }
   double drift_radians_per_meter() const { return drift_radians_per_meter_; }
@@ -69,6 +79,14 @@ class OdometryCalibration {
   Eigen::Vector2d rotation_rhs_;
   double translation_scale_ = 1.0, rotation_scale_ = 1.0, drift_radians_per_meter_ = 0.0;
   std::size_t observations_ = 0;
+  /// The frames well matched in a row: the final pose before the first, and the odometry since.
+  struct Span {
+    Pose2 start;
+    Pose2 odometry;
+  };
+  std::optional<Span> span_;
+  static constexpr double kSpanMeters = 2.0;
+  static constexpr double kSpanRadians = 0.5;
 };
 
 }  // namespace raslam::registration
