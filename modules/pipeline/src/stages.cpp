@@ -101,6 +101,14 @@ ScanMatchStage::ScanMatchStage(const ScanMatchOptions& options,
     throw std::invalid_argument("ScanMatchOptions.degenerate_stddev_meters must be > 0");
   if (!(options.degenerate_anisotropy == 0.0 || options.degenerate_anisotropy >= 1.0))
     throw std::invalid_argument("ScanMatchOptions.degenerate_anisotropy must be 0 or >= 1");
+  if (!(options.odometry_disagreement_chi2 >= 0.0))
+    throw std::invalid_argument("ScanMatchOptions.odometry_disagreement_chi2 must be >= 0");
+  if (!(options.max_discriminating_fraction >= 0.0 && options.max_discriminating_fraction <= 1.0))
+    throw std::invalid_argument("ScanMatchOptions.max_discriminating_fraction must be in [0, 1]");
+  if (!(options.disagreement_margin_meters >= 0.0))
+    throw std::invalid_argument("ScanMatchOptions.disagreement_margin_meters must be >= 0");
+  if (!(options.moving_object_memory_seconds >= 0.0))
+    throw std::invalid_argument("ScanMatchOptions.moving_object_memory_seconds must be >= 0");
 }
 
 void ScanMatchStage::CheckInputs(const Frame& frame) const {
@@ -130,6 +138,29 @@ PoseGaussian ScanMatchStage::Predict(const Frame& frame) const {
   prediction.covariance = Eigen::Vector3d(sigma_t * sigma_t, sigma_t * sigma_t, sigma_r * sigma_r)
                               .asDiagonal();
   return prediction;
+}
+
+bool ScanMatchStage::MovesWithTheRobot(const Frame& frame, const registration::IcpScanMatcher::Cloud& source,
+                                       const Pose2& match_map_pose, const PoseGaussian& matched,
+                                       const Pose2& prior) {
+  // A match and an odometry increment that cannot both be right, where only a few points tell
+  // them apart: something in view moved with the robot (a person walking ahead in a corridor
+  // holds the match still). Where most of the scan tells them apart, the odometry is wrong (a
+  // slip) and the fusion goes on.
+  if (!options_.fuse_odometry || !frame.odometry_increment || options_.odometry_disagreement_chi2 <= 0.0)
+    return false;
+  const PoseGaussian& odometry = *frame.odometry_increment;
+  if (registration::MahalanobisSquared(matched, odometry) <= options_.odometry_disagreement_chi2) return false;
+  const double apart_meters = (matched.mean.translation() - odometry.mean.translation()).norm();
+  const double discriminating = matcher_.DiscriminatingFraction(
+      source, match_map_pose, prior * odometry.mean,
+      std::max(options_.disagreement_margin_meters, 0.5 * apart_meters));
+  if (discriminating >= options_.max_discriminating_fraction) return false;
+  // One such frame may be a correction the odometry missed (a door jamb seen again after a
+  // slip); a second within moving_object_memory_seconds is something that moves.
+  const bool suspected = frame.time_seconds - last_disagreement_seconds_ <= options_.moving_object_memory_seconds;
+  last_disagreement_seconds_ = frame.time_seconds;
+  return suspected;
 }
 
 void ScanMatchStage::ProcessFrame(Frame& frame) {
@@ -231,7 +262,20 @@ void ScanMatchStage::ProcessFrame(Frame& frame) {
       rotate.topLeftCorner<2, 2>() = prior.mean.rotation().transpose();
       matched.covariance = rotate * result.covariance * rotate.transpose();
       well_matched = odometry_as_read && !frame.match.degenerate && !frame.previous_belief_reset;
-      if (options_.fuse_odometry && frame.odometry_increment) {
+      if (MovesWithTheRobot(frame, *source, result.target_from_source, matched, prior.mean)) {
+        frame.match.accepted = false;
+        frame.match.failure = "a few points disagree with the odometry";
+        frame.match.degenerate = false;
+        // The GPF keeps the odometry's pose along the direction of the disagreement: the grid
+        // sees the moving thing too.
+        const Eigen::Vector2d apart = matched.mean.translation() - frame.odometry_increment->mean.translation();
+        frame.match.degenerate_direction_map = options_.hold_degenerate_axis && apart.norm() > 0.0
+                                                   ? Eigen::Vector2d(prior.mean.rotation() * apart.normalized())
+                                                   : Eigen::Vector2d::Zero();
+        frame.increment = *frame.odometry_increment;
+        frame.motion_source = MotionSource::kOdometry;
+        well_matched = false;
+      } else if (options_.fuse_odometry && frame.odometry_increment) {
         frame.increment = registration::FuseIndependent(matched, *frame.odometry_increment);
         frame.motion_source = MotionSource::kScanMatchFused;
       } else if (options_.fuse_prediction && !frame.odometry_increment && recent_poses_.size() >= 2) {

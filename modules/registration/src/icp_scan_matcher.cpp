@@ -125,6 +125,27 @@ class IcpScanMatcher::Impl {
     return result;
   }
 
+  double DiscriminatingFraction(const Cloud& source, const Pose2& match, const Pose2& alternative,
+                                double margin_meters) {
+    if (!tree_) return 0.0;
+    tree_->SetSearchRadius(options_.inlier_distance_meters);
+    const double inlier_sq = options_.inlier_distance_meters * options_.inlier_distance_meters;
+    const double c = std::cos(match.theta()), s = std::sin(match.theta());
+    const double ca = std::cos(alternative.theta()), sa = std::sin(alternative.theta());
+    std::size_t line_inliers = 0, discriminating = 0;
+    for (const PointT& p : source.points) {
+      PointToLine term;
+      if (!Associate(p, match, c, s, inlier_sq, &term) || !term.on_line) continue;
+      ++line_inliers;
+      const PointT& t = target_->points[index_[0]];
+      const Eigen::Vector2d& n = *Normal(index_[0]);
+      const double residual = n.x() * (ca * p.x - sa * p.y + alternative.x() - t.x) +
+                              n.y() * (sa * p.x + ca * p.y + alternative.y() - t.y);
+      if (std::abs(residual) - std::abs(term.residual) > margin_meters) ++discriminating;
+    }
+    return line_inliers > 0 ? static_cast<double>(discriminating) / static_cast<double>(line_inliers) : 0.0;
+  }
+
  private:
   // One source point p against the target at `pose` (c, s: its cos and sin): the nearest target
   // point within the gate and, where that point lies on a line, the point-to-line residual
@@ -296,6 +317,11 @@ void IcpScanMatcher::setInputTarget(const Cloud::ConstPtr& target) { impl_->SetT
 
 MatchResult IcpScanMatcher::Match(const Cloud::ConstPtr& source, const Pose2& initial_guess) {
   return impl_->Match(source, initial_guess);
+}
+
+double IcpScanMatcher::DiscriminatingFraction(const Cloud& source, const Pose2& match, const Pose2& alternative,
+                                              double margin_meters) {
+  return impl_->DiscriminatingFraction(source, match, alternative, margin_meters);
 }
 
 }  // namespace raslam::registration

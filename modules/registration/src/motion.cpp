@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <string>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 
@@ -58,6 +59,13 @@ PoseGaussian FuseIndependent(const PoseGaussian& a, const PoseGaussian& b) {
   fused.mean = Pose2::FromVector(mean);
   fused.covariance = 0.5 * (fused.covariance + fused.covariance.transpose());
   return fused;
+}
+
+double MahalanobisSquared(const PoseGaussian& a, const PoseGaussian& b) {
+  Eigen::Vector3d difference = a.mean.vector() - b.mean.vector();
+  difference.z() = NormalizeAngle(difference.z());
+  const Eigen::Matrix3d sum = a.covariance + b.covariance;
+  return difference.dot(sum.ldlt().solve(difference));
 }
 
 std::optional<Eigen::Vector2d> DegenerateTranslationAxis(const Eigen::Matrix3d& covariance, double max_anisotropy,

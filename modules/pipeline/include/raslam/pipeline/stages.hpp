@@ -1,6 +1,7 @@
 #pragma once
 
 #include <deque>
+#include <limits>
 #include <map>
 #include <memory>
 #include <utility>
@@ -106,6 +107,21 @@ struct ScanMatchOptions {
   /// odometry the weak match stays: the constant-velocity prediction, the only other source
   /// along the axis, took ACES from 0.037 m to 0.206 m.
   double degenerate_anisotropy = 10.0;
+  /// With odometry, a match whose squared Mahalanobis distance from the odometry increment
+  /// (their covariances summed) is above this disagrees with it (0 = always fuse; 16.3 is the
+  /// 99.9 % point of χ² with 3 degrees of freedom). When fewer than max_discriminating_fraction
+  /// of the match's points tell the two apart (their distance to the submap's lines grows by
+  /// more than half the translation between them, and at least disagreement_margin_meters),
+  /// and another such frame came within moving_object_memory_seconds, something in view moves
+  /// with the robot: the match is not accepted, the odometry carries the frame, and (with
+  /// hold_degenerate_axis) the GPF keeps its pose along the disagreement. People walking ahead
+  /// in a simulated 80 m corridor held the match still and made the corridor 22 % short; the
+  /// first such frame is fused as before, since it may be a correction the odometry missed.
+  /// The memory was chosen on the simulated family: 1 s against 0.3 and 0.15 s (BENCHMARKS.md).
+  double odometry_disagreement_chi2 = 16.3;
+  double max_discriminating_fraction = 0.5;
+  double disagreement_margin_meters = 0.02;
+  double moving_object_memory_seconds = 1.0;
   /// With odometry, a degenerate match says nothing along its weak direction: its variance
   /// there becomes icp.covariance_scale (m²) before the fusion, so the odometry carries the
   /// motion along it, and the GPF keeps the registered pose along it. A likelihood field
@@ -145,6 +161,10 @@ class ScanMatchStage : public Stage {
 
  private:
   PoseGaussian Predict(const Frame& frame) const;
+  /// With odometry: the match disagrees with the odometry, only a few of its points tell the
+  /// two apart, and it is the second such frame within moving_object_memory_seconds.
+  bool MovesWithTheRobot(const Frame& frame, const registration::IcpScanMatcher::Cloud& source,
+                         const Pose2& match_map_pose, const PoseGaussian& matched, const Pose2& prior);
 
   const ScanMatchOptions options_;
   std::shared_ptr<const registration::LocalSubmap> submap_;
@@ -153,6 +173,7 @@ class ScanMatchStage : public Stage {
   std::size_t matcher_target_version_ = 0;
   /// Final poses of the recent frames with their times, oldest first: the velocity window.
   std::deque<std::pair<double, Pose2>> recent_poses_;
+  double last_disagreement_seconds_ = -std::numeric_limits<double>::infinity();
 };
 
 /// Offers the scan to the local submap at the frame's final pose. Runs last.

@@ -85,6 +85,13 @@ class IcpScanMatcher {
   void setInputTarget(const Cloud::ConstPtr& target);
   /// Aligns `source` to the target starting from `initial_guess` (target_from_source).
   MatchResult Match(const Cloud::ConstPtr& source, const Pose2& initial_guess);
+  /// Of the points of `source` that lie on a target line at `match` (within the inlier
+  /// distance), the fraction whose point-to-line distance is larger by more than
+  /// `margin_meters` at `alternative`: the points that tell the two poses apart. When a match
+  /// and the odometry disagree, a small fraction says a few points carried the match away (a
+  /// person walking ahead in a corridor); most of the scan says the odometry is wrong.
+  double DiscriminatingFraction(const Cloud& source, const Pose2& match, const Pose2& alternative,
+                                double margin_meters);
 
   const IcpOptions& options() const { return options_; }
 

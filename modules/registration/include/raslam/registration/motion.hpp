@@ -32,6 +32,11 @@ PoseGaussian OdometryIncrement(const Pose2& odom_from_previous, const Pose2& odo
 /// to `a` so that the wrap at ±π does not matter.
 PoseGaussian FuseIndependent(const PoseGaussian& a, const PoseGaussian& b);
 
+/// (μa − μb)ᵀ (Σa + Σb)⁻¹ (μa − μb) of two independent estimates of the same increment, the
+/// heading difference wrapped to (−π, π]: how far apart they are for their uncertainties (χ²
+/// with 3 degrees of freedom when both are right).
+double MahalanobisSquared(const PoseGaussian& a, const PoseGaussian& b);
+
 /// The weakest direction of the translation part of a pose covariance (a unit vector in the
 /// covariance's frame) when the match it describes is degenerate there: its standard deviation
 /// is above `max_stddev_meters`, or more than `max_anisotropy` times the strongest direction's
