@@ -293,5 +293,41 @@ TEST(Faults, FortyMetreFeaturelessCorridor) {
   EXPECT_LE(icp.max_position_error_meters, kSlack * 0.275);
 }
 
+// A person walks ahead of the robot down the bare corridor, slower than the robot, so that the
+// laser sees them for most of it. The scan match then fixes the motion along the axis from the
+// person alone and holds the robot still with them; with odometry it is caught as something
+// moving with the robot (ScanMatchOptions::odometry_disagreement_chi2) and the odometry
+// carries those frames. Measured 0.233 m off at most, and 22.7 m with the check off (the
+// robot held still beside the person; the corridor without the person: 0.086 m).
+TEST(Faults, PersonWalkingAheadInACorridor) {
+  const std::vector<Eigen::Vector2d> path = {{-3.0, 0.0}, {43.0, 0.0}, {43.0, 2.0}};
+  sim::World world = CorridorWorld();
+  sim::Walker person;
+  person.path = {Eigen::Vector2d(2.0, 0.6), Eigen::Vector2d(39.0, 0.6)};
+  person.speed_meters_per_second = 0.5;  // the robot drives at 0.6 m/s
+  world.walkers.push_back(person);
+  sim::SimulatorOptions sim_options;
+  sim_options.laser.max_range_meters = 8.0;
+  const auto max_position_error = [&](bool check_on) {
+    sim::Simulator simulator(world, path, sim_options);
+    FaultySource source(simulator, {}, {});
+    RunOptions options;
+    options.mode = Mode::kRaslam;
+    if (!check_on) options.scan_match.odometry_disagreement_chi2 = 0.0;
+    const RunSummary summary = pipeline::Run(source, options);
+    const Trajectory& truth = source.truth();
+    double worst = 0.0;
+    for (std::size_t i = 0; i < truth.size(); ++i) {
+      const Pose2 estimate = truth.front().pose * summary.laser_trajectory[i].pose;
+      worst = std::max(worst, (estimate.translation() - truth[i].pose.translation()).norm());
+    }
+    std::printf("  moving-object check %s: max position error %.3f m\n", check_on ? "on" : "off", worst);
+    return worst;
+  };
+  const double on = max_position_error(true), off = max_position_error(false);
+  EXPECT_LE(on, kSlack * 0.233);
+  EXPECT_GT(off, 2.0 * on);
+}
+
 }  // namespace
 }  // namespace raslam::pipeline

@@ -128,6 +128,46 @@ TEST(IcpScanMatcher, CorridorGivesLongEllipseAlongItsAxis) {
       << "covariance\n" << result.covariance << "\nat " << ::testing::PrintToString(result.target_from_source);
 }
 
+// A corridor with a person 3 m ahead who walked on as far as the robot drove: the scan looks
+// the same, and the match says the robot stood still. Against the odometry's 0.1 m forward only
+// the person's points tell the two apart; against 0.1 m sideways, the walls do.
+TEST(IcpScanMatcher, DiscriminateNamesThePointsThatTellTwoPosesApart) {
+  auto scene = std::make_shared<Cloud>();
+  for (int i = -200; i <= 200; ++i) {
+    scene->points.emplace_back(0.05f * i, 1.2f, 0.0f);
+    scene->points.emplace_back(0.05f * i, -1.2f, 0.0f);
+  }
+  std::size_t person_points = 0;
+  for (int k = 0; k <= 20; ++k) {  // the near half of a 0.25 m circle, centred at (3.25, 0)
+    const double a = M_PI / 2.0 + M_PI * k / 20.0;
+    scene->points.emplace_back(static_cast<float>(3.25 + 0.25 * std::cos(a)),
+                               static_cast<float>(0.25 * std::sin(a)), 0.0f);
+    ++person_points;
+  }
+  scene->width = static_cast<std::uint32_t>(scene->size());
+  scene->height = 1;
+  IcpScanMatcher matcher;
+  matcher.setInputTarget(scene);
+  const MatchResult result = matcher.Match(scene, Pose2());
+  ASSERT_TRUE(result.accepted) << result.failure;
+  const Discrimination forward = matcher.Discriminate(*scene, result.target_from_source, Pose2(0.1, 0.0, 0.0), 0.05);
+  const Discrimination sideways = matcher.Discriminate(*scene, result.target_from_source, Pose2(0.0, 0.1, 0.0), 0.05);
+  EXPECT_GT(forward.fraction, 0.0);
+  EXPECT_LE(forward.fraction, static_cast<double>(person_points) / static_cast<double>(scene->size()));
+  EXPECT_LE(forward.extent_meters, 0.6);  // the person's near half-circle, 0.5 m across
+  EXPECT_GT(sideways.fraction, 0.9);
+  EXPECT_GT(sideways.extent_meters, 15.0);  // the walls, 20 m long
+}
+
+TEST(Motion, MahalanobisSquaredOfTwoEstimatesWrapsTheHeading) {
+  PoseGaussian a, b;
+  a.mean = Pose2(0.1, 0.0, M_PI - 0.01);
+  b.mean = Pose2(0.0, 0.0, -M_PI + 0.01);
+  a.covariance = b.covariance = Eigen::Vector3d(0.005, 0.005, 0.0002).asDiagonal();
+  // (0.1² / 0.01) + (0.02² / 0.0004) = 1 + 1
+  EXPECT_NEAR(MahalanobisSquared(a, b), 2.0, 1e-9);
+}
+
 TEST(IcpScanMatcher, InvalidOptionIsNamed) {
   IcpOptions options;
   options.max_iterations = 0;

@@ -69,6 +69,7 @@ std::vector<Binding> Bind(RunOptions& o) {
       {"scan_match", "max_discriminating_fraction", &s.max_discriminating_fraction, "fraction"},
       {"scan_match", "disagreement_margin_meters", &s.disagreement_margin_meters, "m"},
       {"scan_match", "moving_object_memory_seconds", &s.moving_object_memory_seconds, "s"},
+      {"scan_match", "moving_object_max_extent_meters", &s.moving_object_max_extent_meters, "m"},
       {"scan_match", "hold_degenerate_axis", &s.hold_degenerate_axis, "bool"},
       {"scan_match", "gap_search_step_radians", &s.gap_search_step_radians, "rad, 0 = off"},
       {"scan_match.odometry_calibration", "enabled", &s.odometry_calibration.enabled, "bool"},

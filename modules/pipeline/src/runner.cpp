@@ -87,8 +87,10 @@ ModePipeline MakePipeline(const RunOptions& options, const PriorMap* map) {
   Pipeline& pipeline = mode.pipeline;
   pipeline.Add(std::make_unique<PreprocessStage>(options.preprocess));
   if (features) pipeline.Add(std::make_unique<FeatureExtractionStage>(options.features));
+  ScanMatchOptions scan_match = options.scan_match;
+  scan_match.map_corrects_the_pose = options.mode != Mode::kIcp;
   pipeline.Add(std::make_unique<OdometryStage>(options.odometry_noise, options.odometry_gate))
-      .Add(std::make_unique<ScanMatchStage>(options.scan_match, submap));
+      .Add(std::make_unique<ScanMatchStage>(scan_match, submap));
   if (grid) pipeline.Add(std::make_unique<MovingObjectFilterStage>(grid, options.moving_objects));
   if (options.mode == Mode::kIcpGrid && grid)
     pipeline.Add(std::make_unique<GridRefineStage>(grid, options.grid_refine));

@@ -147,15 +147,18 @@ bool ScanMatchStage::MovesWithTheRobot(const Frame& frame, const registration::I
   // them apart: something in view moved with the robot (a person walking ahead in a corridor
   // holds the match still). Where most of the scan tells them apart, the odometry is wrong (a
   // slip) and the fusion goes on.
-  if (!options_.fuse_odometry || !frame.odometry_increment || options_.odometry_disagreement_chi2 <= 0.0)
+  if (!options_.fuse_odometry || !options_.map_corrects_the_pose || !frame.odometry_increment ||
+      options_.odometry_disagreement_chi2 <= 0.0)
     return false;
   const PoseGaussian& odometry = *frame.odometry_increment;
   if (registration::MahalanobisSquared(matched, odometry) <= options_.odometry_disagreement_chi2) return false;
   const double apart_meters = (matched.mean.translation() - odometry.mean.translation()).norm();
-  const double discriminating = matcher_.DiscriminatingFraction(
+  const registration::Discrimination discriminating = matcher_.Discriminate(
       source, match_map_pose, prior * odometry.mean,
       std::max(options_.disagreement_margin_meters, 0.5 * apart_meters));
-  if (discriminating >= options_.max_discriminating_fraction) return false;
+  if (discriminating.fraction >= options_.max_discriminating_fraction ||
+      discriminating.extent_meters > options_.moving_object_max_extent_meters)
+    return false;
   // One such frame may be a correction the odometry missed (a door jamb seen again after a
   // slip); a second within moving_object_memory_seconds is something that moves.
   const bool suspected = frame.time_seconds - last_disagreement_seconds_ <= options_.moving_object_memory_seconds;

@@ -125,14 +125,16 @@ class IcpScanMatcher::Impl {
     return result;
   }
 
-  double DiscriminatingFraction(const Cloud& source, const Pose2& match, const Pose2& alternative,
-                                double margin_meters) {
-    if (!tree_) return 0.0;
+  Discrimination Discriminate(const Cloud& source, const Pose2& match, const Pose2& alternative,
+                              double margin_meters) {
+    Discrimination out;
+    if (!tree_) return out;
     tree_->SetSearchRadius(options_.inlier_distance_meters);
     const double inlier_sq = options_.inlier_distance_meters * options_.inlier_distance_meters;
     const double c = std::cos(match.theta()), s = std::sin(match.theta());
     const double ca = std::cos(alternative.theta()), sa = std::sin(alternative.theta());
-    std::size_t line_inliers = 0, discriminating = 0;
+    std::size_t line_inliers = 0;
+    std::vector<Eigen::Vector2d> telling;  // in the target frame, at the match
     for (const PointT& p : source.points) {
       PointToLine term;
       if (!Associate(p, match, c, s, inlier_sq, &term) || !term.on_line) continue;
@@ -141,9 +143,25 @@ class IcpScanMatcher::Impl {
       const Eigen::Vector2d& n = *Normal(index_[0]);
       const double residual = n.x() * (ca * p.x - sa * p.y + alternative.x() - t.x) +
                               n.y() * (sa * p.x + ca * p.y + alternative.y() - t.y);
-      if (std::abs(residual) - std::abs(term.residual) > margin_meters) ++discriminating;
+      if (std::abs(residual) - std::abs(term.residual) > margin_meters) telling.emplace_back(t.x, t.y);
     }
-    return line_inliers > 0 ? static_cast<double>(discriminating) / static_cast<double>(line_inliers) : 0.0;
+    if (line_inliers == 0 || telling.empty()) return out;
+    out.fraction = static_cast<double>(telling.size()) / static_cast<double>(line_inliers);
+    // Robust to a few strays (a beam on a far wall beside a person): the coordinate-wise median
+    // as the centre, and the 80th percentile of the distances from it.
+    std::vector<double> xs, ys;
+    for (const Eigen::Vector2d& q : telling) xs.push_back(q.x()), ys.push_back(q.y());
+    const auto median = [](std::vector<double>& v) {
+      std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+      return v[v.size() / 2];
+    };
+    const Eigen::Vector2d centre(median(xs), median(ys));
+    std::vector<double> distances;
+    for (const Eigen::Vector2d& q : telling) distances.push_back((q - centre).norm());
+    const std::size_t k = (distances.size() * 4) / 5;
+    std::nth_element(distances.begin(), distances.begin() + k, distances.end());
+    out.extent_meters = 2.0 * distances[std::min(k, distances.size() - 1)];
+    return out;
   }
 
  private:
@@ -319,9 +337,9 @@ MatchResult IcpScanMatcher::Match(const Cloud::ConstPtr& source, const Pose2& in
   return impl_->Match(source, initial_guess);
 }
 
-double IcpScanMatcher::DiscriminatingFraction(const Cloud& source, const Pose2& match, const Pose2& alternative,
-                                              double margin_meters) {
-  return impl_->DiscriminatingFraction(source, match, alternative, margin_meters);
+Discrimination IcpScanMatcher::Discriminate(const Cloud& source, const Pose2& match, const Pose2& alternative,
+                                            double margin_meters) {
+  return impl_->Discriminate(source, match, alternative, margin_meters);
 }
 
 }  // namespace raslam::registration

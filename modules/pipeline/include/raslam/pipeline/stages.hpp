@@ -122,6 +122,7 @@ struct ScanMatchOptions {
   double max_discriminating_fraction = 0.5;
   double disagreement_margin_meters = 0.02;
   double moving_object_memory_seconds = 1.0;
+  double moving_object_max_extent_meters = 1.0;
   /// With odometry, a degenerate match says nothing along its weak direction: its variance
   /// there becomes icp.covariance_scale (m²) before the fusion, so the odometry carries the
   /// motion along it, and the GPF keeps the registered pose along it. A likelihood field
@@ -144,6 +145,11 @@ struct ScanMatchOptions {
   /// (MotionSource::kOdometry). Not in the YAML; mode localize sets it from
   /// LocalizeOptions::match_scans_with_odometry, as the saved map corrects every scan anyway.
   bool match_with_odometry = true;
+  /// False: no stage after this one corrects the pose against the map (mode icp; the runner
+  /// sets it, not the YAML). The moving-object check (odometry_disagreement_chi2) is then off,
+  /// since the odometry alone would carry the frame uncorrected: with it on, ACES mode icp with
+  /// odometry went 0.067 -> 0.097 m, while icp+grid went 0.050 -> 0.040 m.
+  bool map_corrects_the_pose = true;
 };
 
 /// DESIGN step 2: the relative motion u_k by ICP against the local submap, starting from the

@@ -66,6 +66,13 @@ struct MatchResult {
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();
 };
 
+/// What IcpScanMatcher::Discriminate finds.
+struct Discrimination {
+  double fraction = 0.0;       ///< of the line inliers at the match
+  /// Twice the 80th percentile of their distances from their coordinate-wise median.
+  double extent_meters = 0.0;
+};
+
 /// Planar ICP on pcl::IterativeClosestPoint restricted to SE(2) with
 /// pcl::registration::TransformationEstimation2D, refined by point-to-line Gauss-Newton steps. Follows PCL's shape: set a target once (its
 /// kd-tree is built once and kept), then align any number of sources against it.
@@ -85,13 +92,13 @@ class IcpScanMatcher {
   void setInputTarget(const Cloud::ConstPtr& target);
   /// Aligns `source` to the target starting from `initial_guess` (target_from_source).
   MatchResult Match(const Cloud::ConstPtr& source, const Pose2& initial_guess);
-  /// Of the points of `source` that lie on a target line at `match` (within the inlier
-  /// distance), the fraction whose point-to-line distance is larger by more than
-  /// `margin_meters` at `alternative`: the points that tell the two poses apart. When a match
-  /// and the odometry disagree, a small fraction says a few points carried the match away (a
-  /// person walking ahead in a corridor); most of the scan says the odometry is wrong.
-  double DiscriminatingFraction(const Cloud& source, const Pose2& match, const Pose2& alternative,
-                                double margin_meters);
+  /// The points of `source` that lie on a target line at `match` (within the inlier distance)
+  /// and whose point-to-line distance is larger by more than `margin_meters` at `alternative`:
+  /// the points that tell the two poses apart. When a match and the odometry disagree, a few
+  /// points in one place say something there carried the match away (a person walking ahead
+  /// in a corridor); most of the scan, or points all over it, say the odometry is wrong.
+  Discrimination Discriminate(const Cloud& source, const Pose2& match, const Pose2& alternative,
+                              double margin_meters);
 
   const IcpOptions& options() const { return options_; }
 
