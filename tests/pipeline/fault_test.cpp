@@ -315,13 +315,15 @@ TEST(Faults, PersonWalkingAheadInACorridor) {
     options.mode = Mode::kRaslam;
     if (!check_on) options.scan_match.odometry_disagreement_chi2 = 0.0;
     const RunSummary summary = pipeline::Run(source, options);
+    if (check_on) EXPECT_GT(summary.matches_moving_with_the_robot, 0u);
     const Trajectory& truth = source.truth();
     double worst = 0.0;
     for (std::size_t i = 0; i < truth.size(); ++i) {
       const Pose2 estimate = truth.front().pose * summary.laser_trajectory[i].pose;
       worst = std::max(worst, (estimate.translation() - truth[i].pose.translation()).norm());
     }
-    std::printf("  moving-object check %s: max position error %.3f m\n", check_on ? "on" : "off", worst);
+    std::printf("  moving-object check %s: max position error %.3f m, %zu matches moving with the robot\n",
+                check_on ? "on" : "off", worst, summary.matches_moving_with_the_robot);
     return worst;
   };
   const double on = max_position_error(true), off = max_position_error(false);

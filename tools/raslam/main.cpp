@@ -141,6 +141,7 @@ void WriteSummaryJson(JsonWriter& json, const pipeline::RunSummary& summary) {
       .Field("scans_with_odometry", summary.frames_with_odometry)
       .Field("failed_matches", summary.failed_matches)
       .Field("degenerate_matches", summary.degenerate_matches)
+      .Field("matches_moving_with_the_robot", summary.matches_moving_with_the_robot)
       .Field("moving_object_points", summary.moving_object_points)
       .Field("landmarks", summary.features ? summary.features->confirmed_count() : 0)
       .Field("landmarks_tentative",

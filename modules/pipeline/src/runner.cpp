@@ -172,6 +172,7 @@ RunSummary Run(FrameSource& source, const RunOptions& options, const Progress& p
     if (frame.odometry_fault == OdometryFault::kJump) ++summary.faults.odometry_jumps;
     if (frame.motion_source == MotionSource::kPrediction) ++summary.failed_matches;
     if (frame.match.degenerate) ++summary.degenerate_matches;
+    if (frame.match.moving_with_the_robot) ++summary.matches_moving_with_the_robot;
     summary.moving_object_points += frame.dropped_beams.size();
     if (frame.correction.attempted) {
       ++summary.corrections_attempted;

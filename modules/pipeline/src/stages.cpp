@@ -267,7 +267,8 @@ void ScanMatchStage::ProcessFrame(Frame& frame) {
       well_matched = odometry_as_read && !frame.match.degenerate && !frame.previous_belief_reset;
       if (MovesWithTheRobot(frame, *source, result.target_from_source, matched, prior.mean)) {
         frame.match.accepted = false;
-        frame.match.failure = "a few points disagree with the odometry";
+        frame.match.failure = "follows something that moves with the robot";
+        frame.match.moving_with_the_robot = true;
         frame.match.degenerate = false;
         // The GPF keeps the odometry's pose along the direction of the disagreement: the grid
         // sees the moving thing too.

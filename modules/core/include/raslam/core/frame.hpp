@@ -50,8 +50,13 @@ struct MatchSummary {
   /// Accepted, but the scan barely constrains one direction of the translation (a bare
   /// corridor's axis): the prediction carries the motion along it.
   bool degenerate = false;
+  /// With odometry: the match followed something that moves with the robot and was not taken
+  /// (ScanMatchOptions::odometry_disagreement_chi2).
+  bool moving_with_the_robot = false;
   /// When degenerate with odometry (ScanMatchOptions::hold_degenerate_axis): that direction, a
-  /// unit vector in the map frame, along which the GPF keeps the registered pose; else zero.
+  /// unit vector in the map frame, along which the GPF keeps the registered pose; when the match
+  /// moved with something (moving_with_the_robot), the direction of its disagreement with the
+  /// odometry; else zero.
   Eigen::Vector2d degenerate_direction_map = Eigen::Vector2d::Zero();
 };
 

@@ -128,6 +128,8 @@ struct RunSummary {
   std::size_t frames = 0;
   std::size_t failed_matches = 0;      ///< frames where the prediction stood in for the match
   std::size_t degenerate_matches = 0;  ///< accepted matches marked degenerate (a bare corridor)
+  /// Matches not taken because they followed something moving with the robot (with odometry).
+  std::size_t matches_moving_with_the_robot = 0;
   std::size_t frames_with_odometry = 0;  ///< with a finite odometry reading
   InputFaults faults;
   /// Map corrections (icp+grid, raslam): frames where one was attempted, and of those the ones
