@@ -134,11 +134,11 @@ struct AcesModeFigure {
 constexpr AcesModeFigure kAcesModeFigures[] = {
     {"IcpWithOdometry", "icp", true, 0.0667, 0.1280, 0.423},
     {"IcpWithoutOdometry", "icp", false, 0.2023, 0.7835, 0.639},
-    {"IcpGridWithOdometry", "icp+grid", true, 0.0503, 0.0756, 0.339},
+    {"IcpGridWithOdometry", "icp+grid", true, 0.0502, 0.0772, 0.340},
     {"IcpGridWithoutOdometry", "icp+grid", false, 0.0441, 0.0568, 0.323},
-    {"RaslamWithOdometry", "raslam", true, 0.0393, 0.0370, 0.329},
+    {"RaslamWithOdometry", "raslam", true, 0.0396, 0.0370, 0.329},
     {"RaslamWithoutOdometry", "raslam", false, 0.0383, 0.0406, 0.319},
-    {"RaslamLcWithOdometry", "raslam+lc", true, 0.0372, 0.0333, 0.333},
+    {"RaslamLcWithOdometry", "raslam+lc", true, 0.0372, 0.0334, 0.336},
     {"RaslamLcWithoutOdometry", "raslam+lc", false, 0.0372, 0.0360, 0.322},
 };
 
@@ -177,7 +177,7 @@ struct FeaturesOffFigure {
 };
 
 constexpr FeaturesOffFigure kFeaturesOffFigures[] = {
-    {"WithOdometry", true, 0.0421},
+    {"WithOdometry", true, 0.0529},  // 0.0421 before the moving-object check: the drift across revisits 600 s apart
     {"WithoutOdometry", false, 0.0368},
 };
 
@@ -217,7 +217,7 @@ struct LocalizeFigure {
 
 constexpr LocalizeFigure kLocalizeFigures[] = {
     {"WithOdometry", true, 0.0413, 9, 0},
-    {"WithoutOdometry", false, 0.0379, 9, 2},
+    {"WithoutOdometry", false, 0.0384, 9, 1},
 };
 
 class AcesLocalize : public ::testing::TestWithParam<LocalizeFigure> {};
@@ -294,7 +294,7 @@ INSTANTIATE_TEST_SUITE_P(PublishedFigures, AcesLocalize, ::testing::ValuesIn(kLo
 // README.md (`raslam run DIR --format pcd`): ACES written as a PCD directory by
 // examples/05_carmen_to_pcd and mapped from it in mode raslam; made by bench/pcd_directory.
 
-constexpr double kPcdDirectoryTranslationMeanMeters = 0.0388;
+constexpr double kPcdDirectoryTranslationMeanMeters = 0.0378;
 
 TEST(PublishedFigures, AcesThroughAPcdDirectory) {
   std::string log, relations;
