@@ -168,8 +168,8 @@ TEST(Examples, PcdSlamTakesModeAndNoOdometryFlags) {
 // The real log: ACES's first 1000 scans (37 m of corridor), once as CARMEN and once through the
 // PCD directory. The two inputs differ only by float rounding of the points, the beams
 // before the first and after the last return of each scan, and odometry rounded to the TUM
-// file's 6 decimals. README.md gives the figures (path 37.08 m against 37.01 m, poses at most
-// 6.0 cm apart, relation error 0.0338 m against 0.0344 m); they hold here to 10 %. Under
+// file's 6 decimals. README.md gives the figures (path 37.08 m against 37.03 m, poses at most
+// 5.2 cm apart, relation error 0.0336 m against 0.0333 m); they hold here to 10 %. Under
 // RASLAM_TEST_SCAN_LIMIT (the sanitizer run) the first that many scans, figures not checked.
 TEST(Examples, PcdSlamOnFirst1000AcesScansMatchesTheCarmenRun) {
   std::string log, relations_path;
@@ -199,12 +199,12 @@ TEST(Examples, PcdSlamOnFirst1000AcesScansMatchesTheCarmenRun) {
   EXPECT_EQ(pcd_errors.relations_used, carmen_errors.relations_used);
   if (scans != 1000) return;
   const auto near = [](double measured, double published) { return std::abs(measured - published) <= 0.1 * published; };
-  EXPECT_PRED2(near, carmen_length, 37.01);
+  EXPECT_PRED2(near, carmen_length, 37.03);
   EXPECT_PRED2(near, pcd_length, 37.08);
-  EXPECT_LE(max_difference, 1.1 * 0.0595);
+  EXPECT_LE(max_difference, 1.1 * 0.052);
   EXPECT_EQ(pcd_errors.relations_used, 141u);
-  EXPECT_PRED2(near, pcd_errors.translation_meters.mean, 0.0338);
-  EXPECT_PRED2(near, carmen_errors.translation_meters.mean, 0.0344);
+  EXPECT_PRED2(near, pcd_errors.translation_meters.mean, 0.0336);
+  EXPECT_PRED2(near, carmen_errors.translation_meters.mean, 0.0333);
 }
 
 struct CsvTree {
