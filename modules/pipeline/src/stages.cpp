@@ -109,6 +109,8 @@ ScanMatchStage::ScanMatchStage(const ScanMatchOptions& options,
     throw std::invalid_argument("ScanMatchOptions.disagreement_margin_meters must be >= 0");
   if (!(options.moving_object_memory_seconds >= 0.0))
     throw std::invalid_argument("ScanMatchOptions.moving_object_memory_seconds must be >= 0");
+  if (!(options.moving_object_max_extent_meters >= 0.0))
+    throw std::invalid_argument("ScanMatchOptions.moving_object_max_extent_meters must be >= 0");
 }
 
 void ScanMatchStage::CheckInputs(const Frame& frame) const {

@@ -112,12 +112,16 @@ struct ScanMatchOptions {
   /// 99.9 % point of χ² with 3 degrees of freedom). When fewer than max_discriminating_fraction
   /// of the match's points tell the two apart (their distance to the submap's lines grows by
   /// more than half the translation between them, and at least disagreement_margin_meters),
-  /// and another such frame came within moving_object_memory_seconds, something in view moves
+  /// those points lie within moving_object_max_extent_meters of each other (twice the 80th
+  /// percentile of their distances from their median: one person, not the door jambs and
+  /// walls of a real correction), and another such frame came within
+  /// moving_object_memory_seconds, something in view moves
   /// with the robot: the match is not accepted, the odometry carries the frame, and (with
   /// hold_degenerate_axis) the GPF keeps its pose along the disagreement. People walking ahead
   /// in a simulated 80 m corridor held the match still and made the corridor 22 % short; the
   /// first such frame is fused as before, since it may be a correction the odometry missed.
-  /// The memory was chosen on the simulated family: 1 s against 0.3 and 0.15 s (BENCHMARKS.md).
+  /// The memory, fraction and extent were chosen on the simulated family (BENCHMARKS.md, issue
+  /// 15 third part); ACES raslam fires it on 4 of 7374 scans.
   double odometry_disagreement_chi2 = 16.3;
   double max_discriminating_fraction = 0.5;
   double disagreement_margin_meters = 0.02;
@@ -148,7 +152,7 @@ struct ScanMatchOptions {
   /// False: no stage after this one corrects the pose against the map (mode icp; the runner
   /// sets it, not the YAML). The moving-object check (odometry_disagreement_chi2) is then off,
   /// since the odometry alone would carry the frame uncorrected: with it on, ACES mode icp with
-  /// odometry went 0.067 -> 0.097 m, while icp+grid went 0.050 -> 0.040 m.
+  /// odometry went 0.067 -> 0.097 m.
   bool map_corrects_the_pose = true;
 };
 
