@@ -142,30 +142,32 @@ PoseGaussian ScanMatchStage::Predict(const Frame& frame) const {
   return prediction;
 }
 
-bool ScanMatchStage::MovesWithTheRobot(const Frame& frame, const registration::IcpScanMatcher::Cloud& source,
-                                       const Pose2& match_map_pose, const PoseGaussian& matched,
-                                       const Pose2& prior) {
+std::optional<Eigen::Vector2d> ScanMatchStage::MovesWithTheRobot(const Frame& frame,
+                                                                  const registration::IcpScanMatcher::Cloud& source,
+                                                                  const Pose2& match_map_pose,
+                                                                  const PoseGaussian& matched, const Pose2& prior) {
   // A match and an odometry increment that cannot both be right, where only a few points tell
   // them apart: something in view moved with the robot (a person walking ahead in a corridor
   // holds the match still). Where most of the scan tells them apart, the odometry is wrong (a
   // slip) and the fusion goes on.
   if (!options_.fuse_odometry || !options_.map_corrects_the_pose || !frame.odometry_increment ||
       options_.odometry_disagreement_chi2 <= 0.0)
-    return false;
+    return std::nullopt;
   const PoseGaussian& odometry = *frame.odometry_increment;
-  if (registration::MahalanobisSquared(matched, odometry) <= options_.odometry_disagreement_chi2) return false;
-  const double apart_meters = (matched.mean.translation() - odometry.mean.translation()).norm();
+  if (registration::MahalanobisSquared(matched, odometry) <= options_.odometry_disagreement_chi2) return std::nullopt;
+  const Eigen::Vector2d apart = matched.mean.translation() - odometry.mean.translation();
   const registration::Discrimination discriminating = matcher_.Discriminate(
       source, match_map_pose, prior * odometry.mean,
-      std::max(options_.disagreement_margin_meters, 0.5 * apart_meters));
+      std::max(options_.disagreement_margin_meters, 0.5 * apart.norm()));
   if (discriminating.fraction >= options_.max_discriminating_fraction ||
       discriminating.extent_meters > options_.moving_object_max_extent_meters)
-    return false;
+    return std::nullopt;
   // One such frame may be a correction the odometry missed (a door jamb seen again after a
   // slip); a second within moving_object_memory_seconds is something that moves.
   const bool suspected = frame.time_seconds - last_disagreement_seconds_ <= options_.moving_object_memory_seconds;
   last_disagreement_seconds_ = frame.time_seconds;
-  return suspected;
+  if (!suspected) return std::nullopt;
+  return apart.norm() > 0.0 ? Eigen::Vector2d(prior.rotation() * apart.normalized()) : Eigen::Vector2d::Zero();
 }
 
 void ScanMatchStage::ProcessFrame(Frame& frame) {
@@ -267,17 +269,14 @@ void ScanMatchStage::ProcessFrame(Frame& frame) {
       rotate.topLeftCorner<2, 2>() = prior.mean.rotation().transpose();
       matched.covariance = rotate * result.covariance * rotate.transpose();
       well_matched = odometry_as_read && !frame.match.degenerate && !frame.previous_belief_reset;
-      if (MovesWithTheRobot(frame, *source, result.target_from_source, matched, prior.mean)) {
+      if (const auto apart = MovesWithTheRobot(frame, *source, result.target_from_source, matched, prior.mean)) {
         frame.match.accepted = false;
         frame.match.failure = "follows something that moves with the robot";
         frame.match.moving_with_the_robot = true;
         frame.match.degenerate = false;
         // The GPF keeps the odometry's pose along the direction of the disagreement: the grid
         // sees the moving thing too.
-        const Eigen::Vector2d apart = matched.mean.translation() - frame.odometry_increment->mean.translation();
-        frame.match.degenerate_direction_map = options_.hold_degenerate_axis && apart.norm() > 0.0
-                                                   ? Eigen::Vector2d(prior.mean.rotation() * apart.normalized())
-                                                   : Eigen::Vector2d::Zero();
+        frame.match.degenerate_direction_map = options_.hold_degenerate_axis ? *apart : Eigen::Vector2d::Zero();
         frame.increment = *frame.odometry_increment;
         frame.motion_source = MotionSource::kOdometry;
         well_matched = false;

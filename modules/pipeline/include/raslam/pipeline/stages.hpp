@@ -171,10 +171,14 @@ class ScanMatchStage : public Stage {
 
  private:
   PoseGaussian Predict(const Frame& frame) const;
-  /// With odometry: the match disagrees with the odometry, only a few of its points tell the
-  /// two apart, and it is the second such frame within moving_object_memory_seconds.
-  bool MovesWithTheRobot(const Frame& frame, const registration::IcpScanMatcher::Cloud& source,
-                         const Pose2& match_map_pose, const PoseGaussian& matched, const Pose2& prior);
+  /// With odometry: the match disagrees with the odometry, only a few of its points in one
+  /// place tell the two apart, and it is the second such frame within
+  /// moving_object_memory_seconds. Then the direction of the disagreement (a unit vector in the
+  /// map frame; zero when they differ only in heading), else nullopt.
+  std::optional<Eigen::Vector2d> MovesWithTheRobot(const Frame& frame,
+                                                   const registration::IcpScanMatcher::Cloud& source,
+                                                   const Pose2& match_map_pose, const PoseGaussian& matched,
+                                                   const Pose2& prior);
 
   const ScanMatchOptions options_;
   std::shared_ptr<const registration::LocalSubmap> submap_;
