@@ -3,3 +3,4 @@ raslam_add_gtest(loop_closure_test
   LIBRARIES raslam::loop_closure ZLIB::ZLIB)
 add_dependencies(loop_closure_test raslam_cli)
 raslam_add_gtest(loop_closer_test SOURCES loop_closer_test.cpp LIBRARIES raslam::loop_closure raslam::sim)
+raslam_add_gtest(seen_walls_test SOURCES seen_walls_test.cpp LIBRARIES raslam::loop_closure raslam::sim)

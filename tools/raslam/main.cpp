@@ -155,6 +155,7 @@ void WriteSummaryJson(JsonWriter& json, const pipeline::RunSummary& summary) {
       .Field("loop_rejected_no_match", summary.loop_closer ? summary.loop_closer->rejected_no_match() : 0)
       .Field("loop_rejected_ambiguous", summary.loop_closer ? summary.loop_closer->rejected_ambiguous() : 0)
       .Field("loop_matches_along_a_corridor", summary.loop_closer ? summary.loop_closer->degenerate_loops() : 0)
+      .Field("loop_rejected_through_walls", summary.loop_closer ? summary.loop_closer->rejected_through_walls() : 0)
       .Field("loop_rejected_inconsistent", summary.loop_closer ? summary.loop_closer->rejected_inconsistent() : 0)
       .Field("graph_optimizations", summary.loop_closer ? summary.loop_closer->optimizations() : 0)
       .Field("loop_verification_seconds", summary.loop_closer ? summary.loop_closer->verification_seconds() : 0.0)

@@ -11,6 +11,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
 
+#include "raslam/loop_closure/seen_walls.hpp"
 #include "raslam/registration/motion.hpp"
 
 namespace raslam::loop_closure {
@@ -99,6 +100,8 @@ LoopCloser::LoopCloser(const LoopCloserOptions& options) : options_(options) {
   Require(o.agreement_radians > 0.0, "agreement_radians", "> 0");
   Require(o.loop_information_scale > 0.0, "loop_information_scale", "> 0");
   Require(o.max_match_anisotropy == 0.0 || o.max_match_anisotropy >= 1.0, "max_match_anisotropy", "0 or >= 1");
+  Require(o.max_through_wall_fraction >= 0.0 && o.max_through_wall_fraction <= 1.0, "max_through_wall_fraction",
+          "in [0, 1]");
   Require(o.max_loop_chi_square > 0.0, "max_loop_chi_square", "> 0");
   Require(o.rebuild_shift_meters >= 0.0, "rebuild_shift_meters", ">= 0");
   Require(o.rebuild_shift_radians >= 0.0, "rebuild_shift_radians", ">= 0");
@@ -284,6 +287,19 @@ bool LoopCloser::TryLoop(std::size_t candidate) {
         std::abs(difference.theta()) > options_.agreement_radians) {
       ++rejected_ambiguous_;
       return false;  // ambiguous: the starts disagree
+    }
+  }
+  if (options_.max_through_wall_fraction > 0.0) {
+    SeenWalls walls;
+    for (std::size_t k = first; k <= last; ++k) {
+      const Keyframe& member = keyframes_[k];
+      if (keyframes_[current].path_meters - member.path_meters < options_.min_path_separation_meters) continue;
+      walls.AddKeyframe(member.points_robot, Between(target_keyframe.map_from_robot, member.map_from_robot));
+    }
+    if (walls.ThroughFraction(keyframes_[current].points_robot, best.target_from_source,
+                              keyframes_[current].robot_from_laser) > options_.max_through_wall_fraction) {
+      ++rejected_through_walls_;
+      return false;
     }
   }
   Eigen::Matrix3d covariance = best.covariance;

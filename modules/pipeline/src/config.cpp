@@ -172,6 +172,7 @@ std::vector<Binding> Bind(RunOptions& o) {
       {"loop_closure", "agreement_radians", &c.agreement_radians, "rad"},
       {"loop_closure", "loop_information_scale", &c.loop_information_scale, "factor"},
       {"loop_closure", "max_match_anisotropy", &c.max_match_anisotropy, "ratio of stddevs, 0 = off"},
+      {"loop_closure", "max_through_wall_fraction", &c.max_through_wall_fraction, "fraction of beams, 0 = off"},
       {"loop_closure", "max_loop_chi_square", &c.max_loop_chi_square, "chi-square, 3 dof"},
       {"loop_closure", "rebuild_shift_meters", &c.rebuild_shift_meters, "m"},
       {"loop_closure", "rebuild_shift_radians", &c.rebuild_shift_radians, "rad"},

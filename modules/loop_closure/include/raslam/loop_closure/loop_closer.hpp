@@ -57,6 +57,14 @@ struct LoopCloserOptions {
   /// simulated office, loop edges above 20 were off by 0.03-3.8 m along the axis (up to 28 of
   /// their standard deviations); those below 5.1 by at most 0.04 m.
   double max_match_anisotropy = 10.0;
+  /// A loop match whose beams, placed by the match, pass through walls the candidate's submap
+  /// saw (SeenWalls) on more than this fraction of them is rejected (0 = off, the default). It
+  /// catches matches slid along a corridor onto the wrong doorway. On the simulated family with
+  /// odometry, 0.1 together with max_match_anisotropy 5 took the worst office from 0.109 to
+  /// 0.063 m and the family mean from 0.020 to 0.015 m (ACES 0.0372 -> 0.0377 m); without
+  /// odometry it rejected the one loop that closes park-d (0.069 -> 0.115 m), so it is not on by
+  /// default. True matches in parks and campuses reach 0.1-0.15 (beams that graze trunks).
+  double max_through_wall_fraction = 0.0;
   /// Consistency: new loop edges that raise the graph's χ² at the optimum by more than this each
   /// are taken back, and after an optimization a loop edge whose own χ² exceeds it disagrees with
   /// the rest of the graph and is removed (3 dof; 16.27 is the 99.9 % point).
@@ -142,11 +150,14 @@ class LoopCloser {
   std::size_t proposed() const { return proposed_; }
   std::size_t rejected() const { return rejected_; }
   /// Why candidates were rejected: no start of the ICP was accepted; the accepted starts
-  /// disagreed; the edge failed the consistency check (when added, or later).
+  /// disagreed; the match sent its beams through seen walls (rejected_through_walls); the edge
+  /// failed the consistency check (when added, or later).
   std::size_t rejected_no_match() const { return rejected_no_match_; }
   std::size_t rejected_ambiguous() const { return rejected_ambiguous_; }
   /// Loop matches whose axis was left free (max_match_anisotropy), kept or not.
   std::size_t degenerate_loops() const { return degenerate_loops_; }
+  /// Matches rejected by max_through_wall_fraction.
+  std::size_t rejected_through_walls() const { return rejected_through_walls_; }
   std::size_t rejected_inconsistent() const { return rejected_inconsistent_; }
   std::size_t optimizations() const { return optimizations_; }
   /// Wall time spent verifying candidates (ICP) and optimizing the graph (with its checks).
@@ -179,6 +190,7 @@ class LoopCloser {
   std::size_t proposed_ = 0, rejected_ = 0, optimizations_ = 0;
   std::size_t rejected_no_match_ = 0, rejected_ambiguous_ = 0, rejected_inconsistent_ = 0;
   std::size_t degenerate_loops_ = 0;
+  std::size_t rejected_through_walls_ = 0;
   double verification_seconds_ = 0.0, optimization_seconds_ = 0.0;
   std::unique_ptr<registration::IcpScanMatcher> matcher_;
 };
