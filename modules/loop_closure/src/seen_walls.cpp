@@ -6,9 +6,10 @@ namespace raslam::loop_closure {
 namespace {
 
 std::int64_t Key(const Eigen::Vector2d& q) {
-  const auto ix = static_cast<std::int64_t>(std::floor(q.x() / SeenWalls::kCellMeters));
-  const auto iy = static_cast<std::int64_t>(std::floor(q.y() / SeenWalls::kCellMeters));
-  return (ix << 32) ^ (iy & 0xffffffff);
+  // Shifted as unsigned: a negative cell index may not be shifted left.
+  const auto ix = static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(q.x() / SeenWalls::kCellMeters)));
+  const auto iy = static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(q.y() / SeenWalls::kCellMeters)));
+  return static_cast<std::int64_t>((ix << 32) ^ (iy & 0xffffffffu));
 }
 
 // The cell of q and its eight neighbours.
