@@ -248,11 +248,14 @@ bool LoopCloser::TryLoop(std::size_t candidate) {
   const Keyframe& target_keyframe = keyframes_[candidate];
   const std::size_t first = candidate >= options_.submap_half_keyframes ? candidate - options_.submap_half_keyframes : 0;
   const std::size_t last = std::min(candidate + options_.submap_half_keyframes, current - 1);
+  // The submap holds only keyframes of the candidate's visit: far behind the current one along the path.
+  const auto of_the_old_visit = [&](const Keyframe& member) {
+    return keyframes_[current].path_meters - member.path_meters >= options_.min_path_separation_meters;
+  };
   auto target = std::make_shared<registration::IcpScanMatcher::Cloud>();
   for (std::size_t k = first; k <= last; ++k) {
     const Keyframe& member = keyframes_[k];
-    // Only keyframes of the same visit: far behind the current one along the path.
-    if (keyframes_[current].path_meters - member.path_meters < options_.min_path_separation_meters) continue;
+    if (!of_the_old_visit(member)) continue;
     ToCloud(member.points_robot, Between(target_keyframe.map_from_robot, member.map_from_robot),
             options_.max_points_per_scan, target);
   }
@@ -293,7 +296,7 @@ bool LoopCloser::TryLoop(std::size_t candidate) {
     SeenWalls walls;
     for (std::size_t k = first; k <= last; ++k) {
       const Keyframe& member = keyframes_[k];
-      if (keyframes_[current].path_meters - member.path_meters < options_.min_path_separation_meters) continue;
+      if (!of_the_old_visit(member)) continue;
       walls.AddKeyframe(member.points_robot, Between(target_keyframe.map_from_robot, member.map_from_robot));
     }
     if (walls.ThroughFraction(keyframes_[current].points_robot, best.target_from_source,
