@@ -74,10 +74,10 @@ std::size_t IntervalsLongerThan(const Trajectory& truth, double seconds) {
 }
 
 FaultRun RunWithFaults(sim::World world, std::vector<Eigen::Vector2d> path, sim::SimulatorOptions sim_options,
-                       Mode mode, std::function<bool(const Frame&)> drop, std::function<void(Frame&)> change) {
+                       Mode mode, std::function<bool(const Frame&)> drop, std::function<void(Frame&)> change,
+                       RunOptions options = {}) {
   sim::Simulator simulator(std::move(world), std::move(path), sim_options);
   FaultySource source(simulator, std::move(drop), std::move(change));
-  RunOptions options;
   options.mode = mode;
   FaultRun run;
   run.summary = Run(source, options);
@@ -291,6 +291,14 @@ TEST(Faults, FortyMetreFeaturelessCorridor) {
   sim_options.laser.max_range_meters = 8.0;
   const FaultRun icp = RunWithFaults(CorridorWorld(), path, sim_options, Mode::kIcp, {}, {});
   EXPECT_LE(icp.max_position_error_meters, kSlack * 0.275);
+  // Without odometry, with IcpOptions::weak_axis_keeps_guess_anisotropy: the matcher keeps the
+  // constant-velocity guess along the axis instead of pulling the scan back onto the beam pattern
+  // of the submap's scans, and the robot drives on (measured 0.626 m off at most, against 35.8 m without it).
+  sim_options.with_odometry = false;
+  RunOptions keep_guess;
+  keep_guess.scan_match.icp.weak_axis_keeps_guess_anisotropy = 10.0;
+  const FaultRun kept = RunWithFaults(CorridorWorld(), path, sim_options, Mode::kRaslam, {}, {}, keep_guess);
+  EXPECT_LE(kept.max_position_error_meters, kSlack * 0.626);
 }
 
 // A person walks ahead of the robot down the bare corridor, slower than the robot, so that the

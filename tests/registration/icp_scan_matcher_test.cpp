@@ -128,6 +128,65 @@ TEST(IcpScanMatcher, CorridorGivesLongEllipseAlongItsAxis) {
       << "covariance\n" << result.covariance << "\nat " << ::testing::PrintToString(result.target_from_source);
 }
 
+// A 180-beam laser (1 degree apart, 30 m range, 1 cm noise) at x = x0 in a bare corridor 2 m
+// wide; with `end_wall_meters` > 0 a wall closes the corridor there. The points are in the
+// corridor's frame when `corridor_frame`, else in the laser's.
+Cloud::Ptr CorridorScan(double x0, double end_wall_meters, unsigned seed, bool corridor_frame) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> noise(0.0, 0.01);
+  auto cloud = std::make_shared<Cloud>();
+  for (int beam = 0; beam < 180; ++beam) {
+    const double a = -M_PI / 2.0 + (beam + 0.5) * M_PI / 180.0;
+    double range = 1.0 / std::abs(std::sin(a));
+    if (end_wall_meters > 0.0 && std::cos(a) > 0.0) range = std::min(range, (end_wall_meters - x0) / std::cos(a));
+    if (range > 30.0) continue;
+    range += noise(rng);
+    const double x = range * std::cos(a) + (corridor_frame ? x0 : 0.0);
+    cloud->points.emplace_back(static_cast<float>(x), static_cast<float>(range * std::sin(a)), 0.0f);
+  }
+  cloud->width = static_cast<std::uint32_t>(cloud->size());
+  cloud->height = 1;
+  return cloud;
+}
+
+// Two keyframes of a corridor, 1 m apart, as the local submap holds them.
+Cloud::Ptr CorridorSubmap(double end_wall_meters) {
+  const Cloud::Ptr submap = CorridorScan(0.0, end_wall_meters, 1, true);
+  const Cloud::Ptr second = CorridorScan(1.0, end_wall_meters, 2, true);
+  submap->points.insert(submap->points.end(), second->points.begin(), second->points.end());
+  submap->width = static_cast<std::uint32_t>(submap->size());
+  return submap;
+}
+
+// In a bare corridor every scan's beams hit the walls at the same distances ahead, and ICP
+// pulls a scan taken 0.5 m past the newest keyframe onto one fixed place whatever the guess
+// (the slide that stalled a simulated robot without odometry). With
+// weak_axis_keeps_guess_anisotropy the exact guess stands along the axis, while a corridor closed
+// by a wall 5 m ahead still pulls a guess 0.1 m off onto the truth.
+TEST(IcpScanMatcher, WeakAxisKeepsTheGuessInABareCorridor) {
+  const Cloud::Ptr bare = CorridorSubmap(0.0);
+  const Cloud::Ptr scan = CorridorScan(1.5, 0.0, 3, false);
+  IcpScanMatcher sliding;
+  sliding.setInputTarget(bare);
+  const MatchResult slid = sliding.Match(scan, Pose2(1.5, 0.0, 0.0));
+  ASSERT_TRUE(slid.accepted) << slid.failure;
+  EXPECT_GT(std::abs(slid.target_from_source.x() - 1.5), 0.1) << "the slide this option is for did not happen";
+
+  IcpOptions options;
+  options.weak_axis_keeps_guess_anisotropy = 10.0;
+  IcpScanMatcher keeping(options);
+  keeping.setInputTarget(bare);
+  const MatchResult kept = keeping.Match(scan, Pose2(1.5, 0.0, 0.0));
+  ASSERT_TRUE(kept.accepted) << kept.failure;
+  EXPECT_NEAR(kept.target_from_source.x(), 1.5, 0.005);
+  EXPECT_NEAR(kept.target_from_source.y(), 0.0, 0.01);
+
+  keeping.setInputTarget(CorridorSubmap(5.0));
+  const MatchResult closed = keeping.Match(CorridorScan(1.5, 5.0, 4, false), Pose2(1.6, 0.0, 0.0));
+  ASSERT_TRUE(closed.accepted) << closed.failure;
+  EXPECT_NEAR(closed.target_from_source.x(), 1.5, 0.02);
+}
+
 // A corridor with a person 3 m ahead who walked on as far as the robot drove: the scan looks
 // the same, and the match says the robot stood still. Against the odometry's 0.1 m forward only
 // the person's points tell the two apart; against 0.1 m sideways, the walls do.

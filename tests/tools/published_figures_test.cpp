@@ -139,7 +139,7 @@ constexpr AcesModeFigure kAcesModeFigures[] = {
     {"RaslamWithOdometry", "raslam", true, 0.0396, 0.0370, 0.329},
     {"RaslamWithoutOdometry", "raslam", false, 0.0383, 0.0406, 0.319},
     {"RaslamLcWithOdometry", "raslam+lc", true, 0.0372, 0.0334, 0.336},
-    {"RaslamLcWithoutOdometry", "raslam+lc", false, 0.0372, 0.0360, 0.322},
+    {"RaslamLcWithoutOdometry", "raslam+lc", false, 0.0381, 0.0452, 0.330},
 };
 
 class AcesMode : public ::testing::TestWithParam<AcesModeFigure> {};

@@ -84,6 +84,7 @@ std::vector<Binding> Bind(RunOptions& o) {
       {"scan_match.icp", "max_correspondence_distance_meters", &i.max_correspondence_distance_meters, "m"},
       {"scan_match.icp", "coarse_correspondence_distance_meters", &i.coarse_correspondence_distance_meters, "m, 0 = off"},
       {"scan_match.icp", "max_iterations", &i.max_iterations, "count"},
+      {"scan_match.icp", "weak_axis_keeps_guess_anisotropy", &i.weak_axis_keeps_guess_anisotropy, "ratio of stddevs, 0 = off"},
       {"scan_match.icp", "transformation_epsilon", &i.transformation_epsilon, "squared transform change"},
       {"scan_match.icp", "min_points", &i.min_points, "count"},
       {"scan_match.icp", "inlier_distance_meters", &i.inlier_distance_meters, "m"},

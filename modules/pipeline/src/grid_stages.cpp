@@ -44,10 +44,11 @@ void GridRefineStage::ProcessFrame(Frame& frame) {
   frame.correction = CorrectionSummary{};
   if (!frame.previous_map_from_robot) return;  // the first scan defines the map
   // Along a held degenerate axis (ScanMatchOptions::hold_degenerate_axis) the likelihood field
-  // is biased, and the registered pose's uncertainty there is the odometry's: left alone.
+  // is biased, and the registered pose's uncertainty there is the odometry's or the motion
+  // model's: left alone.
   frame.correction.attempted = true;
   if (!frame.match.degenerate_direction_map.isZero()) {
-    frame.correction.failure = "a degenerate match with odometry: the registered pose stands";
+    frame.correction.failure = "a degenerate match held along its axis: the registered pose stands";
     return;
   }
   const PoseGaussian registered = RegisteredPose(frame);
@@ -251,6 +252,7 @@ void LoopClosureStage::ProcessFrame(Frame& frame) {
 
   // An exact rigid move of the belief: its covariance rotates with it.
   frame.map_from_robot = Compose(PoseGaussian{event.correction, Eigen::Matrix3d::Zero()}, frame.map_from_robot);
+  frame.belief_moved = event.correction;
   submap_->Transform(event.correction);
   if (features_) {
     for (std::size_t i = 0; i < features_->landmarks().size(); ++i) {

@@ -131,14 +131,17 @@ RunSummary Run(FrameSource& source, const RunOptions& options, const Progress& p
   std::vector<double> effective_sample_sizes;
   std::vector<double> map_agreements;
   bool previous_belief_reset = false;
+  std::optional<Pose2> previous_belief_moved;
   MapLocalization previous_localization = MapLocalization::kOff;
   LocalizationSummary& localization = summary.localization;
   while (source.Next(frame)) {
     frame.previous_map_from_robot = previous_pose;
     frame.previous_time_seconds = previous_time;
     frame.previous_belief_reset = previous_belief_reset;
+    frame.previous_belief_moved = previous_belief_moved;
     pipeline.Process(frame);
     previous_belief_reset = frame.belief_reset;
+    previous_belief_moved = frame.belief_moved;
 
     switch (frame.localization) {
       case MapLocalization::kOff:

@@ -186,6 +186,12 @@ void ScanMatchStage::ProcessFrame(Frame& frame) {
     odometry_as_read = frame.odometry_increment->mean;
     frame.odometry_increment->mean = calibration_.Correct(*odometry_as_read);
   }
+  // A loop closure moved the previous pose after this stage saw it: the velocity window moves
+  // with it (else the correction is taken for motion), and the calibration's span ends.
+  if (frame.previous_belief_moved) {
+    for (auto& [time, pose] : recent_poses_) pose = *frame.previous_belief_moved * pose;
+    calibration_.FinishFrame(std::nullopt);
+  }
   calibration_.StartFrame(prior.mean);
   bool well_matched = false;  // with odometry, accepted and not degenerate: the span goes on
   // The previous frame's final pose joins the velocity window; the motion across a gap is no
@@ -252,12 +258,17 @@ void ScanMatchStage::ProcessFrame(Frame& frame) {
     frame.match.fitness_square_meters = result.fitness_square_meters;
     frame.match.correspondences = result.correspondences;
     if (result.accepted) {
-      // The anisotropy test only with odometry: without it the weak match is the best there is.
-      const std::optional<Eigen::Vector2d> axis = registration::DegenerateTranslationAxis(
+      // The anisotropy test only with odometry: without it the weak match is the best there
+      // is, unless the matcher kept the constant-velocity guess along a direction the scan
+      // does not constrain (IcpOptions::weak_axis_keeps_guess_anisotropy).
+      std::optional<Eigen::Vector2d> axis = registration::DegenerateTranslationAxis(
           result.covariance, frame.odometry_increment ? options_.degenerate_anisotropy : 0.0,
           options_.degenerate_stddev_meters);
+      const bool velocity_along_axis =
+          !frame.odometry_increment && !result.guess_kept_along.isZero() && recent_poses_.size() >= 2;
+      if (velocity_along_axis) axis = result.guess_kept_along;
       frame.match.degenerate = axis.has_value();
-      if (axis && frame.odometry_increment && options_.hold_degenerate_axis) {
+      if (axis && (frame.odometry_increment || velocity_along_axis) && options_.hold_degenerate_axis) {
         frame.match.degenerate_direction_map = *axis;
         registration::FreeTranslationAxis(*axis, options_.icp.covariance_scale, &result.covariance);
       }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 #include <vector>
 
@@ -49,9 +50,14 @@ void Require(bool ok, const char* field, const char* condition) {
 
 // Cell of the nearest-neighbour grid over the target: near the typical correspondence distance.
 constexpr double kGridCellMeters = 0.1;
+/// IcpOptions::weak_axis_keeps_guess_anisotropy: a scan with more than this fraction of its
+/// inliers at corners or trunks (no line through the target's neighbours) is not degenerate.
+constexpr double kMaxOffLineFraction = 0.2;
 
 // Normal state of a target point: computed lazily, at most once per target.
-enum class NormalState : std::uint8_t { kUnknown, kValid, kInvalid };
+// kValid: on a line (the normal is known); kCorner: enough neighbours but no line (a corner, a
+// trunk), a point that fixes both directions; kInvalid: too few neighbours to tell.
+enum class NormalState : std::uint8_t { kUnknown, kValid, kCorner, kInvalid };
 
 }  // namespace
 
@@ -112,6 +118,15 @@ class IcpScanMatcher::Impl {
     if (options_.point_to_line_iterations > 0) solution = RefinePointToLine(*source, solution, &result);
     tree_->SetSearchRadius(options_.inlier_distance_meters);
     Evaluate(*source, solution, &result);
+    if (options_.point_to_line_iterations > 0 && options_.weak_axis_keeps_guess_anisotropy > 0.0) {
+      if (const auto axis = WeakAxis(*source, solution)) {
+        const Eigen::Vector2d slid = solution.translation() - guess.translation();
+        const Eigen::Vector2d kept = solution.translation() - *axis * axis->dot(slid);
+        solution = Pose2(kept.x(), kept.y(), solution.theta());
+        Evaluate(*source, solution, &result);
+        result.guess_kept_along = *axis;
+      }
+    }
     if (result.inlier_fraction < options_.min_inlier_fraction) {
       result.failure = "too few inliers";
       return result;
@@ -263,6 +278,38 @@ class IcpScanMatcher::Impl {
     result->covariance = covariance;
   }
 
+  // The translation direction the scan leaves unconstrained at `pose`: the weakest direction of
+  // the point-to-line information, if its stddev ratio is above weak_axis_keeps_guess_anisotropy
+  // and no more than kMaxOffLineFraction of the inliers are at corners or trunks (target points
+  // with no line through their neighbours, which the point-to-line information misses: in a
+  // park they are half the scan, and they fix both directions). Points with too few
+  // neighbours count for nothing: in a bare corridor those are the sparse far returns, at the
+  // same distances ahead in every scan.
+  std::optional<Eigen::Vector2d> WeakAxis(const Cloud& source, const Pose2& pose) {
+    const double inlier_sq = options_.inlier_distance_meters * options_.inlier_distance_meters;
+    const double c = std::cos(pose.theta()), s = std::sin(pose.theta());
+    Eigen::Matrix2d information = Eigen::Matrix2d::Zero();
+    std::size_t on_lines = 0, off_lines = 0;
+    for (const PointT& p : source.points) {
+      PointToLine term;
+      if (!Associate(p, pose, c, s, inlier_sq, &term)) continue;
+      if (term.on_line) {
+        information += term.jacobian.head<2>() * term.jacobian.head<2>().transpose();
+        ++on_lines;
+      } else if (normal_state_[index_[0]] == NormalState::kCorner) {
+        ++off_lines;
+      }
+    }
+    if (static_cast<double>(off_lines) > kMaxOffLineFraction * static_cast<double>(on_lines + off_lines))
+      return std::nullopt;
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eigen(information);
+    // Increasing order: the first eigenvalue is the weakest direction's information.
+    const double weak = std::max(eigen.eigenvalues()(0), 0.0), strong = eigen.eigenvalues()(1);
+    const double ratio = options_.weak_axis_keeps_guess_anisotropy;
+    if (!(strong > 0.0) || weak * ratio * ratio >= strong) return std::nullopt;
+    return Eigen::Vector2d(eigen.eigenvectors().col(0));
+  }
+
   // Unit normal of the line through a target point and its neighbours, or nullptr where the
   // neighbourhood is not line-like (a corner, a lone point).
   const Eigen::Vector2d* Normal(int i) {
@@ -289,6 +336,8 @@ class IcpScanMatcher::Impl {
         if (eigen.eigenvalues()(0) < 0.1 * eigen.eigenvalues()(1)) {
           normals_[i] = eigen.eigenvectors().col(0);
           normal_state_[i] = NormalState::kValid;
+        } else {
+          normal_state_[i] = NormalState::kCorner;
         }
       }
     }
@@ -319,6 +368,8 @@ IcpScanMatcher::IcpScanMatcher(const IcpOptions& options) : options_(options) {
   Require(options.max_fitness_square_meters > 0.0, "max_fitness_square_meters", "> 0");
   Require(options.point_to_line_iterations >= 0, "point_to_line_iterations", ">= 0");
   Require(options.point_to_line_huber_meters > 0.0, "point_to_line_huber_meters", "> 0");
+  Require(options.weak_axis_keeps_guess_anisotropy == 0.0 || options.weak_axis_keeps_guess_anisotropy >= 1.0,
+          "weak_axis_keeps_guess_anisotropy", "0 or >= 1");
   Require(options.normal_radius_meters > 0.0, "normal_radius_meters", "> 0");
   Require(options.normal_max_neighbors >= 4, "normal_max_neighbors", ">= 4");
   Require(options.covariance_scale > 0.0, "covariance_scale", "> 0");

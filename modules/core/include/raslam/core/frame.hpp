@@ -121,6 +121,9 @@ struct Frame {
   /// The previous frame's belief was replaced rather than moved from its predecessor's
   /// (relocalization): motion models that look back past it restart.
   bool previous_belief_reset = false;
+  /// A stage moved the previous frame's belief rigidly after its motion was estimated (loop
+  /// closure: map ← correction · map): motion models that keep past poses move them too.
+  std::optional<Pose2> previous_belief_moved;
 
   // Estimated.
   /// Valid scan endpoints in the robot frame (z = 0 plane), after preprocessing.
@@ -146,6 +149,7 @@ struct Frame {
   /// final pose (relocalization::MapAgreement); NaN otherwise.
   double map_agreement = std::numeric_limits<double>::quiet_NaN();
   bool belief_reset = false;  ///< a stage replaced the belief (see previous_belief_reset)
+  std::optional<Pose2> belief_moved;  ///< a stage moved the belief rigidly (see previous_belief_moved)
 
   Pose2 map_from_laser() const { return map_from_robot.mean * robot_from_laser; }
 };

@@ -138,9 +138,10 @@ struct ScanMatchOptions {
   /// the filter (they can fix the position along the axis); mode icp+grid's grid_refine leaves
   /// such a frame at its registered pose (holding only the axis, ACES icp+grid went from 0.045
   /// to 0.10 m; skipping the refinement, to 0.050 m, while the office went 0.046 -> 0.016 m).
-  /// Not applied without odometry: the constant-velocity prediction is then the only other
-  /// source along the axis, and it is worse (ACES raslam 0.038 -> 0.045 m, a log with dropped
-  /// scans 13 m off).
+  /// Without odometry only where the matcher kept the constant-velocity guess along the axis
+  /// (IcpOptions::weak_axis_keeps_guess_anisotropy, MatchResult::guess_kept_along): the
+  /// prediction is then the only other source along it, and with the anisotropy test alone it
+  /// was worse (ACES raslam 0.038 -> 0.045 m, a log with dropped scans 13 m off).
   bool hold_degenerate_axis = true;
   /// The odometry's scale errors and heading drift, estimated from the frames whose match is
   /// well constrained and taken out of every odometry increment before it is used.

@@ -35,6 +35,15 @@ struct IcpOptions {
   int point_to_line_iterations = 10;
   /// Residuals beyond this get Huber weights in the refinement (metres).
   double point_to_line_huber_meters = 0.05;
+  /// Where the scan leaves a direction unconstrained at the solution (the ratio of its
+  /// translation stddevs, weak over strong, above this; 0 = off), the initial guess stands along
+  /// it (MatchResult::guess_kept_along): in a bare corridor every scan's beams hit the walls at
+  /// the same distances ahead, and point-to-point ICP pulls the scan onto the target's beam
+  /// pattern, whatever the guess. The ratio is the point-to-line information's; a scan with
+  /// more than a fifth of its inliers at corners or trunks (no line through the target's
+  /// neighbours: the point-to-line information misses them, and in a park they are half the
+  /// scan) is never unconstrained. Off by default: BENCHMARKS.md, issue 15 fifth part.
+  double weak_axis_keeps_guess_anisotropy = 0.0;
   /// The local line (normal) of a target point is fitted to the target points within this
   /// radius, at most `normal_max_neighbors` of them. A radius rather than a neighbour count keeps
   /// normals steady where the submap is dense (several scans of one wall).
@@ -64,6 +73,9 @@ struct MatchResult {
   /// solution, σ² the residual variance (Bengtsson & Baerveldt 2003), floored by the options.
   /// A corridor yields a long ellipse along its axis.
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();
+  /// With IcpOptions::weak_axis_keeps_guess_anisotropy: the unit direction (target frame) along
+  /// which the scan constrained nothing and the guess stood; zero otherwise.
+  Eigen::Vector2d guess_kept_along = Eigen::Vector2d::Zero();
 };
 
 /// What IcpScanMatcher::Discriminate finds.
