@@ -117,9 +117,9 @@ class IcpScanMatcher::Impl {
     Pose2 solution = FromMatrix4(icp_.getFinalTransformation());
     if (options_.point_to_line_iterations > 0) solution = RefinePointToLine(*source, solution, &result);
     tree_->SetSearchRadius(options_.inlier_distance_meters);
-    Evaluate(*source, solution, &result);
+    const InlierStructure structure = Evaluate(*source, solution, &result);
     if (options_.point_to_line_iterations > 0 && options_.weak_axis_keeps_guess_anisotropy > 0.0) {
-      if (const auto axis = WeakAxis(*source, solution)) {
+      if (const auto axis = WeakAxis(structure)) {
         const Eigen::Vector2d slid = solution.translation() - guess.translation();
         const Eigen::Vector2d kept = solution.translation() - *axis * axis->dot(slid);
         solution = Pose2(kept.x(), kept.y(), solution.theta());
@@ -237,21 +237,33 @@ class IcpScanMatcher::Impl {
     return pose;
   }
 
+  // What the inliers at a solution are made of, for WeakAxis: the translation block of the
+  // point-to-line information, the inliers on lines, and those at corners or trunks.
+  struct InlierStructure {
+    Eigen::Matrix2d translation_information = Eigen::Matrix2d::Zero();
+    std::size_t on_lines = 0, off_lines = 0;
+  };
+
   // Inliers, fitness and the covariance of the solution from the Hessian of the point-to-line
   // cost  Σ (nᵢᵀ (R pᵢ + t − qᵢ))²  (Bengtsson & Baerveldt 2003; Censi 2007 for the caveats).
-  void Evaluate(const Cloud& source, const Pose2& solution, MatchResult* result) {
+  InlierStructure Evaluate(const Cloud& source, const Pose2& solution, MatchResult* result) {
     const double c = std::cos(solution.theta()), s = std::sin(solution.theta());
     const double inlier_sq = options_.inlier_distance_meters * options_.inlier_distance_meters;
     Eigen::Matrix3d hessian = Eigen::Matrix3d::Zero();
     double sum_sq_distance = 0.0, sum_sq_residual = 0.0;
     std::size_t inliers = 0, line_inliers = 0;
+    InlierStructure structure;
     for (const PointT& p : source.points) {
       PointToLine term;
       if (!Associate(p, solution, c, s, inlier_sq, &term)) continue;
       ++inliers;
       sum_sq_distance += term.sq_distance;
-      if (!term.on_line) continue;
+      if (!term.on_line) {
+        if (normal_state_[index_[0]] == NormalState::kCorner) ++structure.off_lines;
+        continue;
+      }
       hessian += term.jacobian * term.jacobian.transpose();
+      structure.translation_information += term.jacobian.head<2>() * term.jacobian.head<2>().transpose();
       sum_sq_residual += term.residual * term.residual;
       ++line_inliers;
     }
@@ -276,33 +288,22 @@ class IcpScanMatcher::Impl {
       covariance = Eigen::Vector3d(1.0, 1.0, 0.1).asDiagonal();  // nothing constrains the pose
     }
     result->covariance = covariance;
+    structure.on_lines = line_inliers;
+    return structure;
   }
 
-  // The translation direction the scan leaves unconstrained at `pose`: the weakest direction of
-  // the point-to-line information, if its stddev ratio is above weak_axis_keeps_guess_anisotropy
-  // and no more than kMaxOffLineFraction of the inliers are at corners or trunks (target points
-  // with no line through their neighbours, which the point-to-line information misses: in a
-  // park they are half the scan, and they fix both directions). Points with too few
-  // neighbours count for nothing: in a bare corridor those are the sparse far returns, at the
-  // same distances ahead in every scan.
-  std::optional<Eigen::Vector2d> WeakAxis(const Cloud& source, const Pose2& pose) {
-    const double inlier_sq = options_.inlier_distance_meters * options_.inlier_distance_meters;
-    const double c = std::cos(pose.theta()), s = std::sin(pose.theta());
-    Eigen::Matrix2d information = Eigen::Matrix2d::Zero();
-    std::size_t on_lines = 0, off_lines = 0;
-    for (const PointT& p : source.points) {
-      PointToLine term;
-      if (!Associate(p, pose, c, s, inlier_sq, &term)) continue;
-      if (term.on_line) {
-        information += term.jacobian.head<2>() * term.jacobian.head<2>().transpose();
-        ++on_lines;
-      } else if (normal_state_[index_[0]] == NormalState::kCorner) {
-        ++off_lines;
-      }
-    }
-    if (static_cast<double>(off_lines) > kMaxOffLineFraction * static_cast<double>(on_lines + off_lines))
+  // The translation direction the scan leaves unconstrained at a solution (Evaluate's
+  // structure): the weakest direction of the point-to-line information, if its stddev ratio is
+  // above weak_axis_keeps_guess_anisotropy and no more than kMaxOffLineFraction of the inliers
+  // are at corners or trunks (target points with no line through their neighbours, which the
+  // point-to-line information misses: in a park they are half the scan, and they fix both
+  // directions). Points with too few neighbours count for nothing: in a bare corridor those
+  // are the sparse far returns, at the same distances ahead in every scan.
+  std::optional<Eigen::Vector2d> WeakAxis(const InlierStructure& structure) const {
+    if (static_cast<double>(structure.off_lines) >
+        kMaxOffLineFraction * static_cast<double>(structure.on_lines + structure.off_lines))
       return std::nullopt;
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eigen(information);
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eigen(structure.translation_information);
     // Increasing order: the first eigenvalue is the weakest direction's information.
     const double weak = std::max(eigen.eigenvalues()(0), 0.0), strong = eigen.eigenvalues()(1);
     const double ratio = options_.weak_axis_keeps_guess_anisotropy;
