@@ -111,12 +111,99 @@ TEST(LoopCloser, DropsAnInjectedFalseLoopEdge) {
   EXPECT_TRUE(closer.AddLoopEdge(from, to, truth_between, Eigen::Vector3d(1e4, 1e4, 1e4).asDiagonal().toDenseMatrix()));
 }
 
+// A corridor whose north wall opens into a room every 2 m (doorways 0.8 m wide, partitions
+// between the rooms), seen by a 360-beam laser of 6 m range from `pose`: the points in the robot
+// frame.
+std::vector<Eigen::Vector2f, Eigen::aligned_allocator<Eigen::Vector2f>> RepeatedDoorsScan(const Pose2& pose) {
+  struct Segment {
+    Eigen::Vector2d a, b;
+  };
+  std::vector<Segment> walls = {{{-10.0, -1.0}, {30.0, -1.0}}, {{-10.0, 3.0}, {30.0, 3.0}},
+                                {{-10.0, 1.0}, {0.0, 1.0}}, {{24.0, 1.0}, {30.0, 1.0}}};
+  for (int k = 0; k < 12; ++k) {
+    walls.push_back({{2.0 * k + 0.8, 1.0}, {2.0 * k + 2.0, 1.0}});  // the wall between two doorways
+    walls.push_back({{2.0 * k, 1.0}, {2.0 * k, 3.0}});              // the partition between two rooms
+  }
+  std::vector<Eigen::Vector2f, Eigen::aligned_allocator<Eigen::Vector2f>> points;
+  const Eigen::Vector2d origin = pose.translation();
+  for (int beam = 0; beam < 360; ++beam) {
+    const double bearing = beam * M_PI / 180.0;
+    const Eigen::Vector2d direction(std::cos(pose.theta() + bearing), std::sin(pose.theta() + bearing));
+    double nearest = 6.0;
+    for (const Segment& wall : walls) {
+      // origin + r·direction = a + u·(b − a), 0 ≤ u ≤ 1, r > 0
+      Eigen::Matrix2d m;
+      m << direction, wall.a - wall.b;
+      if (std::abs(m.determinant()) < 1e-12) continue;
+      const Eigen::Vector2d ru = m.inverse() * (wall.a - origin);
+      if (ru(0) > 0.0 && ru(1) >= 0.0 && ru(1) <= 1.0) nearest = std::min(nearest, ru(0));
+    }
+    if (nearest < 6.0)
+      points.emplace_back(static_cast<float>(nearest * std::cos(bearing)), static_cast<float>(nearest * std::sin(bearing)));
+  }
+  return points;
+}
+
+// Down the corridor of repeated doors and back, with the estimate 2 m (one room) off on the way
+// back, as drift along a corridor leaves it. Returns the loop edges kept whose measurement is
+// more than 0.5 m from the true relative pose.
+std::size_t FalseLoopsAlongRepeatedDoors(const LoopCloserOptions& options, std::size_t* kept) {
+  LoopCloser closer(options);
+  std::vector<Pose2> truth_path, estimate_path;
+  for (int i = 0; i <= 200; ++i) truth_path.emplace_back(0.1 * i, 0.0, 0.0);            // east, 20 m
+  for (int i = 1; i <= 10; ++i) truth_path.emplace_back(20.0, 0.0, M_PI * i / 10.0);    // turn round
+  for (int i = 1; i <= 160; ++i) truth_path.emplace_back(20.0 - 0.1 * i, 0.0, M_PI);   // west, 16 m
+  for (std::size_t i = 0; i < truth_path.size(); ++i) {
+    // During the turn the estimate slides 2 m east, and stays that far off.
+    const double slid = i <= 200 ? 0.0 : std::min(1.0, static_cast<double>(i - 200) / 10.0) * 2.0;
+    estimate_path.push_back(Pose2(slid, 0.0, 0.0) * truth_path[i]);
+  }
+  Frame frame;
+  for (std::size_t i = 0; i < truth_path.size(); ++i) {
+    frame.index = i;
+    frame.increment.mean = i == 0 ? Pose2() : Between(estimate_path[i - 1], estimate_path[i]);
+    const double sigma = i > 200 && i <= 210 ? 0.5 : 0.005;  // the turn's estimate is poor
+    frame.increment.covariance = Eigen::Vector3d(sigma * sigma, sigma * sigma, 1e-4).asDiagonal();
+    frame.map_from_robot.mean = estimate_path[i];
+    frame.points_robot = RepeatedDoorsScan(truth_path[i]);
+    closer.Update(frame);
+  }
+  std::size_t wrong = 0;
+  for (const std::size_t e : closer.loop_edges()) {
+    const PoseEdge& edge = closer.graph().edges[e];
+    const Pose2 truth_between = Between(truth_path[closer.keyframes()[edge.from].frame_index],
+                                        truth_path[closer.keyframes()[edge.to].frame_index]);
+    if (Between(truth_between, edge.measurement).translation().norm() > 0.5) ++wrong;
+  }
+  *kept = closer.loop_edges().size();
+  return wrong;
+}
+
+// Matched from a guess one room off, every start near the guess ends on the room next to the
+// true one, and the match is tight: the near starts cannot tell. A start a metre off that the
+// ICP also accepts, elsewhere, shows that the scan fits twice.
+TEST(LoopCloser, WideStartsRejectAMatchOneDoorOff) {
+  LoopCloserOptions options;
+  options.wide_position_offsets_meters = 0.0;
+  std::size_t kept_without = 0, kept_with = 0;
+  const std::size_t wrong_without = FalseLoopsAlongRepeatedDoors(options, &kept_without);
+  options.wide_position_offsets_meters = 1.0;
+  const std::size_t wrong_with = FalseLoopsAlongRepeatedDoors(options, &kept_with);
+  std::printf("[ measured ] loop edges kept %zu (%zu a room off) without wide starts, %zu (%zu) with\n",
+              kept_without, wrong_without, kept_with, wrong_with);
+  EXPECT_GE(wrong_without, 1u) << "the corridor should fool the near starts";
+  EXPECT_EQ(wrong_with, 0u);
+}
+
 TEST(LoopCloser, OptionsAreValidated) {
   LoopCloserOptions options;
   options.keyframe_distance_meters = 0.0;
   EXPECT_THROW(LoopCloser{options}, std::invalid_argument);
   options = LoopCloserOptions{};
   options.max_search_radius_meters = 1.0;  // below search_radius_meters
+  EXPECT_THROW(LoopCloser{options}, std::invalid_argument);
+  options = LoopCloserOptions{};
+  options.wide_position_offsets_meters = -1.0;
   EXPECT_THROW(LoopCloser{options}, std::invalid_argument);
 }
 

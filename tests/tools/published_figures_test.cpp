@@ -138,8 +138,8 @@ constexpr AcesModeFigure kAcesModeFigures[] = {
     {"IcpGridWithoutOdometry", "icp+grid", false, 0.0441, 0.0568, 0.323},
     {"RaslamWithOdometry", "raslam", true, 0.0396, 0.0370, 0.329},
     {"RaslamWithoutOdometry", "raslam", false, 0.0383, 0.0406, 0.319},
-    {"RaslamLcWithOdometry", "raslam+lc", true, 0.0372, 0.0334, 0.336},
-    {"RaslamLcWithoutOdometry", "raslam+lc", false, 0.0381, 0.0452, 0.330},
+    {"RaslamLcWithOdometry", "raslam+lc", true, 0.0372, 0.0336, 0.334},
+    {"RaslamLcWithoutOdometry", "raslam+lc", false, 0.0394, 0.0500, 0.323},
 };
 
 class AcesMode : public ::testing::TestWithParam<AcesModeFigure> {};
@@ -216,8 +216,8 @@ struct LocalizeFigure {
 };
 
 constexpr LocalizeFigure kLocalizeFigures[] = {
-    {"WithOdometry", true, 0.0413, 9, 0},
-    {"WithoutOdometry", false, 0.0384, 9, 1},
+    {"WithOdometry", true, 0.0408, 9, 1},
+    {"WithoutOdometry", false, 0.0370, 9, 1},
 };
 
 class AcesLocalize : public ::testing::TestWithParam<LocalizeFigure> {};

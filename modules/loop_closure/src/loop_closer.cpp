@@ -96,6 +96,7 @@ LoopCloser::LoopCloser(const LoopCloserOptions& options) : options_(options) {
   Require(o.search_every_keyframes >= 1, "search_every_keyframes", ">= 1");
   Require(o.heading_offsets_radians >= 0.0, "heading_offsets_radians", ">= 0");
   Require(o.position_offsets_meters >= 0.0, "position_offsets_meters", ">= 0");
+  Require(o.wide_position_offsets_meters >= 0.0, "wide_position_offsets_meters", ">= 0");
   Require(o.agreement_meters > 0.0, "agreement_meters", "> 0");
   Require(o.agreement_radians > 0.0, "agreement_radians", "> 0");
   Require(o.loop_information_scale > 0.0, "loop_information_scale", "> 0");
@@ -284,12 +285,24 @@ bool LoopCloser::TryLoop(std::size_t candidate) {
   const registration::MatchResult best = *std::max_element(
       accepted.begin(), accepted.end(),
       [](const registration::MatchResult& a, const registration::MatchResult& b) { return a.inlier_fraction < b.inlier_fraction; });
-  for (const registration::MatchResult& other : accepted) {
+  const auto agrees = [&](const registration::MatchResult& other) {
     const Pose2 difference = Between(best.target_from_source, other.target_from_source);
-    if (difference.translation().norm() > options_.agreement_meters ||
-        std::abs(difference.theta()) > options_.agreement_radians) {
-      ++rejected_ambiguous_;
-      return false;  // ambiguous: the starts disagree
+    return difference.translation().norm() <= options_.agreement_meters &&
+           std::abs(difference.theta()) <= options_.agreement_radians;
+  };
+  if (!std::all_of(accepted.begin(), accepted.end(), agrees)) {
+    ++rejected_ambiguous_;
+    return false;  // ambiguous: the starts disagree
+  }
+  if (const double w = options_.wide_position_offsets_meters; w > 0.0) {
+    for (const Pose2& offset : {Pose2(w, 0.0, 0.0), Pose2(-w, 0.0, 0.0), Pose2(0.0, w, 0.0), Pose2(0.0, -w, 0.0)}) {
+      // Another place, not the same one reached less exactly: half the offset or more away.
+      const registration::MatchResult result = matcher_->Match(source, guess * offset);
+      if (result.accepted &&
+          Between(best.target_from_source, result.target_from_source).translation().norm() >= 0.5 * w) {
+        ++rejected_ambiguous_;
+        return false;  // it fits somewhere else as well
+      }
     }
   }
   if (options_.max_through_wall_fraction > 0.0) {

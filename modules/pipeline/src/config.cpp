@@ -169,6 +169,7 @@ std::vector<Binding> Bind(RunOptions& o) {
       {"loop_closure", "search_every_keyframes", &c.search_every_keyframes, "count"},
       {"loop_closure", "heading_offsets_radians", &c.heading_offsets_radians, "rad"},
       {"loop_closure", "position_offsets_meters", &c.position_offsets_meters, "m"},
+      {"loop_closure", "wide_position_offsets_meters", &c.wide_position_offsets_meters, "m, 0 = off"},
       {"loop_closure", "agreement_meters", &c.agreement_meters, "m"},
       {"loop_closure", "agreement_radians", &c.agreement_radians, "rad"},
       {"loop_closure", "loop_information_scale", &c.loop_information_scale, "factor"},

@@ -41,6 +41,13 @@ struct LoopCloserOptions {
   /// different places, and the match is ambiguous, so it is rejected.
   double heading_offsets_radians = 0.15;
   double position_offsets_meters = 0.4;
+  /// When those agree, starts this far ahead, behind and to either side too (0 = off). A start
+  /// the ICP accepts at half this distance or more from the best match shows that the scan fits
+  /// two places: along a corridor whose rooms repeat every 2 m, drift put the guess one room
+  /// off, and every near start ended on the wrong room with a tight covariance. On the simulated
+  /// family (issue 15, sixth part in BENCHMARKS.md) 1 m took the worst world with odometry from
+  /// 0.109 to 0.064 m; 2 m did less.
+  double wide_position_offsets_meters = 1.0;
   double agreement_meters = 0.05;
   double agreement_radians = 0.01;
   registration::IcpOptions icp = StrictIcp();
