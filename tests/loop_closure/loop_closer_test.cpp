@@ -115,31 +115,18 @@ TEST(LoopCloser, DropsAnInjectedFalseLoopEdge) {
 // between the rooms), seen by a 360-beam laser of 6 m range from `pose`: the points in the robot
 // frame.
 std::vector<Eigen::Vector2f, Eigen::aligned_allocator<Eigen::Vector2f>> RepeatedDoorsScan(const Pose2& pose) {
-  struct Segment {
-    Eigen::Vector2d a, b;
-  };
-  std::vector<Segment> walls = {{{-10.0, -1.0}, {30.0, -1.0}}, {{-10.0, 3.0}, {30.0, 3.0}},
-                                {{-10.0, 1.0}, {0.0, 1.0}}, {{24.0, 1.0}, {30.0, 1.0}}};
+  sim::World world;
+  world.walls = {{{-10.0, -1.0}, {30.0, -1.0}}, {{-10.0, 3.0}, {30.0, 3.0}},
+                 {{-10.0, 1.0}, {0.0, 1.0}}, {{24.0, 1.0}, {30.0, 1.0}}};
   for (int k = 0; k < 12; ++k) {
-    walls.push_back({{2.0 * k + 0.8, 1.0}, {2.0 * k + 2.0, 1.0}});  // the wall between two doorways
-    walls.push_back({{2.0 * k, 1.0}, {2.0 * k, 3.0}});              // the partition between two rooms
+    world.walls.push_back({{2.0 * k + 0.8, 1.0}, {2.0 * k + 2.0, 1.0}});  // the wall between two doorways
+    world.walls.push_back({{2.0 * k, 1.0}, {2.0 * k, 3.0}});              // the partition between two rooms
   }
   std::vector<Eigen::Vector2f, Eigen::aligned_allocator<Eigen::Vector2f>> points;
-  const Eigen::Vector2d origin = pose.translation();
   for (int beam = 0; beam < 360; ++beam) {
     const double bearing = beam * M_PI / 180.0;
-    const Eigen::Vector2d direction(std::cos(pose.theta() + bearing), std::sin(pose.theta() + bearing));
-    double nearest = 6.0;
-    for (const Segment& wall : walls) {
-      // origin + r·direction = a + u·(b − a), 0 ≤ u ≤ 1, r > 0
-      Eigen::Matrix2d m;
-      m << direction, wall.a - wall.b;
-      if (std::abs(m.determinant()) < 1e-12) continue;
-      const Eigen::Vector2d ru = m.inverse() * (wall.a - origin);
-      if (ru(0) > 0.0 && ru(1) >= 0.0 && ru(1) <= 1.0) nearest = std::min(nearest, ru(0));
-    }
-    if (nearest < 6.0)
-      points.emplace_back(static_cast<float>(nearest * std::cos(bearing)), static_cast<float>(nearest * std::sin(bearing)));
+    if (const auto range = world.CastRay(pose.translation(), pose.theta() + bearing, 6.0))
+      points.emplace_back(static_cast<float>(*range * std::cos(bearing)), static_cast<float>(*range * std::sin(bearing)));
   }
   return points;
 }

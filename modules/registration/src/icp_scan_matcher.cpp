@@ -263,7 +263,6 @@ class IcpScanMatcher::Impl {
         continue;
       }
       hessian += term.jacobian * term.jacobian.transpose();
-      structure.translation_information += term.jacobian.head<2>() * term.jacobian.head<2>().transpose();
       sum_sq_residual += term.residual * term.residual;
       ++line_inliers;
     }
@@ -288,6 +287,7 @@ class IcpScanMatcher::Impl {
       covariance = Eigen::Vector3d(1.0, 1.0, 0.1).asDiagonal();  // nothing constrains the pose
     }
     result->covariance = covariance;
+    structure.translation_information = hessian.topLeftCorner<2, 2>();
     structure.on_lines = line_inliers;
     return structure;
   }
