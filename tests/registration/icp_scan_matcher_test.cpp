@@ -65,6 +65,24 @@ TEST_F(IcpOnPcdFixtures, RecoversKnownMotionFromPerturbedGuess) {
   EXPECT_TRUE(PosesNear(truth_, result.target_from_source, 0.02, 0.005));
 }
 
+// From a guess 0.9 m off, the coarse gate (1 m) brings the scan onto the truth; MatchNear has
+// only the fine gate (0.3 m) and does not get there: it is for a guess already trusted. (From
+// 0.6 m off the fine gate alone still walks there, over its iterations.)
+TEST_F(IcpOnPcdFixtures, MatchNearHasOnlyTheFineGate) {
+  IcpScanMatcher matcher;
+  matcher.setInputTarget(first_);
+  const Pose2 guess = truth_ * Pose2(0.9, 0.0, 0.0);
+  const MatchResult wide = matcher.Match(second_, guess);
+  ASSERT_TRUE(wide.accepted) << wide.failure;
+  EXPECT_TRUE(PosesNear(truth_, wide.target_from_source, 0.02, 0.005));
+  const MatchResult near = matcher.MatchNear(second_, guess);
+  EXPECT_FALSE(near.accepted && PosesNear(truth_, near.target_from_source, 0.05, 0.02));
+  // From the truth both agree.
+  const MatchResult from_truth = matcher.MatchNear(second_, truth_);
+  ASSERT_TRUE(from_truth.accepted) << from_truth.failure;
+  EXPECT_TRUE(PosesNear(truth_, from_truth.target_from_source, 0.02, 0.005));
+}
+
 TEST_F(IcpOnPcdFixtures, CovarianceIsSmallAndPositiveDefinite) {
   IcpScanMatcher matcher;
   matcher.setInputTarget(first_);

@@ -34,6 +34,7 @@ const char* ScanLimit() {
 
 struct Outcome {
   double translation_mean_meters = 0.0;
+  double translation_max_meters = 0.0;
   double loop_edges = 0.0;
 };
 
@@ -51,6 +52,7 @@ Outcome SimulateAndRun(const World& world, const std::string& extra = "") {
   const eval::RelationErrors errors =
       eval::EvaluateRelations(io::ReadRelations(dir + "/sim/relations.txt"), io::ReadTum(dir + "/run/trajectory.tum"));
   outcome.translation_mean_meters = errors.translation_meters.mean;
+  outcome.translation_max_meters = errors.translation_max_meters;
   outcome.loop_edges = testing::JsonNumber(testing::ReadText(dir + "/run/report.json"), "loop_edges");
   std::printf("[ measured ] %s: relation error %.4f m (median %.4f, max %.3f), %.0f loop edges%s\n", world.name,
               errors.translation_meters.mean, errors.translation_median_meters, errors.translation_max_meters,
@@ -103,6 +105,26 @@ TEST(Generalization, TheOfficeNeedsTheCorridorFixes) {
   const Outcome with = SimulateAndRun(kOffice);
   const Outcome without = SimulateAndRun(kOffice, " --config " + config);
   EXPECT_GT(without.translation_mean_meters, 2.0 * with.translation_mean_meters);
+}
+
+// A campus driven without odometry (361 beams, 80 m, 10 Hz, 1 m/s, people walking), to 300 s: at
+// 274 s the ICP's coarse gate carried the scan 0.8 m forward in one frame, onto a structure beside
+// the true pose, and back 0.8 s later (relations 1 s long then off by up to 1.6 m). Checked against
+// the constant-velocity prediction (scan_match.prediction_disagreement_chi2), such a match is
+// matched again from the prediction with the fine gate alone. Measured when written: largest
+// relation error 0.34 m with the check, 1.63 m without.
+TEST(Generalization, TheCampusWithoutOdometryNeedsThePredictionCheck) {
+  if (ScanLimit()) GTEST_SKIP() << "RASLAM_TEST_SCAN_LIMIT is set: a cut run, errors not checked";
+  const World campus{"campus without odometry, to 300 s",
+                     "--world campus --seed 2 --width-m 80 --height-m 70 --beams 361 --range-m 80 --rate-hz 10 "
+                     "--speed-mps 1.0 --drift-deg-per-m 1.0 --walkers 5",
+                     "--mode icp+grid --no-odometry --max-scans 2000", 0.0, 0};
+  const std::string config =
+      testing::WriteText("prediction_check_off.yaml", "scan_match:\n  prediction_disagreement_chi2: 0\n");
+  const Outcome with = SimulateAndRun(campus);
+  const Outcome without = SimulateAndRun(campus, " --config " + config);
+  EXPECT_LT(with.translation_max_meters, 0.5);
+  EXPECT_GT(without.translation_max_meters, 1.0);
 }
 
 }  // namespace

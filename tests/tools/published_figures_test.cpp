@@ -135,7 +135,7 @@ constexpr AcesModeFigure kAcesModeFigures[] = {
     {"IcpWithOdometry", "icp", true, 0.0667, 0.1280, 0.423},
     {"IcpWithoutOdometry", "icp", false, 0.2023, 0.7835, 0.639},
     {"IcpGridWithOdometry", "icp+grid", true, 0.0502, 0.0772, 0.340},
-    {"IcpGridWithoutOdometry", "icp+grid", false, 0.0441, 0.0568, 0.323},
+    {"IcpGridWithoutOdometry", "icp+grid", false, 0.0440, 0.0581, 0.324},
     {"RaslamWithOdometry", "raslam", true, 0.0396, 0.0370, 0.329},
     {"RaslamWithoutOdometry", "raslam", false, 0.0383, 0.0406, 0.319},
     {"RaslamLcWithOdometry", "raslam+lc", true, 0.0372, 0.0336, 0.334},

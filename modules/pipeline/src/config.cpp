@@ -66,6 +66,7 @@ std::vector<Binding> Bind(RunOptions& o) {
       {"scan_match", "degenerate_stddev_meters", &s.degenerate_stddev_meters, "m"},
       {"scan_match", "degenerate_anisotropy", &s.degenerate_anisotropy, "ratio of stddevs, 0 = off"},
       {"scan_match", "odometry_disagreement_chi2", &s.odometry_disagreement_chi2, "squared Mahalanobis distance, 0 = off"},
+      {"scan_match", "prediction_disagreement_chi2", &s.prediction_disagreement_chi2, "squared Mahalanobis distance, 0 = off"},
       {"scan_match", "max_discriminating_fraction", &s.max_discriminating_fraction, "fraction"},
       {"scan_match", "disagreement_margin_meters", &s.disagreement_margin_meters, "m"},
       {"scan_match", "moving_object_memory_seconds", &s.moving_object_memory_seconds, "s"},

@@ -170,6 +170,21 @@ std::optional<Eigen::Vector2d> ScanMatchStage::MovesWithTheRobot(const Frame& fr
   return apart.norm() > 0.0 ? Eigen::Vector2d(prior.rotation() * apart.normalized()) : Eigen::Vector2d::Zero();
 }
 
+namespace {
+
+// A match is the map pose; as an increment from the (fixed) prior its covariance is rotated into
+// the previous robot frame.
+PoseGaussian IncrementFrom(const Pose2& prior, const registration::MatchResult& match) {
+  PoseGaussian increment;
+  increment.mean = Between(prior, match.target_from_source);
+  Eigen::Matrix3d rotate = Eigen::Matrix3d::Identity();
+  rotate.topLeftCorner<2, 2>() = prior.rotation().transpose();
+  increment.covariance = rotate * match.covariance * rotate.transpose();
+  return increment;
+}
+
+}  // namespace
+
 void ScanMatchStage::ProcessFrame(Frame& frame) {
   frame.match = MatchSummary{};
   if (!frame.previous_map_from_robot) {
@@ -251,6 +266,20 @@ void ScanMatchStage::ProcessFrame(Frame& frame) {
         }
       }
     }
+    // Without odometry, an accepted match far outside the constant-velocity prediction (a
+    // jump no robot makes in one frame) may be the coarse gate's doing: the scan carried onto a
+    // repeated structure beside the true pose. Matched again from the prediction with the fine
+    // gate alone, a match that agrees with the prediction wins.
+    if (!frame.odometry_increment && result.accepted && recent_poses_.size() >= 2 &&
+        options_.prediction_disagreement_chi2 > 0.0) {
+      const auto disagreement = [&](const registration::MatchResult& r) {
+        return registration::MahalanobisSquared(IncrementFrom(prior.mean, r), prediction);
+      };
+      if (disagreement(result) > options_.prediction_disagreement_chi2) {
+        registration::MatchResult near = matcher_.MatchNear(source, prior.mean * prediction.mean);
+        if (near.accepted && disagreement(near) <= options_.prediction_disagreement_chi2) result = std::move(near);
+      }
+    }
     frame.match.attempted = true;
     frame.match.accepted = result.accepted;
     frame.match.failure = result.failure;
@@ -272,13 +301,7 @@ void ScanMatchStage::ProcessFrame(Frame& frame) {
         frame.match.degenerate_direction_map = *axis;
         registration::FreeTranslationAxis(*axis, options_.icp.covariance_scale, &result.covariance);
       }
-      // The match is the map pose; as an increment from the (fixed) prior its covariance is
-      // rotated into the previous robot frame.
-      PoseGaussian matched;
-      matched.mean = Between(prior.mean, result.target_from_source);
-      Eigen::Matrix3d rotate = Eigen::Matrix3d::Identity();
-      rotate.topLeftCorner<2, 2>() = prior.mean.rotation().transpose();
-      matched.covariance = rotate * result.covariance * rotate.transpose();
+      const PoseGaussian matched = IncrementFrom(prior.mean, result);
       well_matched = odometry_as_read && !frame.match.degenerate && !frame.previous_belief_reset;
       if (const auto apart = MovesWithTheRobot(frame, *source, result.target_from_source, matched, prior.mean)) {
         frame.match.accepted = false;

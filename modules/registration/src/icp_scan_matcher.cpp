@@ -84,7 +84,7 @@ class IcpScanMatcher::Impl {
     normal_state_.assign(target_->size(), NormalState::kUnknown);
   }
 
-  MatchResult Match(const Cloud::ConstPtr& source, const Pose2& guess) {
+  MatchResult Match(const Cloud::ConstPtr& source, const Pose2& guess, bool coarse) {
     MatchResult result;
     result.target_from_source = guess;
     if (!target_ || target_->size() < options_.min_points) {
@@ -98,7 +98,7 @@ class IcpScanMatcher::Impl {
     icp_.setInputSource(source);
     Cloud aligned;
     Eigen::Matrix4f transform = ToMatrix4(guess);
-    if (options_.coarse_correspondence_distance_meters > 0.0) {
+    if (coarse && options_.coarse_correspondence_distance_meters > 0.0) {
       icp_.setMaxCorrespondenceDistance(options_.coarse_correspondence_distance_meters);
       tree_->SetSearchRadius(options_.coarse_correspondence_distance_meters);
       icp_.align(aligned, transform);
@@ -386,7 +386,11 @@ IcpScanMatcher::~IcpScanMatcher() = default;
 void IcpScanMatcher::setInputTarget(const Cloud::ConstPtr& target) { impl_->SetTarget(target); }
 
 MatchResult IcpScanMatcher::Match(const Cloud::ConstPtr& source, const Pose2& initial_guess) {
-  return impl_->Match(source, initial_guess);
+  return impl_->Match(source, initial_guess, true);
+}
+
+MatchResult IcpScanMatcher::MatchNear(const Cloud::ConstPtr& source, const Pose2& initial_guess) {
+  return impl_->Match(source, initial_guess, false);
 }
 
 Discrimination IcpScanMatcher::Discriminate(const Cloud& source, const Pose2& match, const Pose2& alternative,

@@ -104,6 +104,10 @@ class IcpScanMatcher {
   void setInputTarget(const Cloud::ConstPtr& target);
   /// Aligns `source` to the target starting from `initial_guess` (target_from_source).
   MatchResult Match(const Cloud::ConstPtr& source, const Pose2& initial_guess);
+  /// As Match, with the fine alignment alone (no coarse stage): for a guess trusted to within
+  /// `max_correspondence_distance_meters`, where the coarse gate could carry the scan onto a
+  /// repeated structure beside the true pose.
+  MatchResult MatchNear(const Cloud::ConstPtr& source, const Pose2& initial_guess);
   /// The points of `source` that lie on a target line at `match` (within the inlier distance)
   /// and whose point-to-line distance is larger by more than `margin_meters` at `alternative`:
   /// the points that tell the two poses apart. When a match and the odometry disagree, a few
