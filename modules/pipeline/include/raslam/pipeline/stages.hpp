@@ -133,8 +133,9 @@ struct ScanMatchOptions {
   /// (IcpScanMatcher::MatchNear); if that match is accepted and within the distance, it is taken.
   /// The coarse gate (1 m) can carry a scan onto a repeated structure beside the true pose: a
   /// simulated campus driven at 1 m/s jumped 0.8 m forward in one frame at 10 Hz, and back 0.7 s
-  /// later. Chosen on the simulated family (16.3, the 0.1 % point, did worse than 30, and 50
-  /// let a campus's jump through again): BENCHMARKS.md, issue 15 seventh part. 0 = off.
+  /// later. Chosen on the simulated family (16.3, the 0.1 % point, was worse than off on six
+  /// office rows, and 50 let a campus's jump through again): BENCHMARKS.md, issue 15 seventh
+  /// part. 0 = off.
   double prediction_disagreement_chi2 = 30.0;
   /// With odometry, a degenerate match says nothing along its weak direction: its variance
   /// there becomes icp.covariance_scale (m²) before the fusion, so the odometry carries the
