@@ -185,6 +185,25 @@ PoseGaussian IncrementFrom(const Pose2& prior, const registration::MatchResult& 
 
 }  // namespace
 
+void ScanMatchStage::KeepNearThePrediction(const Frame& frame,
+                                           const registration::IcpScanMatcher::Cloud::ConstPtr& source,
+                                           const Pose2& prior, const PoseGaussian& prediction,
+                                           registration::MatchResult* match) {
+  // Without odometry, an accepted match far outside the constant-velocity prediction (a jump no
+  // robot makes in one frame) may be the coarse gate's doing: the scan carried onto a repeated
+  // structure beside the true pose. Matched again from the prediction with the fine gate alone,
+  // a match that agrees with the prediction wins. A window of one pose predicts nothing.
+  if (frame.odometry_increment || !match->accepted || recent_poses_.size() < 2 ||
+      options_.prediction_disagreement_chi2 <= 0.0)
+    return;
+  const auto disagreement = [&](const registration::MatchResult& r) {
+    return registration::MahalanobisSquared(IncrementFrom(prior, r), prediction);
+  };
+  if (disagreement(*match) <= options_.prediction_disagreement_chi2) return;
+  registration::MatchResult near = matcher_.MatchNear(source, prior * prediction.mean);
+  if (near.accepted && disagreement(near) <= options_.prediction_disagreement_chi2) *match = std::move(near);
+}
+
 void ScanMatchStage::ProcessFrame(Frame& frame) {
   frame.match = MatchSummary{};
   if (!frame.previous_map_from_robot) {
@@ -266,20 +285,7 @@ void ScanMatchStage::ProcessFrame(Frame& frame) {
         }
       }
     }
-    // Without odometry, an accepted match far outside the constant-velocity prediction (a
-    // jump no robot makes in one frame) may be the coarse gate's doing: the scan carried onto a
-    // repeated structure beside the true pose. Matched again from the prediction with the fine
-    // gate alone, a match that agrees with the prediction wins.
-    if (!frame.odometry_increment && result.accepted && recent_poses_.size() >= 2 &&
-        options_.prediction_disagreement_chi2 > 0.0) {
-      const auto disagreement = [&](const registration::MatchResult& r) {
-        return registration::MahalanobisSquared(IncrementFrom(prior.mean, r), prediction);
-      };
-      if (disagreement(result) > options_.prediction_disagreement_chi2) {
-        registration::MatchResult near = matcher_.MatchNear(source, prior.mean * prediction.mean);
-        if (near.accepted && disagreement(near) <= options_.prediction_disagreement_chi2) result = std::move(near);
-      }
-    }
+    KeepNearThePrediction(frame, source, prior.mean, prediction, &result);
     frame.match.attempted = true;
     frame.match.accepted = result.accepted;
     frame.match.failure = result.failure;

@@ -190,6 +190,11 @@ class ScanMatchStage : public Stage {
                                                    const registration::IcpScanMatcher::Cloud& source,
                                                    const Pose2& match_map_pose, const PoseGaussian& matched,
                                                    const Pose2& prior);
+  /// Without odometry (ScanMatchOptions::prediction_disagreement_chi2): replaces an accepted
+  /// `match` far outside the constant-velocity prediction by a match from the prediction with the
+  /// fine gate alone, when that one is accepted and agrees with the prediction.
+  void KeepNearThePrediction(const Frame& frame, const registration::IcpScanMatcher::Cloud::ConstPtr& source,
+                             const Pose2& prior, const PoseGaussian& prediction, registration::MatchResult* match);
 
   const ScanMatchOptions options_;
   std::shared_ptr<const registration::LocalSubmap> submap_;
