@@ -1,9 +1,9 @@
 #include "raslam/pipeline/runner.hpp"
 
-#include <algorithm>
-#include <chrono>
-#include <cmath>
+#include <memory>
 #include <stdexcept>
+
+#include "raslam/pipeline/slam.hpp"
 
 namespace raslam::pipeline {
 
@@ -33,14 +33,6 @@ std::string ToString(Mode mode) {
 }
 
 namespace {
-
-/// The element at size / 2 of the sorted values (reorders them); 0 for none.
-double UpperMedian(std::vector<double>& values) {
-  if (values.empty()) return 0.0;
-  const auto middle = values.begin() + values.size() / 2;
-  std::nth_element(values.begin(), middle, values.end());
-  return *middle;
-}
 
 /// Mode localize: registration and the particle filter on the saved grid, which no stage changes.
 ModePipeline MakeLocalizePipeline(const RunOptions& options, const PriorMap* map) {
@@ -121,97 +113,13 @@ void ValidateRunOptions(const RunOptions& options) {
 }
 
 RunSummary Run(FrameSource& source, const RunOptions& options, const Progress& progress, const PriorMap* map) {
-  ModePipeline mode = MakePipeline(options, map);
-  Pipeline& pipeline = mode.pipeline;
-  RunSummary summary;
-  const auto start = std::chrono::steady_clock::now();
+  std::unique_ptr<Slam> slam = map ? std::make_unique<Slam>(options, *map) : std::make_unique<Slam>(options);
   Frame frame;
-  std::optional<PoseGaussian> previous_pose;
-  double previous_time = 0.0, first_time = 0.0;
-  std::vector<double> effective_sample_sizes;
-  std::vector<double> map_agreements;
-  bool previous_belief_reset = false;
-  std::optional<Pose2> previous_belief_moved;
-  MapLocalization previous_localization = MapLocalization::kOff;
-  LocalizationSummary& localization = summary.localization;
   while (source.Next(frame)) {
-    frame.previous_map_from_robot = previous_pose;
-    frame.previous_time_seconds = previous_time;
-    frame.previous_belief_reset = previous_belief_reset;
-    frame.previous_belief_moved = previous_belief_moved;
-    pipeline.Process(frame);
-    previous_belief_reset = frame.belief_reset;
-    previous_belief_moved = frame.belief_moved;
-
-    switch (frame.localization) {
-      case MapLocalization::kOff:
-        break;
-      case MapLocalization::kLost:
-        ++localization.frames_lost;
-        if (previous_localization == MapLocalization::kTracking || previous_localization == MapLocalization::kFound)
-          localization.events.push_back({LocalizationEvent::Kind::kLost, frame.index, frame.time_seconds});
-        break;
-      case MapLocalization::kFound:
-        localization.events.push_back({LocalizationEvent::Kind::kFound, frame.index, frame.time_seconds});
-        [[fallthrough]];
-      case MapLocalization::kTracking:
-        ++localization.frames_tracking;
-        if (std::isfinite(frame.map_agreement)) map_agreements.push_back(frame.map_agreement);
-        break;
-    }
-    previous_localization = frame.localization;
-
-    if (summary.frames == 0) {
-      first_time = frame.time_seconds;
-    } else {
-      const double interval = frame.time_seconds - previous_time;
-      summary.faults.longest_interval_seconds = std::max(summary.faults.longest_interval_seconds, interval);
-      if (interval > options.scan_match.gap_seconds) ++summary.faults.time_gaps;
-    }
-    ++summary.frames;
-    if (frame.odom_from_robot) ++summary.frames_with_odometry;
-    if (!frame.scan.ranges_meters.empty() && frame.points_robot.empty()) ++summary.faults.scans_without_returns;
-    if (frame.odometry_fault == OdometryFault::kNonFinite) ++summary.faults.non_finite_odometry;
-    if (frame.odometry_fault == OdometryFault::kJump) ++summary.faults.odometry_jumps;
-    if (frame.motion_source == MotionSource::kPrediction) ++summary.failed_matches;
-    if (frame.match.degenerate) ++summary.degenerate_matches;
-    if (frame.match.moving_with_the_robot) ++summary.matches_moving_with_the_robot;
-    summary.moving_object_points += frame.dropped_beams.size();
-    if (frame.correction.attempted) {
-      ++summary.corrections_attempted;
-      if (!frame.correction.map_matched) ++summary.corrections_without_map_match;
-      if (frame.correction.effective_sample_size > 0.0)
-        effective_sample_sizes.push_back(frame.correction.effective_sample_size);
-      if (frame.correction.low_effective_sample_size) ++summary.low_effective_sample_size_updates;
-    }
-    summary.log_duration_seconds = frame.time_seconds - first_time;
-    summary.laser_trajectory.push_back({frame.timestamp, frame.time_seconds, frame.map_from_laser()});
-    summary.robot_path.push_back(frame.map_from_robot.mean);
-    previous_pose = frame.map_from_robot;
-    previous_time = frame.time_seconds;
-    summary.wall_seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    if (progress) progress(frame, summary);
+    slam->AddFrame(frame);
+    if (progress) progress(frame, slam->SummarySoFar());
   }
-  summary.median_effective_sample_size = UpperMedian(effective_sample_sizes);
-  localization.median_map_agreement = UpperMedian(map_agreements);
-  for (const auto& stage : pipeline.stages())
-    if (const auto* relocalization = dynamic_cast<const RelocalizationStage*>(stage.get()))
-      localization.searches = relocalization->localizer().searches();
-  if (mode.loop_closer) {
-    // Every pose follows the optimized graph: the laser keeps its mounting on the robot.
-    const std::vector<Pose2> corrected = mode.loop_closer->CorrectedPath();
-    for (std::size_t i = 0; i < corrected.size() && i < summary.robot_path.size(); ++i) {
-      const Pose2 robot_from_laser = Between(summary.robot_path[i], summary.laser_trajectory[i].pose);
-      summary.robot_path[i] = corrected[i];
-      summary.laser_trajectory[i].pose = corrected[i] * robot_from_laser;
-    }
-  }
-  summary.timings = pipeline.Timings();
-  summary.grid = mode.grid;
-  summary.features = mode.features;
-  summary.loop_closer = mode.loop_closer;
-  return summary;
+  return slam->Summary();
 }
 
 }  // namespace raslam::pipeline

@@ -1,0 +1,153 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <stdexcept>
+#include <utility>
+#include <vector>
+
+#include "raslam/pipeline/runner.hpp"
+#include "raslam/pipeline/slam.hpp"
+#include "raslam/sim/simulator.hpp"
+
+namespace raslam::pipeline {
+namespace {
+
+// The simulator's demo building, recorded frame by frame (scan, stamp, mounting, odometry).
+std::vector<Frame> DemoFrames(bool with_odometry) {
+  sim::SimulatorOptions options;
+  options.with_odometry = with_odometry;
+  sim::Simulator simulator(sim::MakeDemoWorld(), sim::MakeDemoPath(), options);
+  std::vector<Frame> frames;
+  Frame frame;
+  while (simulator.Next(frame)) frames.push_back(frame);
+  return frames;
+}
+
+void ExpectSamePaths(const std::vector<Pose2>& a, const std::vector<Pose2>& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a[i].x(), b[i].x()) << "frame " << i;
+    ASSERT_EQ(a[i].y(), b[i].y()) << "frame " << i;
+    ASSERT_EQ(a[i].theta(), b[i].theta()) << "frame " << i;
+  }
+}
+
+// A program with a laser and an odometry stream of its own gets, scan by scan, what the log
+// reader's frames give: the readings at the scan stamps are taken as they are, and readings in
+// between (here halfway, as the odometry's own faster rate) change nothing at the stamps.
+TEST(Slam, ScansAndAnOdometryStreamGiveWhatRecordedFramesGive) {
+  const std::vector<Frame> frames = DemoFrames(true);
+  ASSERT_GT(frames.size(), 100u);
+  RunOptions options;
+  options.mode = Mode::kRaslamLc;
+
+  Slam recorded(options);
+  for (Frame frame : frames) recorded.AddFrame(frame);
+
+  Slam pushed(options);
+  pushed.SetLaserMounting(frames.front().robot_from_laser);
+  std::vector<Pose2> returned;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const Frame& f = frames[i];
+    ASSERT_TRUE(f.odom_from_robot);
+    pushed.AddOdometry(f.time_seconds, *f.odom_from_robot);
+    returned.push_back(pushed.AddScan(f.scan, f.time_seconds).mean);
+    if (i + 1 < frames.size()) {
+      // A reading halfway to the next scan, on the straight line between the two.
+      const Frame& next = frames[i + 1];
+      const Pose2 a = *f.odom_from_robot, b = *next.odom_from_robot;
+      const Eigen::Vector2d middle = 0.5 * (a.translation() + b.translation());
+      pushed.AddOdometry(0.5 * (f.time_seconds + next.time_seconds),
+                         Pose2(middle.x(), middle.y(), a.theta() + 0.5 * NormalizeAngle(b.theta() - a.theta())));
+    }
+  }
+  EXPECT_EQ(pushed.frames(), frames.size());
+  ExpectSamePaths(pushed.RobotPath(), recorded.RobotPath());
+  ASSERT_TRUE(pushed.Graph());
+  EXPECT_GT(pushed.Graph()->loop_edges().size(), 0u);
+  // AddScan returned each pose as it was estimated then; the path after loop closure differs.
+  EXPECT_EQ(returned.back().x(), recorded.SummarySoFar().robot_path.back().x());
+}
+
+// pipeline::Run is a loop over the source that calls AddFrame: the same summary.
+TEST(Slam, RunIsALoopOverAddFrame) {
+  const std::vector<Frame> frames = DemoFrames(false);
+  RunOptions options;
+  options.mode = Mode::kRaslam;
+  sim::SimulatorOptions sim_options;
+  sim_options.with_odometry = false;
+  sim::Simulator simulator(sim::MakeDemoWorld(), sim::MakeDemoPath(), sim_options);
+  std::size_t progress_calls = 0;
+  const RunSummary run = pipeline::Run(simulator, options, [&](const Frame&, const RunSummary&) { ++progress_calls; });
+  Slam slam(options);
+  for (Frame frame : frames) slam.AddFrame(frame);
+  const RunSummary pushed = slam.Summary();
+  EXPECT_EQ(progress_calls, frames.size());
+  EXPECT_EQ(pushed.frames, run.frames);
+  EXPECT_EQ(pushed.failed_matches, run.failed_matches);
+  EXPECT_EQ(pushed.median_effective_sample_size, run.median_effective_sample_size);
+  ExpectSamePaths(pushed.robot_path, run.robot_path);
+  ASSERT_TRUE(pushed.grid);
+  EXPECT_EQ(pushed.grid, slam.Map());
+}
+
+// Scans without points move the robot by the odometry alone: the pose after each shows the
+// reading AddScan took at its stamp.
+TEST(Slam, OdometryIsInterpolatedAtTheScanStampAndExtendedBriefly) {
+  RunOptions options;
+  options.mode = Mode::kIcp;
+  options.grid_enabled = false;
+  Slam slam(options);
+  slam.AddOdometry(10.0, Pose2(5.0, 2.0, 0.0));
+  slam.AddOdometry(11.0, Pose2(6.0, 2.0, 0.2));
+  const LaserScan nothing;  // no beams
+  const Pose2 first = slam.AddScan(nothing, 10.0).mean;
+  EXPECT_NEAR(first.x(), 0.0, 1e-12);  // the map starts at the first pose
+  const Pose2 quarter = slam.AddScan(nothing, 10.25).mean;
+  EXPECT_NEAR(quarter.x(), 0.25, 1e-9);
+  EXPECT_NEAR(quarter.y(), 0.0, 1e-9);
+  EXPECT_NEAR(quarter.theta(), 0.05, 1e-9);
+  // 0.2 s after the newest reading: its motion over the last second, extended by a fifth.
+  const Pose2 ahead = slam.AddScan(nothing, 11.2).mean;
+  const Pose2 expected = Pose2(1.0, 0.0, 0.2) * Pose2::FromVector(0.2 * Pose2(1.0, 0.0, 0.2).vector());
+  EXPECT_NEAR(ahead.x(), expected.x(), 1e-9);
+  EXPECT_NEAR(ahead.y(), expected.y(), 1e-9);
+  EXPECT_NEAR(ahead.theta(), expected.theta(), 1e-9);
+  EXPECT_EQ(slam.SummarySoFar().frames_with_odometry, 3u);
+  // Further ahead than kMaxOdometryLeadSeconds the scan has no odometry.
+  slam.AddScan(nothing, 11.0 + Slam::kMaxOdometryLeadSeconds + 0.3);
+  EXPECT_EQ(slam.SummarySoFar().frames_with_odometry, 3u);
+  EXPECT_EQ(slam.frames(), 4u);
+}
+
+TEST(Slam, LandmarksWithoutScansNeedTheGridOffAndAFeatureMap) {
+  FeatureObservation trunk;
+  trunk.center_robot = Eigen::Vector2d(4.0, 1.0);
+  trunk.range_meters = trunk.center_robot.norm();
+  trunk.covariance = 0.01 * Eigen::Matrix2d::Identity();
+  RunOptions with_grid;
+  with_grid.mode = Mode::kRaslam;
+  Slam mapping(with_grid);
+  EXPECT_THROW(mapping.AddLandmarks({trunk}, 0.0), std::invalid_argument);
+  RunOptions icp;
+  icp.mode = Mode::kIcp;
+  icp.grid_enabled = false;
+  Slam registering(icp);
+  EXPECT_THROW(registering.AddLandmarks({trunk}, 0.0), std::invalid_argument);
+
+  RunOptions trees;
+  trees.mode = Mode::kRaslam;
+  trees.grid_enabled = false;
+  Slam slam(trees);
+  slam.AddOdometry(0.0, Pose2());
+  slam.AddOdometry(1.0, Pose2(1.0, 0.0, 0.0));
+  slam.AddLandmarks({trunk}, 0.0);
+  trunk.center_robot = Eigen::Vector2d(3.0, 1.0);
+  const Pose2 moved = slam.AddLandmarks({trunk}, 1.0).mean;
+  EXPECT_NEAR(moved.x(), 1.0, 0.1);
+  ASSERT_TRUE(slam.Landmarks());
+  EXPECT_FALSE(slam.Map());
+}
+
+}  // namespace
+}  // namespace raslam::pipeline
