@@ -1,13 +1,18 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
 #include <stdexcept>
 #include <utility>
 #include <vector>
 
 #include "raslam/pipeline/runner.hpp"
 #include "raslam/pipeline/slam.hpp"
+#include "raslam/core/errors.hpp"
 #include "raslam/sim/simulator.hpp"
+#include "test_support.hpp"
 
 namespace raslam::pipeline {
 namespace {
@@ -147,6 +152,31 @@ TEST(Slam, LandmarksWithoutScansNeedTheGridOffAndAFeatureMap) {
   EXPECT_NEAR(moved.x(), 1.0, 0.1);
   ASSERT_TRUE(slam.Landmarks());
   EXPECT_FALSE(slam.Map());
+}
+
+// Save writes what raslam run writes but its report: every file of a loop-closing run.
+TEST(Slam, SaveWritesTheRunsFolder) {
+  std::vector<Frame> frames = DemoFrames(true);
+  frames.resize(300);
+  RunOptions options;
+  options.mode = Mode::kRaslamLc;
+  Slam slam(options);
+  for (Frame& frame : frames) slam.AddFrame(frame);
+  const std::filesystem::path dir = std::filesystem::path(testing::MakeTempDir()) / "run";
+  slam.Save(dir.string());
+  for (const char* name : {"trajectory.tum", "options.yaml", "map.pgm", "map.yaml", "map.bt", "map.png",
+                           "landmarks.csv", "graph.g2o"})
+    EXPECT_TRUE(std::filesystem::is_regular_file(dir / name)) << name;
+  EXPECT_FALSE(std::filesystem::exists(dir / "report.json"));
+  std::ifstream trajectory(dir / "trajectory.tum");
+  std::size_t lines = 0;
+  for (std::string line; std::getline(trajectory, line);)
+    if (!line.empty() && line[0] != '#') ++lines;
+  EXPECT_EQ(lines, frames.size());
+  // A directory that cannot be made (a file stands in its place) is an OutputError.
+  const std::filesystem::path file = std::filesystem::path(testing::MakeTempDir()) / "taken";
+  std::ofstream(file) << "x";
+  EXPECT_THROW(slam.Save(file.string()), OutputError);
 }
 
 }  // namespace

@@ -1,4 +1,4 @@
-add_executable(raslam_cli main.cpp optimize_command.cpp simulate_command.cpp staged_outputs.cpp)
+add_executable(raslam_cli main.cpp optimize_command.cpp simulate_command.cpp)
 set_target_properties(raslam_cli PROPERTIES OUTPUT_NAME raslam)
 target_compile_options(raslam_cli PRIVATE -Wall -Wextra)
 target_link_libraries(raslam_cli PRIVATE raslam::raslam)

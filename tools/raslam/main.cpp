@@ -22,15 +22,15 @@
 #include "raslam/io/atomic_file.hpp"
 #include "raslam/io/carmen_reader.hpp"
 #include "raslam/io/pcd_directory_reader.hpp"
+#include "raslam/io/staged_outputs.hpp"
 #include "raslam/io/trajectory_io.hpp"
 #include "raslam/io/victoria_park_reader.hpp"
-#include "raslam/loop_closure/g2o_io.hpp"
 #include "raslam/pipeline/config.hpp"
+#include "raslam/pipeline/outputs.hpp"
 #include "raslam/pipeline/runner.hpp"
 #include "raslam/sim/simulator.hpp"
 #include "optimize_command.hpp"
 #include "simulate_command.hpp"
-#include "staged_outputs.hpp"
 
 namespace raslam::tool {
 namespace {
@@ -342,52 +342,6 @@ void PrintLocalization(const pipeline::RunSummary& summary, double first_time_se
   }
 }
 
-/// options.yaml: the configuration a run used, readable by --config; the mode and the input's
-/// choices, which the configuration does not hold, in comments above it.
-std::string OptionsYaml(const pipeline::RunOptions& options) {
-  std::string text = "# the options of this run (raslam run --config reads this file)\n# mode: " +
-                     pipeline::ToString(options.mode) + "\n";
-  if (options.start_map_from_robot) {
-    const Pose2& s = *options.start_map_from_robot;
-    char line[128];
-    std::snprintf(line, sizeof line, "# start: %.17g,%.17g,%.17g\n", s.x(), s.y(), s.theta());
-    text += line;
-  }
-  return text + pipeline::ToYaml(options);
-}
-
-/// Stages map.pgm + map.yaml (ROS map_server), map.bt (OctoMap) and map.png (map and path).
-void StageMaps(StagedOutputs& outputs, const pipeline::RunSummary& summary) {
-  std::vector<grid::PngLandmark> landmarks;
-  if (summary.features) {
-    outputs.Stage("landmarks.csv",
-                  [&](const std::string& path) { ramf::WriteLandmarksCsv(*summary.features, path); });
-    for (const ramf::Landmark& l : summary.features->landmarks())
-      if (l.confirmed()) landmarks.push_back({l.position, l.radius_meters});
-  }
-  if (!summary.grid) {  // an input without raw scans has no occupancy map: path and landmarks
-    outputs.Stage("map.png", [&](const std::string& path) {
-      grid::WriteTrajectoryPng(path, summary.robot_path, landmarks);
-    });
-    return;
-  }
-  std::vector<grid::PngSegment> loops;
-  if (summary.loop_closer) {
-    const loop_closure::LoopCloser& closer = *summary.loop_closer;
-    outputs.Stage("graph.g2o", [&](const std::string& path) { loop_closure::WriteG2o(path, closer.graph()); });
-    for (const std::size_t e : closer.loop_edges()) {
-      const loop_closure::PoseEdge& edge = closer.graph().edges[e];
-      loops.push_back({closer.graph().poses[edge.from].translation(), closer.graph().poses[edge.to].translation()});
-    }
-  }
-  const grid::OccupancyGrid& map = *summary.grid;
-  grid::WritePgmYaml(map, outputs.Stage("map.pgm"), outputs.Stage("map.yaml"));
-  outputs.Stage("map.bt", [&](const std::string& path) { grid::WriteBt(map, path); });
-  outputs.Stage("map.png", [&](const std::string& path) {
-    grid::WritePng(path, map, summary.robot_path, landmarks, loops);
-  });
-}
-
 int Run(const Args& args) {
   if (args.positionals().size() != 1) throw UsageError("run needs exactly one LOG");
   const auto out = args.Value("--out");
@@ -450,7 +404,7 @@ int Run(const Args& args) {
   std::optional<FirstFrames> first;
   if (max_scans) first.emplace(whole, *max_scans);
   FrameSource& reader = first ? static_cast<FrameSource&>(*first) : whole;
-  StagedOutputs outputs(*out);
+  io::StagedOutputs outputs(*out);
 
   pipeline::RunSummary summary;
   {
@@ -459,13 +413,7 @@ int Run(const Args& args) {
         reader, options, [&](const Frame&, const pipeline::RunSummary& s) { progress.Update(s); },
         localize || resume ? &prior_map : nullptr);
   }
-  outputs.Stage("trajectory.tum", [&](const std::string& path) { io::WriteTum(path, summary.laser_trajectory); });
-  outputs.Stage("options.yaml", [&](const std::string& path) { io::WriteFileAtomically(path, OptionsYaml(options)); });
-  if (localize) {
-    outputs.Stage("map.png", [&](const std::string& path) { grid::WritePng(path, *summary.grid, summary.robot_path); });
-  } else {
-    StageMaps(outputs, summary);
-  }
+  pipeline::StageRunOutputs(outputs, summary, options);
   const std::string report =
       ReportJson(log, options, use_odometry, summary, carmen ? &carmen->stats() : nullptr, nullptr,
                  victoria_park ? &victoria_park->stats() : nullptr, pcd ? &pcd->stats() : nullptr);
@@ -595,7 +543,7 @@ int Demo(const Args& args) {
   sim_options.with_odometry = use_odometry;
   sim::Simulator simulator(park ? sim::MakeParkWorld() : sim::MakeDemoWorld(),
                            park ? sim::MakeParkPath() : sim::MakeDemoPath(), sim_options);
-  StagedOutputs outputs(out);
+  io::StagedOutputs outputs(out);
   Trajectory odometry;  // dead reckoning, to show what the matching adds
   const pipeline::RunSummary summary = pipeline::Run(simulator, options, [&](const Frame& frame, const pipeline::RunSummary&) {
     if (frame.odom_from_robot) odometry.push_back({frame.timestamp, frame.time_seconds, *frame.odom_from_robot});
@@ -603,10 +551,8 @@ int Demo(const Args& args) {
   const auto relations = sim::RelationsFromTruth(simulator.ground_truth());
   const eval::RelationErrors errors = eval::EvaluateRelations(relations, summary.laser_trajectory);
 
-  outputs.Stage("trajectory.tum", [&](const std::string& path) { io::WriteTum(path, summary.laser_trajectory); });
+  pipeline::StageRunOutputs(outputs, summary, options);
   outputs.Stage("ground_truth.tum", [&](const std::string& path) { io::WriteTum(path, simulator.ground_truth()); });
-  outputs.Stage("options.yaml", [&](const std::string& path) { io::WriteFileAtomically(path, OptionsYaml(options)); });
-  StageMaps(outputs, summary);
   const std::string report = ReportJson("simulated demo world", options, use_odometry, summary, nullptr, &errors);
   outputs.Stage("report.json", [&](const std::string& path) { io::WriteFileAtomically(path, report); });
 

@@ -15,7 +15,7 @@
 #include "raslam/io/trajectory_io.hpp"
 #include "raslam/sim/simulator.hpp"
 #include "raslam/sim/world_family.hpp"
-#include "staged_outputs.hpp"
+#include "raslam/io/staged_outputs.hpp"
 
 namespace raslam::tool {
 
@@ -160,7 +160,7 @@ int SimulateCommand(int argc, char** argv, int first) {
   generated.world.walkers = sim::MakeWalkersAlong(generated.route, static_cast<int>(walkers), spec.seed);
   sim::Simulator simulator(generated.world, generated.route, robot);
 
-  StagedOutputs outputs(out);
+  io::StagedOutputs outputs(out);
   io::CarmenLogWriter log(outputs.Stage("log.clf"), robot.laser.max_range_meters);
   Trajectory odometry;
   Frame frame;

@@ -6,6 +6,9 @@
 #include <stdexcept>
 #include <string>
 
+#include "raslam/io/staged_outputs.hpp"
+#include "raslam/pipeline/outputs.hpp"
+
 namespace raslam::pipeline {
 namespace {
 
@@ -177,6 +180,12 @@ RunSummary Slam::Summary() const {
   summary.features = mode_.features;
   summary.loop_closer = mode_.loop_closer;
   return summary;
+}
+
+void Slam::Save(const std::string& directory) const {
+  io::StagedOutputs outputs(directory);
+  StageRunOutputs(outputs, Summary(), options_);
+  outputs.Commit();
 }
 
 }  // namespace raslam::pipeline

@@ -5,6 +5,7 @@
 #include <deque>
 #include <memory>
 #include <optional>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -80,6 +81,10 @@ class Slam {
   /// The whole run so far: every pose as the optimized graph places it, the medians, the stage
   /// timings and the maps.
   RunSummary Summary() const;
+
+  /// Writes the run's folder as `raslam run` does, without its report.json (StageRunOutputs):
+  /// every file lands at once, or, on an error (OutputError naming the file), none does.
+  void Save(const std::string& directory) const;
 
  private:
   Slam(const RunOptions& options, const PriorMap* map);

@@ -1,4 +1,4 @@
-#include "staged_outputs.hpp"
+#include "raslam/io/staged_outputs.hpp"
 
 #include <unistd.h>
 
@@ -9,7 +9,7 @@
 
 #include "raslam/core/errors.hpp"
 
-namespace raslam::tool {
+namespace raslam::io {
 
 StagedOutputs::StagedOutputs(std::string directory) : directory_(std::move(directory)) {
   std::error_code error;
@@ -52,4 +52,4 @@ void StagedOutputs::Commit() {
   staging_.clear();
 }
 
-}  // namespace raslam::tool
+}  // namespace raslam::io

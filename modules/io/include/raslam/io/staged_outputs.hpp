@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-namespace raslam::tool {
+namespace raslam::io {
 
 /// The outputs of one run, made visible together. Files are written into a hidden staging folder
 /// inside the output directory, under their final names (so a map YAML can name its image);
@@ -31,4 +31,4 @@ class StagedOutputs {
   std::vector<std::pair<std::string, std::string>> staged_;  ///< temporary path, final path
 };
 
-}  // namespace raslam::tool
+}  // namespace raslam::io
