@@ -1,9 +1,10 @@
-# The PCD examples run as a user runs them (the binaries of examples/), checked against the
+# The PCD examples and example 07 run as a user runs them (the binaries of examples/), checked against the
 # library on the same input.
 raslam_add_gtest(examples_test SOURCES examples_test.cpp
   LIBRARIES raslam::io raslam::pipeline raslam::sim raslam::eval raslam::features)
 add_dependencies(examples_test
-  raslam_example_04_pcd_trees raslam_example_05_carmen_to_pcd raslam_example_06_pcd_slam)
+  raslam_example_04_pcd_trees raslam_example_05_carmen_to_pcd raslam_example_06_pcd_slam
+  raslam_example_07_custom_stage)
 
 # README.md's "Using the pieces from a PCL program" snippet: built and run with the two modules
 # it names (the simulator makes its scans), and compared line by line with the README.

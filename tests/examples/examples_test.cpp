@@ -1,5 +1,6 @@
 // Runs the PCD examples (examples/04_pcd_trees.cpp, 05_carmen_to_pcd.cpp, 06_pcd_slam.cpp) as a
-// user would and checks their outputs against the library run on the same input.
+// user would and checks their outputs against the library run on the same input; runs example
+// 07 (a program's own stage and likelihood term) and checks what it says each one changes.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -314,6 +315,43 @@ TEST(Examples, PcdTreesFindsTheTrunksOfASimulatedParkScan) {
     EXPECT_NEAR(centres[i].x(), trees[i].x, 1e-4);
     EXPECT_NEAR(centres[i].y(), trees[i].y, 1e-4);
   }
+}
+
+// Example 07's table: per run, its relation error, absolute error, largest error while the laser
+// is blind, and points dropped. The stage must undo most of what the arm does, and the position
+// fixes must hold the blind stretch closer than the odometry alone.
+TEST(Examples, CustomStageAndLikelihoodTermChangeWhatTheExampleSays) {
+  const Outcome run = RunExample("07_custom_stage", "");
+  ASSERT_EQ(run.status, 0) << run.err;
+  std::printf("%s", run.out.c_str());
+  struct Row {
+    double relation = 0.0, absolute = 0.0, blind_max = 0.0, dropped = 0.0;
+  };
+  std::vector<Row> rows;
+  std::istringstream lines(run.out);
+  for (std::string line; std::getline(lines, line);) {
+    std::vector<double> numbers;
+    std::istringstream words(line);
+    for (std::string word; words >> word;) {
+      char* end = nullptr;
+      const double value = std::strtod(word.c_str(), &end);
+      if (end != word.c_str() && *end == '\0') numbers.push_back(value);
+    }
+    if (numbers.size() >= 4) rows.push_back({numbers[numbers.size() - 4], numbers[numbers.size() - 3],
+                                             numbers[numbers.size() - 2], numbers[numbers.size() - 1]});
+  }
+  ASSERT_EQ(rows.size(), 5u) << run.out;
+  const Row &plain = rows[0], &arm = rows[1], &dropped = rows[2], &blind = rows[3], &fixed = rows[4];
+  EXPECT_GT(arm.relation, 2.0 * plain.relation);
+  EXPECT_GT(arm.absolute, 3.0 * plain.absolute);
+  EXPECT_EQ(arm.dropped, 0.0);
+  EXPECT_GT(dropped.dropped, 0.0);
+  EXPECT_LT(dropped.relation, 1.5 * plain.relation);
+  EXPECT_LT(dropped.absolute, 0.5 * arm.absolute);
+  EXPECT_GT(blind.blind_max, 10.0 * dropped.blind_max);
+  EXPECT_LT(fixed.blind_max, 0.9 * blind.blind_max);
+  EXPECT_LT(fixed.relation, 0.8 * blind.relation);
+  EXPECT_LT(fixed.absolute, 0.6 * blind.absolute);
 }
 
 }  // namespace

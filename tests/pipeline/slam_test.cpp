@@ -1,8 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <string>
 #include <stdexcept>
 #include <utility>
@@ -152,6 +154,79 @@ TEST(Slam, LandmarksWithoutScansNeedTheGridOffAndAFeatureMap) {
   EXPECT_NEAR(moved.x(), 1.0, 0.1);
   ASSERT_TRUE(slam.Landmarks());
   EXPECT_FALSE(slam.Map());
+}
+
+// A stage that records what the frames looked like when it ran.
+class Recorder : public Stage {
+ public:
+  explicit Recorder(std::string name) : Stage(std::move(name)) {}
+  std::size_t frames = 0, with_points = 0, with_motion = 0, corrected = 0;
+
+ protected:
+  void ProcessFrame(Frame& frame) override {
+    ++frames;
+    if (!frame.points_robot.empty()) ++with_points;
+    if (frame.motion_source != MotionSource::kNone) ++with_motion;
+    if (frame.correction.attempted) ++corrected;
+  }
+};
+
+// A term that says nothing (the same value for every pose) and counts how often it is asked.
+class CountingTerm : public gpf::LikelihoodTerm {
+ public:
+  mutable std::size_t calls = 0;
+  std::string name() const override { return "counting"; }
+
+ protected:
+  double ComputeLogLikelihood(const Pose2&) const override {
+    ++calls;
+    return 0.0;
+  }
+};
+
+TEST(Slam, PluginStagesRunAtTheirPointsAndTermsInTheFilter) {
+  std::vector<Frame> frames = DemoFrames(true);
+  frames.resize(100);
+  RunOptions options;
+  options.mode = Mode::kRaslamLc;
+  Plugins plugins;
+  auto first = std::make_unique<Recorder>("mine_after_preprocessing");
+  auto second = std::make_unique<Recorder>("mine_after_localization");
+  auto third = std::make_unique<Recorder>("mine_after_mapping");
+  Recorder *after_preprocessing = first.get(), *after_localization = second.get(), *after_mapping = third.get();
+  plugins.stages.emplace_back(StagePoint::kAfterMapping, std::move(third));
+  plugins.stages.emplace_back(StagePoint::kAfterPreprocessing, std::move(first));
+  plugins.stages.emplace_back(StagePoint::kAfterLocalization, std::move(second));
+  auto term = std::make_shared<CountingTerm>();
+  plugins.likelihood_terms.push_back(term);
+  Slam slam(options, std::move(plugins));
+  for (Frame& frame : frames) slam.AddFrame(frame);
+
+  EXPECT_EQ(after_preprocessing->frames, frames.size());
+  EXPECT_EQ(after_preprocessing->with_points, frames.size());
+  EXPECT_EQ(after_preprocessing->with_motion, 0u);  // nothing estimated yet
+  EXPECT_EQ(after_localization->with_motion, frames.size() - 1);  // the first frame is the origin
+  EXPECT_EQ(after_localization->corrected, frames.size() - 1);    // the filter ran before it
+  EXPECT_EQ(after_mapping->frames, frames.size());
+  EXPECT_GT(term->calls, 0u);
+  std::vector<std::string> names;
+  for (const StageTiming& t : slam.Summary().timings) names.push_back(t.name);
+  const auto at = [&](const std::string& name) {
+    return std::find(names.begin(), names.end(), name) - names.begin();
+  };
+  EXPECT_EQ(at("mine_after_preprocessing"), at("preprocess") + 1);
+  EXPECT_GT(at("mine_after_localization"), at("gpf"));
+  EXPECT_LT(at("mine_after_localization"), at("grid_update"));
+  EXPECT_EQ(at("mine_after_mapping"), static_cast<std::ptrdiff_t>(names.size()) - 1);
+  EXPECT_GT(at("mine_after_mapping"), at("loop_closure"));
+}
+
+TEST(Slam, LikelihoodTermsNeedTheParticleFilter) {
+  RunOptions options;
+  options.mode = Mode::kIcp;
+  Plugins plugins;
+  plugins.likelihood_terms.push_back(std::make_shared<CountingTerm>());
+  EXPECT_THROW(Slam(options, std::move(plugins)), std::invalid_argument);
 }
 
 // Save writes what raslam run writes but its report: every file of a loop-closing run.

@@ -61,15 +61,19 @@ void GridRefineStage::ProcessFrame(Frame& frame) {
 
 GpfStage::GpfStage(std::shared_ptr<const grid::OccupancyGrid> grid,
                    std::shared_ptr<const ramf::FeatureMap> features,
-                   const LocalizationOptions& options)
+                   const LocalizationOptions& options,
+                   std::vector<std::shared_ptr<const gpf::LikelihoodTerm>> extra_terms)
     : Stage("gpf"),
       grid_(std::move(grid)),
       features_(std::move(features)),
       options_(options),
       filter_(options.filter),
       proposer_(ProposerOptions(options)),
-      refiner_(options.refine) {
+      refiner_(options.refine),
+      extra_terms_(std::move(extra_terms)) {
   if (grid_) grid_term_ = std::make_unique<gpf::GridLikelihoodTerm>(grid_, options.grid_term);
+  for (const auto& term : extra_terms_)
+    if (!term) throw std::invalid_argument("GpfStage: a null likelihood term");
 }
 
 void GpfStage::ProcessFrame(Frame& frame) {
@@ -124,6 +128,7 @@ void GpfStage::ProcessFrame(Frame& frame) {
   }
   frame.correction.attempted = true;
   frame.correction.map_matched = !terms.empty();
+  for (const auto& term : extra_terms_) terms.push_back(term.get());
   frame.correction.failure = mode.failure;
   if (terms.empty()) {  // nothing to weigh: the prior stands
     frame.map_from_robot = prior;

@@ -35,28 +35,46 @@ std::string ToString(Mode mode) {
 namespace {
 
 /// Mode localize: registration and the particle filter on the saved grid, which no stage changes.
-ModePipeline MakeLocalizePipeline(const RunOptions& options, const PriorMap* map) {
+/// Moves the plugins' stages for `point` to the end of `pipeline`.
+void AddStagesAt(StagePoint point, Plugins* plugins, Pipeline& pipeline) {
+  if (plugins == nullptr) return;
+  for (auto& [at, stage] : plugins->stages)
+    if (at == point && stage) pipeline.Add(std::move(stage));
+}
+
+std::vector<std::shared_ptr<const gpf::LikelihoodTerm>> TermsOf(Plugins* plugins) {
+  return plugins ? std::move(plugins->likelihood_terms) : std::vector<std::shared_ptr<const gpf::LikelihoodTerm>>{};
+}
+
+ModePipeline MakeLocalizePipeline(const RunOptions& options, const PriorMap* map, Plugins* plugins) {
   if (map == nullptr || !map->grid)
     throw std::invalid_argument("mode localize needs a saved map with an occupancy grid");
   auto submap = std::make_shared<registration::LocalSubmap>(options.submap);
   ScanMatchOptions scan_match = options.scan_match;
   scan_match.match_with_odometry = options.localize.match_scans_with_odometry;
   ModePipeline mode;
-  mode.pipeline.Add(std::make_unique<PreprocessStage>(options.preprocess))
-      .Add(std::make_unique<OdometryStage>(options.odometry_noise, options.odometry_gate))
+  Pipeline& pipeline = mode.pipeline;
+  pipeline.Add(std::make_unique<PreprocessStage>(options.preprocess));
+  AddStagesAt(StagePoint::kAfterPreprocessing, plugins, pipeline);
+  pipeline.Add(std::make_unique<OdometryStage>(options.odometry_noise, options.odometry_gate))
       .Add(std::make_unique<ScanMatchStage>(scan_match, submap))
-      .Add(std::make_unique<GpfStage>(map->grid, nullptr, options.localization))
+      .Add(std::make_unique<GpfStage>(map->grid, nullptr, options.localization, TermsOf(plugins)))
       .Add(std::make_unique<RelocalizationStage>(map->grid, submap, options.relocalization,
-                                                 options.start_map_from_robot))
-      .Add(std::make_unique<SubmapUpdateStage>(submap));
+                                                 options.start_map_from_robot));
+  AddStagesAt(StagePoint::kAfterLocalization, plugins, pipeline);
+  pipeline.Add(std::make_unique<SubmapUpdateStage>(submap));
+  AddStagesAt(StagePoint::kAfterMapping, plugins, pipeline);
   mode.grid = map->grid;
   return mode;
 }
 
 }  // namespace
 
-ModePipeline MakePipeline(const RunOptions& options, const PriorMap* map) {
-  if (options.mode == Mode::kLocalize) return MakeLocalizePipeline(options, map);
+ModePipeline MakePipeline(const RunOptions& options, const PriorMap* map, Plugins* plugins) {
+  if (options.mode == Mode::kLocalize) return MakeLocalizePipeline(options, map, plugins);
+  if (plugins && !plugins->likelihood_terms.empty() && !UsesFilter(options.mode))
+    throw std::invalid_argument("likelihood terms need the particle filter: mode " + ToString(options.mode) +
+                                " has none (modes raslam, raslam+lc and localize have it)");
   const bool resume = map != nullptr;
   if (resume && (!map->grid || !options.grid_enabled))
     throw std::invalid_argument("going on mapping in a saved map needs its occupancy grid");
@@ -78,6 +96,7 @@ ModePipeline MakePipeline(const RunOptions& options, const PriorMap* map) {
   ModePipeline mode;
   Pipeline& pipeline = mode.pipeline;
   pipeline.Add(std::make_unique<PreprocessStage>(options.preprocess));
+  AddStagesAt(StagePoint::kAfterPreprocessing, plugins, pipeline);
   if (features) pipeline.Add(std::make_unique<FeatureExtractionStage>(options.features));
   ScanMatchOptions scan_match = options.scan_match;
   scan_match.map_corrects_the_pose = options.mode != Mode::kIcp;
@@ -87,14 +106,16 @@ ModePipeline MakePipeline(const RunOptions& options, const PriorMap* map) {
   if (options.mode == Mode::kIcpGrid && grid)
     pipeline.Add(std::make_unique<GridRefineStage>(grid, options.grid_refine));
   if (UsesFilter(options.mode))
-    pipeline.Add(std::make_unique<GpfStage>(grid, features, options.localization));
+    pipeline.Add(std::make_unique<GpfStage>(grid, features, options.localization, TermsOf(plugins)));
   if (resume)
     pipeline.Add(std::make_unique<RelocalizationStage>(grid, submap, options.relocalization,
                                                        options.start_map_from_robot));
+  AddStagesAt(StagePoint::kAfterLocalization, plugins, pipeline);
   if (grid) pipeline.Add(std::make_unique<GridUpdateStage>(grid));
   if (features) pipeline.Add(std::make_unique<FeatureMapUpdateStage>(features));
   pipeline.Add(std::make_unique<SubmapUpdateStage>(submap));
   if (closer) pipeline.Add(std::make_unique<LoopClosureStage>(closer, grid, features, submap));
+  AddStagesAt(StagePoint::kAfterMapping, plugins, pipeline);
   mode.grid = grid;
   mode.features = features;
   mode.loop_closer = closer;
@@ -112,8 +133,12 @@ void ValidateRunOptions(const RunOptions& options) {
                                            options.relocalization, std::nullopt);
 }
 
-RunSummary Run(FrameSource& source, const RunOptions& options, const Progress& progress, const PriorMap* map) {
-  std::unique_ptr<Slam> slam = map ? std::make_unique<Slam>(options, *map) : std::make_unique<Slam>(options);
+RunSummary Run(FrameSource& source, const RunOptions& options, const Progress& progress, const PriorMap* map,
+               Plugins* plugins) {
+  Plugins none;
+  Plugins& added = plugins ? *plugins : none;
+  std::unique_ptr<Slam> slam = map ? std::make_unique<Slam>(options, *map, std::move(added))
+                                   : std::make_unique<Slam>(options, std::move(added));
   Frame frame;
   while (source.Next(frame)) {
     slam->AddFrame(frame);

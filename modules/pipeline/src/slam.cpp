@@ -28,12 +28,12 @@ Pose2 Interpolate(const Pose2& a, const Pose2& b, double f) {
 
 }  // namespace
 
-Slam::Slam(const RunOptions& options) : Slam(options, nullptr) {}
+Slam::Slam(const RunOptions& options, Plugins plugins) : Slam(options, nullptr, std::move(plugins)) {}
 
-Slam::Slam(const RunOptions& options, const PriorMap& map) : Slam(options, &map) {}
+Slam::Slam(const RunOptions& options, const PriorMap& map, Plugins plugins) : Slam(options, &map, std::move(plugins)) {}
 
-Slam::Slam(const RunOptions& options, const PriorMap* map)
-    : options_(options), mode_(MakePipeline(options, map)), start_(std::chrono::steady_clock::now()) {}
+Slam::Slam(const RunOptions& options, const PriorMap* map, Plugins plugins)
+    : options_(options), mode_(MakePipeline(options, map, &plugins)), start_(std::chrono::steady_clock::now()) {}
 
 Slam::~Slam() = default;
 

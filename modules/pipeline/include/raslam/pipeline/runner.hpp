@@ -5,6 +5,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "raslam/core/stage.hpp"
@@ -75,6 +76,25 @@ struct PriorMap {
   std::shared_ptr<ramf::FeatureMap> features;
 };
 
+/// Where a program's own stage runs among a mode's stages (Plugins):
+/// - kAfterPreprocessing: the scan's points are in frame.points_robot, nothing is estimated yet
+///   (drop points, add features);
+/// - kAfterLocalization: frame.map_from_robot is the frame's final pose, and no map has the
+///   frame yet (what the maps take from the frame can still change);
+/// - kAfterMapping: every map has the frame, loop closure included (read the results).
+enum class StagePoint { kAfterPreprocessing, kAfterLocalization, kAfterMapping };
+
+/// What a program adds to the stages of a mode (MakePipeline, Slam, Run). The program may keep
+/// a plain pointer to a stage or a term it hands over, valid while the pipeline lives, to give
+/// it what it needs before each frame (a GPS fix for a term, a region for a stage).
+struct Plugins {
+  /// Stages, each run at its point; several at one point run in the order given.
+  std::vector<std::pair<StagePoint, std::unique_ptr<Stage>>> stages;
+  /// Measurement models the particle filter weighs after the grid and the features (modes
+  /// raslam, raslam+lc and localize): log p(z | map_from_robot) of, e.g., a position fix.
+  std::vector<std::shared_ptr<const gpf::LikelihoodTerm>> likelihood_terms;
+};
+
 /// A mode's stages and the map they build.
 struct ModePipeline {
   Pipeline pipeline;
@@ -83,11 +103,12 @@ struct ModePipeline {
   std::shared_ptr<const loop_closure::LoopCloser> loop_closer;  ///< mode raslam+lc; null otherwise
 };
 
-/// The stages of `options.mode`, in order; with a prior map, the ones that continue it. Throws
-/// std::invalid_argument on invalid options, for mode localize without a prior map with a grid,
-/// and for mode raslam+lc with one (the saved run keeps no keyframe scans to rebuild the map
-/// from after a loop closure).
-ModePipeline MakePipeline(const RunOptions& options, const PriorMap* map = nullptr);
+/// The stages of `options.mode`, in order; with a prior map, the ones that continue it; with
+/// `plugins`, its stages at their points and its terms in the particle filter (moved out of
+/// it). Throws std::invalid_argument on invalid options, for mode localize without a prior map
+/// with a grid, for mode raslam+lc with one (the saved run keeps no keyframe scans to rebuild
+/// the map from after a loop closure), and for likelihood terms in a mode without the filter.
+ModePipeline MakePipeline(const RunOptions& options, const PriorMap* map = nullptr, Plugins* plugins = nullptr);
 
 /// Builds every component `options` configure, whichever the mode uses, so that a value out of
 /// range is found before a run starts: throws std::invalid_argument naming the option's field.
@@ -161,6 +182,6 @@ using Progress = std::function<void(const Frame&, const RunSummary&)>;
 /// Runs the pipeline of `options.mode` over every frame of `source`. Throws what the source
 /// throws (InputError) and std::invalid_argument for invalid options.
 RunSummary Run(FrameSource& source, const RunOptions& options, const Progress& progress = {},
-               const PriorMap* map = nullptr);
+               const PriorMap* map = nullptr, Plugins* plugins = nullptr);
 
 }  // namespace raslam::pipeline

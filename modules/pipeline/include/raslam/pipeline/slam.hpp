@@ -26,12 +26,13 @@ namespace raslam::pipeline {
 /// returns are updated by the next Add call.
 class Slam {
  public:
-  /// A new map. Throws std::invalid_argument for invalid options.
-  explicit Slam(const RunOptions& options);
+  /// A new map, with a program's own stages and likelihood terms (Plugins). Throws
+  /// std::invalid_argument as MakePipeline does.
+  explicit Slam(const RunOptions& options, Plugins plugins = {});
   /// Going on mapping in a saved map (modes icp, icp+grid, raslam), or localizing against it
   /// (mode localize); `map`'s grid is the one the run changes. Throws std::invalid_argument as
   /// MakePipeline does.
-  Slam(const RunOptions& options, const PriorMap& map);
+  Slam(const RunOptions& options, const PriorMap& map, Plugins plugins = {});
   ~Slam();
   Slam(const Slam&) = delete;
   Slam& operator=(const Slam&) = delete;
@@ -87,7 +88,7 @@ class Slam {
   void Save(const std::string& directory) const;
 
  private:
-  Slam(const RunOptions& options, const PriorMap* map);
+  Slam(const RunOptions& options, const PriorMap* map, Plugins plugins);
   /// The odometry reading at `time_seconds` from the AddOdometry stream, if it has one.
   std::optional<Pose2> OdometryAt(double time_seconds) const;
   /// A frame for AddScan and AddLandmarks: the next index, the stamp, the mounting, the odometry.

@@ -312,8 +312,12 @@ struct LocalizationOptions {
 /// frame.feature_associations.
 class GpfStage : public Stage {
  public:
+  /// `extra_terms`: a program's own measurement models (Plugins::likelihood_terms), weighed
+  /// after the grid and the features on every frame; a term without a measurement for the frame
+  /// returns the same value for every pose.
   GpfStage(std::shared_ptr<const grid::OccupancyGrid> grid,
-           std::shared_ptr<const ramf::FeatureMap> features, const LocalizationOptions& options);
+           std::shared_ptr<const ramf::FeatureMap> features, const LocalizationOptions& options,
+           std::vector<std::shared_ptr<const gpf::LikelihoodTerm>> extra_terms = {});
 
  protected:
   void ProcessFrame(Frame& frame) override;
@@ -327,6 +331,7 @@ class GpfStage : public Stage {
   gpf::FeatureLikelihoodTerm feature_term_;
   grid::LikelihoodFieldMatcher proposer_;
   grid::LikelihoodFieldMatcher refiner_;
+  std::vector<std::shared_ptr<const gpf::LikelihoodTerm>> extra_terms_;
 };
 
 struct RelocalizationOptions {
