@@ -6,6 +6,8 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <string>
+#include <utility>
 #include <sstream>
 #include <string_view>
 #include <variant>
@@ -19,7 +21,36 @@ namespace raslam::pipeline {
 namespace {
 
 static_assert(std::is_same_v<std::size_t, std::uint64_t>, "seed binds as size_t");
-using Value = std::variant<double*, int*, std::size_t*, bool*>;
+
+/// An enum option, written and read as one of its names.
+struct EnumField {
+  std::function<std::string()> get;
+  std::function<bool(const std::string&)> set;  ///< false for a name that is none of them
+  std::string names;                            ///< "a, b or c", for the error
+};
+
+template <typename E>
+EnumField Enum(E* field, std::vector<std::pair<E, std::string>> names) {
+  EnumField bound;
+  bound.get = [field, names] {
+    for (const auto& [value, name] : names)
+      if (*field == value) return name;
+    return std::string("?");
+  };
+  bound.set = [field, names](const std::string& text) {
+    for (const auto& [value, name] : names) {
+      if (name != text) continue;
+      *field = value;
+      return true;
+    }
+    return false;
+  };
+  for (std::size_t i = 0; i < names.size(); ++i)
+    bound.names += (i == 0 ? "" : i + 1 == names.size() ? " or " : ", ") + names[i].second;
+  return bound;
+}
+
+using Value = std::variant<double*, int*, std::size_t*, bool*, EnumField>;
 
 struct Binding {
   std::string section;  ///< dotted path of the section, e.g. "scan_match.icp"
@@ -99,11 +130,24 @@ std::vector<Binding> Bind(RunOptions& o) {
       {"scan_match.icp", "min_translation_stddev_meters", &i.min_translation_stddev_meters, "m"},
       {"scan_match.icp", "min_rotation_stddev_radians", &i.min_rotation_stddev_radians, "rad"},
       {"features", "enabled", &f.enabled, "bool"},
+      {"features.extractor", "max_jump_meters", &f.extractor.max_jump_meters, "m"},
+      {"features.extractor", "max_jump_range_fraction", &f.extractor.max_jump_range_fraction, "fraction of the range"},
+      {"features.extractor", "max_bearing_gap_radians", &f.extractor.max_bearing_gap_radians, "rad"},
+      {"features.extractor", "min_range_meters", &f.extractor.min_range_meters, "m"},
       {"features.extractor", "max_range_meters", &f.extractor.max_range_meters, "m"},
       {"features.extractor", "min_points", &f.extractor.min_points, "count"},
+      {"features.extractor", "max_points", &f.extractor.max_points, "count"},
+      {"features.extractor", "min_width_meters", &f.extractor.min_width_meters, "m"},
+      {"features.extractor", "max_width_meters", &f.extractor.max_width_meters, "m"},
       {"features.extractor", "min_radius_meters", &f.extractor.min_radius_meters, "m"},
       {"features.extractor", "max_radius_meters", &f.extractor.max_radius_meters, "m"},
+      {"features.extractor", "max_point_residual_meters", &f.extractor.max_point_residual_meters, "m"},
+      {"features.extractor", "min_inlier_fraction", &f.extractor.min_inlier_fraction, "fraction"},
+      {"features.extractor", "ransac_max_iterations", &f.extractor.ransac_max_iterations, "count"},
       {"features.extractor", "max_rms_residual_meters", &f.extractor.max_rms_residual_meters, "m"},
+      {"features.extractor", "min_line_rms_ratio", &f.extractor.min_line_rms_ratio, "ratio"},
+      {"features.extractor", "min_arc_coverage", &f.extractor.min_arc_coverage, "fraction"},
+      {"features.extractor", "max_arc_coverage", &f.extractor.max_arc_coverage, "fraction"},
       {"features.extractor", "range_stddev_meters", &f.extractor.range_stddev_meters, "m"},
       {"features.extractor", "bearing_stddev_radians", &f.extractor.bearing_stddev_radians, "rad"},
       {"feature_map", "gate_chi_square", &fm.gate_chi_square, "chi-square, 2 dof"},
@@ -154,6 +198,7 @@ std::vector<Binding> Bind(RunOptions& o) {
       {"localization.proposal", "max_correction_meters", &l.proposal.max_correction_meters, "m"},
       {"localization.proposal", "max_correction_radians", &l.proposal.max_correction_radians, "rad"},
       {"localization.refine", "max_iterations", &l.refine.max_iterations, "count"},
+      {"localization.refine", "sigma_meters", &l.refine.sigma_meters, "m"},
       {"localization.refine", "huber_meters", &l.refine.huber_meters, "m"},
       {"localization.refine", "min_points", &l.refine.min_points, "count"},
       {"localization.refine", "max_correction_meters", &l.refine.max_correction_meters, "m"},
@@ -184,8 +229,30 @@ std::vector<Binding> Bind(RunOptions& o) {
       {"loop_closure.icp", "inlier_distance_meters", &c.icp.inlier_distance_meters, "m"},
       {"loop_closure.icp", "min_inlier_fraction", &c.icp.min_inlier_fraction, "fraction"},
       {"loop_closure.icp", "max_fitness_square_meters", &c.icp.max_fitness_square_meters, "m^2"},
+      {"loop_closure.icp", "max_iterations", &c.icp.max_iterations, "count"},
+      {"loop_closure.icp", "transformation_epsilon", &c.icp.transformation_epsilon, "squared transform change"},
+      {"loop_closure.icp", "min_points", &c.icp.min_points, "count"},
+      {"loop_closure.icp", "point_to_line_iterations", &c.icp.point_to_line_iterations, "count, 0 = off"},
+      {"loop_closure.icp", "point_to_line_huber_meters", &c.icp.point_to_line_huber_meters, "m"},
+      {"loop_closure.icp", "weak_axis_keeps_guess_anisotropy", &c.icp.weak_axis_keeps_guess_anisotropy, "ratio of stddevs, 0 = off"},
+      {"loop_closure.icp", "normal_radius_meters", &c.icp.normal_radius_meters, "m"},
+      {"loop_closure.icp", "normal_max_neighbors", &c.icp.normal_max_neighbors, "count"},
+      {"loop_closure.icp", "covariance_scale", &c.icp.covariance_scale, "factor"},
+      {"loop_closure.icp", "min_translation_stddev_meters", &c.icp.min_translation_stddev_meters, "m"},
+      {"loop_closure.icp", "min_rotation_stddev_radians", &c.icp.min_rotation_stddev_radians, "rad"},
+      {"loop_closure.optimizer", "algorithm",
+       Enum(&c.optimizer.algorithm, {{loop_closure::Algorithm::kLevenbergMarquardt, "levenberg-marquardt"},
+                                     {loop_closure::Algorithm::kGaussNewton, "gauss-newton"}}),
+       "name"},
+      {"loop_closure.optimizer", "kernel",
+       Enum(&c.optimizer.kernel, {{loop_closure::RobustKernel::kNone, "none"},
+                                  {loop_closure::RobustKernel::kHuber, "huber"},
+                                  {loop_closure::RobustKernel::kCauchy, "cauchy"}}),
+       "name"},
       {"loop_closure.optimizer", "kernel_width", &c.optimizer.kernel_width, "Mahalanobis distance"},
       {"loop_closure.optimizer", "max_iterations", &c.optimizer.max_iterations, "count"},
+      {"loop_closure.optimizer", "relative_chi_square_tolerance", &c.optimizer.relative_chi_square_tolerance, "fraction"},
+      {"loop_closure.optimizer", "initial_lambda", &c.optimizer.initial_lambda, "relative damping"},
       {"localize", "match_scans_with_odometry", &o.localize.match_scans_with_odometry, "bool"},
       {"relocalization", "lost_agreement", &rl.lost_agreement, "fraction"},
       {"relocalization", "lost_after_seconds", &rl.lost_after_seconds, "s"},
@@ -229,9 +296,17 @@ std::vector<std::string> Split(const std::string& dotted) {
 std::size_t LineOf(const YAML::Node& node) { return static_cast<std::size_t>(node.Mark().line + 1); }
 
 void Assign(const std::string& path, const std::string& name, const YAML::Node& node, Value value) {
+  if (const auto* e = std::get_if<EnumField>(&value)) {
+    if (!node.IsScalar() || !e->set(node.Scalar()))
+      throw InputError(path, LineOf(node), "'" + name + "': value '" + node.Scalar() + "' is none of " + e->names);
+    return;
+  }
   try {
     std::visit(
-        [&](auto* field) {
+        [&](auto field) {
+          if constexpr (std::is_same_v<decltype(field), EnumField>) {
+            return;  // handled above
+          } else {
           using T = std::remove_pointer_t<decltype(field)>;
           if constexpr (std::is_same_v<T, std::size_t>) {
             const long long v = node.as<long long>();
@@ -239,6 +314,7 @@ void Assign(const std::string& path, const std::string& name, const YAML::Node& 
             *field = static_cast<std::size_t>(v);
           } else {
             *field = node.as<T>();
+          }
           }
         },
         value);
@@ -300,8 +376,12 @@ namespace {
 /// The YAML text of one value.
 std::string ValueText(const Value& value) {
   std::ostringstream out;
+  if (const auto* e = std::get_if<EnumField>(&value)) return e->get();
   std::visit(
-      [&](auto* field) {
+      [&](auto field) {
+        if constexpr (std::is_same_v<decltype(field), EnumField>) {
+          return;  // handled above
+        } else {
         using T = std::remove_pointer_t<decltype(field)>;
         if constexpr (std::is_same_v<T, bool>) {
           out << (*field ? "true" : "false");
@@ -322,6 +402,7 @@ std::string ValueText(const Value& value) {
           out << std::string_view(buffer, static_cast<std::size_t>(end - buffer));
         } else {
           out << *field;
+        }
         }
       },
       value);

@@ -16,9 +16,13 @@ PoseGaussian RegisteredPose(const Frame& frame) {
 /// The proposal's matcher minimises −log(prior × grid term): the term's σ and Huber threshold,
 /// the rest as set.
 grid::LikelihoodFieldMatcherOptions ProposerOptions(const LocalizationOptions& options) {
-  grid::LikelihoodFieldMatcherOptions proposer = options.proposal;
+  grid::LikelihoodFieldMatcherOptions proposer;
+  proposer.max_iterations = options.proposal.max_iterations;
   proposer.sigma_meters = options.grid_term.sigma_meters;
   proposer.huber_meters = options.grid_term.huber_meters;
+  proposer.min_points = options.proposal.min_points;
+  proposer.max_correction_meters = options.proposal.max_correction_meters;
+  proposer.max_correction_radians = options.proposal.max_correction_radians;
   return proposer;
 }
 

@@ -289,12 +289,22 @@ class GridRefineStage : public Stage {
   grid::LikelihoodFieldMatcher matcher_;
 };
 
+/// The Gauss-Newton search for the particle filter's proposal (grid::LikelihoodFieldMatcher):
+/// it scores the scan with the grid term's sigma_meters and huber_meters, so that it finds the
+/// mode of the posterior the weights describe; these are its own limits.
+struct ProposalSearchOptions {
+  int max_iterations = 10;
+  /// Fewer usable points and the search is not attempted.
+  std::size_t min_points = 20;
+  /// A search that moves the pose farther than this from the start is rejected (metres, radians).
+  double max_correction_meters = 0.3;
+  double max_correction_radians = 0.1;
+};
+
 struct LocalizationOptions {
   gpf::GaussianParticleFilterOptions filter;
   gpf::GridLikelihoodOptions grid_term;
-  /// The Gauss-Newton search for the proposal's mean (its sigma_meters and huber_meters are
-  /// ignored: the grid term's are used, so that it maximises the posterior the weights describe).
-  grid::LikelihoodFieldMatcherOptions proposal;
+  ProposalSearchOptions proposal;
   /// After the filter, refine the posterior mean against the likelihood field (DESIGN step 3:
   /// "a final local refinement of the mean against the grid is allowed and must be measured").
   bool refine_mean = false;
