@@ -39,8 +39,7 @@ int main(int argc, char** argv) try {
   //    for them), and how fast compared with the time the log covers.
   std::printf("3. %zu scans (%zu with odometry), %zu failed matches\n", summary.frames,
               summary.frames_with_odometry, summary.failed_matches);
-  const double real_time_factor =
-      summary.wall_seconds > 0.0 ? summary.log_duration_seconds / summary.wall_seconds : 0.0;
+  const double real_time_factor = summary.real_time_factor();
   std::printf("   %.1f s of log in %.2f s: %.0fx real time\n", summary.log_duration_seconds,
               summary.wall_seconds, real_time_factor);
 

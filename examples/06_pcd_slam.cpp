@@ -80,8 +80,7 @@ int main(int argc, char** argv) try {
   if (summary.features) {
     std::printf("   %zu confirmed landmarks (tree trunks, pillars)\n", summary.features->confirmed_count());
   }
-  const double real_time_factor =
-      summary.wall_seconds > 0.0 ? summary.log_duration_seconds / summary.wall_seconds : 0.0;
+  const double real_time_factor = summary.real_time_factor();
   std::printf("   path %.3f m over %.1f s of scans, in %.2f s (%.0fx real time)\n", path_meters,
               summary.log_duration_seconds, summary.wall_seconds, real_time_factor);
   std::printf("   wrote %s (%zu poses)\n", trajectory_path.c_str(), summary.laser_trajectory.size());

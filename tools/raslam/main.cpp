@@ -102,9 +102,8 @@ class ProgressLine {
   explicit ProgressLine(bool enabled) : enabled_(enabled && isatty(STDERR_FILENO) == 1) {}
   void Update(const pipeline::RunSummary& summary) {
     if (!enabled_ || summary.frames % 50 != 0) return;
-    const double factor = summary.wall_seconds > 0 ? summary.log_duration_seconds / summary.wall_seconds : 0.0;
     std::fprintf(stderr, "\r  %zu scans  %.1f s of log  %.1f s wall  %.0fx real time   ", summary.frames,
-                 summary.log_duration_seconds, summary.wall_seconds, factor);
+                 summary.log_duration_seconds, summary.wall_seconds, summary.real_time_factor());
     shown_ = true;
   }
   ~ProgressLine() {
@@ -130,10 +129,6 @@ double PeakRssMebibytes() {
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
   return static_cast<double>(usage.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB on Linux
-}
-
-double RealTimeFactor(const pipeline::RunSummary& summary) {
-  return summary.wall_seconds > 0.0 ? summary.log_duration_seconds / summary.wall_seconds : 0.0;
 }
 
 void WriteSummaryJson(JsonWriter& json, const pipeline::RunSummary& summary) {
@@ -166,7 +161,7 @@ void WriteSummaryJson(JsonWriter& json, const pipeline::RunSummary& summary) {
       .Field("low_effective_sample_size_updates", summary.low_effective_sample_size_updates)
       .Field("log_duration_seconds", summary.log_duration_seconds)
       .Field("wall_seconds", summary.wall_seconds)
-      .Field("real_time_factor", RealTimeFactor(summary))
+      .Field("real_time_factor", summary.real_time_factor())
       .Field("peak_rss_mebibytes", PeakRssMebibytes());
   const pipeline::InputFaults& f = summary.faults;
   json.BeginObject("input_faults")
@@ -421,7 +416,7 @@ int Run(const Args& args) {
 
   std::printf("%zu scans (%zu without a match), %.1f s of log in %.2f s: %.0fx real time\n", summary.frames,
               summary.failed_matches, summary.log_duration_seconds, summary.wall_seconds,
-              RealTimeFactor(summary));
+              summary.real_time_factor());
   if (summary.faults.total() > 0) {
     const pipeline::InputFaults& f = summary.faults;
     std::printf("input faults: %zu time gaps (longest interval %.1f s), %zu scans without returns, "
@@ -561,7 +556,7 @@ int Demo(const Args& args) {
               use_odometry ? " and odometry" : ", no odometry", pipeline::ToString(options.mode).c_str());
   std::printf("%zu scans (%zu without a match), %.1f s of simulated time in %.2f s: %.0fx real time\n",
               summary.frames, summary.failed_matches, summary.log_duration_seconds, summary.wall_seconds,
-              RealTimeFactor(summary));
+              summary.real_time_factor());
   std::printf("relation error against the exact ground truth:\n");
   PrintErrors(errors);
   if (!odometry.empty()) {

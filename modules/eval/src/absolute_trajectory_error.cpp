@@ -9,26 +9,22 @@
 #include <utility>
 #include <vector>
 
+#include "raslam/core/require.hpp"
 #include "raslam/eval/relation_metric.hpp"  // Median
 
 namespace raslam::eval {
 namespace {
 
-void Require(bool ok, const char* field, const char* condition) {
-  if (!ok) {
-    throw std::invalid_argument(std::string("AbsoluteTrajectoryOptions.") + field + " must be " +
-                                condition);
-  }
-}
+constexpr const char* kOptions = "AbsoluteTrajectoryOptions";
 
 void Validate(const AbsoluteTrajectoryOptions& o) {
-  Require(o.max_speed_meters_per_second > 0.0, "max_speed_meters_per_second", "> 0");
-  Require(o.speed_gate_allowance_meters >= 0.0 && std::isfinite(o.speed_gate_allowance_meters),
+  RequireOption(kOptions, o.max_speed_meters_per_second > 0.0, "max_speed_meters_per_second", "> 0");
+  RequireOption(kOptions, o.speed_gate_allowance_meters >= 0.0 && std::isfinite(o.speed_gate_allowance_meters),
           "speed_gate_allowance_meters", ">= 0 and finite");
-  Require(o.residual_gate_factor > 0.0, "residual_gate_factor", "> 0");
-  Require(o.min_residual_gate_meters >= 0.0, "min_residual_gate_meters", ">= 0");
-  Require(o.residual_gate_rounds >= 0, "residual_gate_rounds", ">= 0");
-  Require(o.max_interpolation_gap_seconds >= 0.0, "max_interpolation_gap_seconds", ">= 0");
+  RequireOption(kOptions, o.residual_gate_factor > 0.0, "residual_gate_factor", "> 0");
+  RequireOption(kOptions, o.min_residual_gate_meters >= 0.0, "min_residual_gate_meters", ">= 0");
+  RequireOption(kOptions, o.residual_gate_rounds >= 0, "residual_gate_rounds", ">= 0");
+  RequireOption(kOptions, o.max_interpolation_gap_seconds >= 0.0, "max_interpolation_gap_seconds", ">= 0");
 }
 
 struct TimedPosition {

@@ -16,6 +16,7 @@
 #include <pcl/sample_consensus/sac_model_circle.h>
 
 #include "raslam/core/pose2.hpp"
+#include "raslam/core/require.hpp"
 
 namespace raslam::features {
 
@@ -38,12 +39,7 @@ constexpr int kMaxStepHalvings = 20;
 // largest accepted radius the refinement stops and the radius is out of bounds.
 constexpr double kRadiusCapFactor = 10.0;
 
-void Require(bool ok, const char* field, const char* condition) {
-  if (!ok) {
-    throw std::invalid_argument(std::string("TreeExtractorOptions.") + field + " must be " +
-                                condition);
-  }
-}
+constexpr const char* kOptions = "TreeExtractorOptions";
 
 // PCL's circle model, with its sample check made silent and strict. PCL's own check prints an
 // error for every collinear sample, and its three-point formula divides by the y-differences of
@@ -390,41 +386,41 @@ const char* ToString(SegmentVerdict verdict) {
 
 TreeExtractor::TreeExtractor(const TreeExtractorOptions& options) : options_(options) {
   const TreeExtractorOptions& o = options_;
-  Require(o.max_jump_meters > 0.0 && std::isfinite(o.max_jump_meters), "max_jump_meters",
+  RequireOption(kOptions, o.max_jump_meters > 0.0 && std::isfinite(o.max_jump_meters), "max_jump_meters",
           "finite and > 0");
-  Require(o.max_jump_range_fraction >= 0.0 && std::isfinite(o.max_jump_range_fraction),
+  RequireOption(kOptions, o.max_jump_range_fraction >= 0.0 && std::isfinite(o.max_jump_range_fraction),
           "max_jump_range_fraction", "finite and >= 0");
-  Require(o.max_bearing_gap_radians > 0.0 && o.max_bearing_gap_radians < M_PI,
+  RequireOption(kOptions, o.max_bearing_gap_radians > 0.0 && o.max_bearing_gap_radians < M_PI,
           "max_bearing_gap_radians", "in (0, pi)");
-  Require(o.min_range_meters >= 0.0 && std::isfinite(o.min_range_meters), "min_range_meters",
+  RequireOption(kOptions, o.min_range_meters >= 0.0 && std::isfinite(o.min_range_meters), "min_range_meters",
           "finite and >= 0");
-  Require(o.max_range_meters > o.min_range_meters, "max_range_meters", "> min_range_meters");
-  Require(o.min_points >= 3, "min_points", ">= 3 (a circle needs 3 points)");
-  Require(o.max_points >= o.min_points, "max_points", ">= min_points");
-  Require(o.min_width_meters >= 0.0 && std::isfinite(o.min_width_meters), "min_width_meters",
+  RequireOption(kOptions, o.max_range_meters > o.min_range_meters, "max_range_meters", "> min_range_meters");
+  RequireOption(kOptions, o.min_points >= 3, "min_points", ">= 3 (a circle needs 3 points)");
+  RequireOption(kOptions, o.max_points >= o.min_points, "max_points", ">= min_points");
+  RequireOption(kOptions, o.min_width_meters >= 0.0 && std::isfinite(o.min_width_meters), "min_width_meters",
           "finite and >= 0");
-  Require(o.max_width_meters > o.min_width_meters && std::isfinite(o.max_width_meters),
+  RequireOption(kOptions, o.max_width_meters > o.min_width_meters && std::isfinite(o.max_width_meters),
           "max_width_meters", "finite and > min_width_meters");
-  Require(o.min_radius_meters > 0.0 && std::isfinite(o.min_radius_meters), "min_radius_meters",
+  RequireOption(kOptions, o.min_radius_meters > 0.0 && std::isfinite(o.min_radius_meters), "min_radius_meters",
           "finite and > 0");
-  Require(o.max_radius_meters > o.min_radius_meters && std::isfinite(o.max_radius_meters),
+  RequireOption(kOptions, o.max_radius_meters > o.min_radius_meters && std::isfinite(o.max_radius_meters),
           "max_radius_meters", "finite and > min_radius_meters");
-  Require(o.max_point_residual_meters > 0.0 && std::isfinite(o.max_point_residual_meters),
+  RequireOption(kOptions, o.max_point_residual_meters > 0.0 && std::isfinite(o.max_point_residual_meters),
           "max_point_residual_meters", "finite and > 0");
-  Require(o.min_inlier_fraction > 0.0 && o.min_inlier_fraction <= 1.0, "min_inlier_fraction",
+  RequireOption(kOptions, o.min_inlier_fraction > 0.0 && o.min_inlier_fraction <= 1.0, "min_inlier_fraction",
           "in (0, 1]");
-  Require(o.ransac_max_iterations >= 1, "ransac_max_iterations", ">= 1");
-  Require(o.max_rms_residual_meters > 0.0 && std::isfinite(o.max_rms_residual_meters),
+  RequireOption(kOptions, o.ransac_max_iterations >= 1, "ransac_max_iterations", ">= 1");
+  RequireOption(kOptions, o.max_rms_residual_meters > 0.0 && std::isfinite(o.max_rms_residual_meters),
           "max_rms_residual_meters", "finite and > 0");
-  Require(o.min_line_rms_ratio >= 0.0 && std::isfinite(o.min_line_rms_ratio),
+  RequireOption(kOptions, o.min_line_rms_ratio >= 0.0 && std::isfinite(o.min_line_rms_ratio),
           "min_line_rms_ratio", "finite and >= 0");
-  Require(o.min_arc_coverage >= 0.0 && std::isfinite(o.min_arc_coverage), "min_arc_coverage",
+  RequireOption(kOptions, o.min_arc_coverage >= 0.0 && std::isfinite(o.min_arc_coverage), "min_arc_coverage",
           "finite and >= 0");
-  Require(o.max_arc_coverage > o.min_arc_coverage && std::isfinite(o.max_arc_coverage),
+  RequireOption(kOptions, o.max_arc_coverage > o.min_arc_coverage && std::isfinite(o.max_arc_coverage),
           "max_arc_coverage", "finite and > min_arc_coverage");
-  Require(o.range_stddev_meters > 0.0 && std::isfinite(o.range_stddev_meters),
+  RequireOption(kOptions, o.range_stddev_meters > 0.0 && std::isfinite(o.range_stddev_meters),
           "range_stddev_meters", "finite and > 0");
-  Require(o.bearing_stddev_radians >= 0.0 && std::isfinite(o.bearing_stddev_radians),
+  RequireOption(kOptions, o.bearing_stddev_radians >= 0.0 && std::isfinite(o.bearing_stddev_radians),
           "bearing_stddev_radians", "finite and >= 0");
 }
 

@@ -14,6 +14,8 @@
 #include <sys/mman.h>
 #endif
 
+#include "raslam/core/require.hpp"
+
 namespace raslam::grid {
 namespace {
 
@@ -28,41 +30,37 @@ int FloorDiv(int value, int divisor) {
   return value >= 0 ? value / divisor : -((-value + divisor - 1) / divisor);
 }
 
-void Require(bool ok, const char* field, const char* rule) {
-  if (!ok) {
-    throw std::invalid_argument(std::string("OccupancyGridOptions::") + field + " " + rule);
-  }
-}
+constexpr const char* kOptions = "OccupancyGridOptions";
 
 bool OpenUnit(double p) { return p > 0.0 && p < 1.0; }  // false for NaN
 
 const OccupancyGridOptions& Validated(const OccupancyGridOptions& o) {
-  Require(o.resolution_meters > 0.0 && std::isfinite(o.resolution_meters), "resolution_meters",
-          "must be positive and finite");
-  Require(OpenUnit(o.hit_probability) && o.hit_probability > 0.5, "hit_probability",
-          "must be in (0.5, 1)");
-  Require(OpenUnit(o.miss_probability) && o.miss_probability < 0.5, "miss_probability",
-          "must be in (0, 0.5)");
-  Require(OpenUnit(o.clamp_min_probability) && o.clamp_min_probability < 0.5,
-          "clamp_min_probability", "must be in (0, 0.5)");
-  Require(OpenUnit(o.clamp_max_probability) && o.clamp_max_probability > 0.5,
-          "clamp_max_probability", "must be in (0.5, 1)");
-  Require(o.occupied_probability > 0.5 && o.occupied_probability < o.clamp_max_probability,
-          "occupied_probability", "must be in (0.5, clamp_max_probability)");
-  Require(o.free_probability < 0.5 && o.free_probability > o.clamp_min_probability,
-          "free_probability", "must be in (clamp_min_probability, 0.5)");
-  Require(o.max_range_meters > 0.0 && std::isfinite(o.max_range_meters), "max_range_meters",
-          "must be positive and finite");
-  Require(
+  RequireOption(kOptions, o.resolution_meters > 0.0 && std::isfinite(o.resolution_meters), "resolution_meters",
+          "positive and finite");
+  RequireOption(kOptions, OpenUnit(o.hit_probability) && o.hit_probability > 0.5, "hit_probability",
+          "in (0.5, 1)");
+  RequireOption(kOptions, OpenUnit(o.miss_probability) && o.miss_probability < 0.5, "miss_probability",
+          "in (0, 0.5)");
+  RequireOption(kOptions, OpenUnit(o.clamp_min_probability) && o.clamp_min_probability < 0.5,
+          "clamp_min_probability", "in (0, 0.5)");
+  RequireOption(kOptions, OpenUnit(o.clamp_max_probability) && o.clamp_max_probability > 0.5,
+          "clamp_max_probability", "in (0.5, 1)");
+  RequireOption(kOptions, o.occupied_probability > 0.5 && o.occupied_probability < o.clamp_max_probability,
+          "occupied_probability", "in (0.5, clamp_max_probability)");
+  RequireOption(kOptions, o.free_probability < 0.5 && o.free_probability > o.clamp_min_probability,
+          "free_probability", "in (clamp_min_probability, 0.5)");
+  RequireOption(kOptions, o.max_range_meters > 0.0 && std::isfinite(o.max_range_meters), "max_range_meters",
+          "positive and finite");
+  RequireOption(kOptions, 
       o.no_return_free_range_meters >= 0.0 && o.no_return_free_range_meters <= o.max_range_meters,
-      "no_return_free_range_meters", "must be in [0, max_range_meters]");
-  Require(o.likelihood_max_distance_meters > 0.0 && std::isfinite(o.likelihood_max_distance_meters),
-          "likelihood_max_distance_meters", "must be positive and finite");
+      "no_return_free_range_meters", "in [0, max_range_meters]");
+  RequireOption(kOptions, o.likelihood_max_distance_meters > 0.0 && std::isfinite(o.likelihood_max_distance_meters),
+          "likelihood_max_distance_meters", "positive and finite");
   // The laser must fit somewhere: beams and the distance field's margin inside the key range.
   const double reach_cells =
       (o.max_range_meters + 2.0 * o.likelihood_max_distance_meters) / o.resolution_meters;
-  Require(reach_cells < kKeyOffset / 2, "max_range_meters",
-          "plus 2 x likelihood_max_distance_meters must be below 16384 x resolution_meters");
+  RequireOption(kOptions, reach_cells < kKeyOffset / 2, "max_range_meters",
+          "below 16384 x resolution_meters, with 2 x likelihood_max_distance_meters added");
   return o;
 }
 

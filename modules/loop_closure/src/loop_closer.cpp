@@ -11,15 +11,14 @@
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
 
+#include "raslam/core/require.hpp"
 #include "raslam/loop_closure/seen_walls.hpp"
 #include "raslam/registration/motion.hpp"
 
 namespace raslam::loop_closure {
 namespace {
 
-void Require(bool ok, const char* field, const char* condition) {
-  if (!ok) throw std::invalid_argument(std::string("LoopCloserOptions.") + field + " must be " + condition);
-}
+constexpr const char* kOptions = "LoopCloserOptions";
 
 // The covariance of g2o's edge error t2v(Z⁻¹ X) for a relative pose whose plain coordinates
 // (x, y in the frame of `from`, θ) have covariance `c`: the translation part rotated into Z's
@@ -84,28 +83,30 @@ OptimizerOptions LoopCloserOptions::RobustOptimizer() {
 
 LoopCloser::LoopCloser(const LoopCloserOptions& options) : options_(options) {
   const LoopCloserOptions& o = options_;
-  Require(o.keyframe_distance_meters > 0.0, "keyframe_distance_meters", "> 0");
-  Require(o.keyframe_rotation_radians > 0.0, "keyframe_rotation_radians", "> 0");
-  Require(o.search_radius_meters > 0.0, "search_radius_meters", "> 0");
-  Require(o.drift_per_meter >= 0.0, "drift_per_meter", ">= 0");
-  Require(o.max_search_radius_meters >= o.search_radius_meters, "max_search_radius_meters",
+  RequireOption(kOptions, o.keyframe_distance_meters > 0.0, "keyframe_distance_meters", "> 0");
+  RequireOption(kOptions, o.keyframe_rotation_radians > 0.0, "keyframe_rotation_radians", "> 0");
+  RequireOption(kOptions, o.search_radius_meters > 0.0, "search_radius_meters", "> 0");
+  RequireOption(kOptions, o.drift_per_meter >= 0.0, "drift_per_meter", ">= 0");
+  RequireOption(kOptions, o.max_search_radius_meters >= o.search_radius_meters, "max_search_radius_meters",
           ">= search_radius_meters");
-  Require(o.min_path_separation_meters >= 0.0, "min_path_separation_meters", ">= 0");
-  Require(o.max_candidates >= 1, "max_candidates", ">= 1");
-  Require(o.max_points_per_scan >= 1, "max_points_per_scan", ">= 1");
-  Require(o.search_every_keyframes >= 1, "search_every_keyframes", ">= 1");
-  Require(o.heading_offsets_radians >= 0.0, "heading_offsets_radians", ">= 0");
-  Require(o.position_offsets_meters >= 0.0, "position_offsets_meters", ">= 0");
-  Require(o.wide_position_offsets_meters >= 0.0, "wide_position_offsets_meters", ">= 0");
-  Require(o.agreement_meters > 0.0, "agreement_meters", "> 0");
-  Require(o.agreement_radians > 0.0, "agreement_radians", "> 0");
-  Require(o.loop_information_scale > 0.0, "loop_information_scale", "> 0");
-  Require(o.max_match_anisotropy == 0.0 || o.max_match_anisotropy >= 1.0, "max_match_anisotropy", "0 or >= 1");
-  Require(o.max_through_wall_fraction >= 0.0 && o.max_through_wall_fraction <= 1.0, "max_through_wall_fraction",
+  RequireOption(kOptions, o.min_path_separation_meters >= 0.0, "min_path_separation_meters", ">= 0");
+  RequireOption(kOptions, o.max_candidates >= 1, "max_candidates", ">= 1");
+  RequireOption(kOptions, o.max_points_per_scan >= 1, "max_points_per_scan", ">= 1");
+  RequireOption(kOptions, o.search_every_keyframes >= 1, "search_every_keyframes", ">= 1");
+  RequireOption(kOptions, o.heading_offsets_radians >= 0.0, "heading_offsets_radians", ">= 0");
+  RequireOption(kOptions, o.position_offsets_meters >= 0.0, "position_offsets_meters", ">= 0");
+  RequireOption(kOptions, o.wide_position_offsets_meters >= 0.0, "wide_position_offsets_meters", ">= 0");
+  RequireOption(kOptions, o.agreement_meters > 0.0, "agreement_meters", "> 0");
+  RequireOption(kOptions, o.agreement_radians > 0.0, "agreement_radians", "> 0");
+  RequireOption(kOptions, o.loop_information_scale > 0.0, "loop_information_scale", "> 0");
+  RequireOption(kOptions, o.max_match_anisotropy == 0.0 || o.max_match_anisotropy >= 1.0, "max_match_anisotropy",
+                "0 or >= 1");
+  RequireOption(kOptions, o.max_through_wall_fraction >= 0.0 && o.max_through_wall_fraction <= 1.0,
+                "max_through_wall_fraction",
           "in [0, 1]");
-  Require(o.max_loop_chi_square > 0.0, "max_loop_chi_square", "> 0");
-  Require(o.rebuild_shift_meters >= 0.0, "rebuild_shift_meters", ">= 0");
-  Require(o.rebuild_shift_radians >= 0.0, "rebuild_shift_radians", ">= 0");
+  RequireOption(kOptions, o.max_loop_chi_square > 0.0, "max_loop_chi_square", "> 0");
+  RequireOption(kOptions, o.rebuild_shift_meters >= 0.0, "rebuild_shift_meters", ">= 0");
+  RequireOption(kOptions, o.rebuild_shift_radians >= 0.0, "rebuild_shift_radians", ">= 0");
   matcher_ = std::make_unique<registration::IcpScanMatcher>(o.icp);
 }
 

@@ -15,6 +15,8 @@
 
 #include "planar_grid_search.hpp"
 
+#include "raslam/core/require.hpp"
+
 namespace raslam::registration {
 namespace {
 
@@ -44,9 +46,7 @@ Pose2 FromMatrix4(const Eigen::Matrix4f& m) {
   return {m(0, 3), m(1, 3), std::atan2(static_cast<double>(m(1, 0)), static_cast<double>(m(0, 0)))};
 }
 
-void Require(bool ok, const char* field, const char* condition) {
-  if (!ok) throw std::invalid_argument(std::string("IcpOptions.") + field + " must be " + condition);
-}
+constexpr const char* kOptions = "IcpOptions";
 
 // Cell of the nearest-neighbour grid over the target: near the typical correspondence distance.
 constexpr double kGridCellMeters = 0.1;
@@ -356,26 +356,27 @@ class IcpScanMatcher::Impl {
 };
 
 IcpScanMatcher::IcpScanMatcher(const IcpOptions& options) : options_(options) {
-  Require(options.max_correspondence_distance_meters > 0.0, "max_correspondence_distance_meters",
+  RequireOption(kOptions, options.max_correspondence_distance_meters > 0.0, "max_correspondence_distance_meters",
           "> 0");
-  Require(options.coarse_correspondence_distance_meters >= 0.0,
+  RequireOption(kOptions, options.coarse_correspondence_distance_meters >= 0.0,
           "coarse_correspondence_distance_meters", ">= 0");
-  Require(options.max_iterations > 0, "max_iterations", "> 0");
-  Require(options.transformation_epsilon >= 0.0, "transformation_epsilon", ">= 0");
-  Require(options.min_points >= 3, "min_points", ">= 3");
-  Require(options.inlier_distance_meters > 0.0, "inlier_distance_meters", "> 0");
-  Require(options.min_inlier_fraction >= 0.0 && options.min_inlier_fraction <= 1.0,
+  RequireOption(kOptions, options.max_iterations > 0, "max_iterations", "> 0");
+  RequireOption(kOptions, options.transformation_epsilon >= 0.0, "transformation_epsilon", ">= 0");
+  RequireOption(kOptions, options.min_points >= 3, "min_points", ">= 3");
+  RequireOption(kOptions, options.inlier_distance_meters > 0.0, "inlier_distance_meters", "> 0");
+  RequireOption(kOptions, options.min_inlier_fraction >= 0.0 && options.min_inlier_fraction <= 1.0,
           "min_inlier_fraction", "in [0, 1]");
-  Require(options.max_fitness_square_meters > 0.0, "max_fitness_square_meters", "> 0");
-  Require(options.point_to_line_iterations >= 0, "point_to_line_iterations", ">= 0");
-  Require(options.point_to_line_huber_meters > 0.0, "point_to_line_huber_meters", "> 0");
-  Require(options.weak_axis_keeps_guess_anisotropy == 0.0 || options.weak_axis_keeps_guess_anisotropy >= 1.0,
+  RequireOption(kOptions, options.max_fitness_square_meters > 0.0, "max_fitness_square_meters", "> 0");
+  RequireOption(kOptions, options.point_to_line_iterations >= 0, "point_to_line_iterations", ">= 0");
+  RequireOption(kOptions, options.point_to_line_huber_meters > 0.0, "point_to_line_huber_meters", "> 0");
+  RequireOption(kOptions,
+                options.weak_axis_keeps_guess_anisotropy == 0.0 || options.weak_axis_keeps_guess_anisotropy >= 1.0,
           "weak_axis_keeps_guess_anisotropy", "0 or >= 1");
-  Require(options.normal_radius_meters > 0.0, "normal_radius_meters", "> 0");
-  Require(options.normal_max_neighbors >= 4, "normal_max_neighbors", ">= 4");
-  Require(options.covariance_scale > 0.0, "covariance_scale", "> 0");
-  Require(options.min_translation_stddev_meters > 0.0, "min_translation_stddev_meters", "> 0");
-  Require(options.min_rotation_stddev_radians > 0.0, "min_rotation_stddev_radians", "> 0");
+  RequireOption(kOptions, options.normal_radius_meters > 0.0, "normal_radius_meters", "> 0");
+  RequireOption(kOptions, options.normal_max_neighbors >= 4, "normal_max_neighbors", ">= 4");
+  RequireOption(kOptions, options.covariance_scale > 0.0, "covariance_scale", "> 0");
+  RequireOption(kOptions, options.min_translation_stddev_meters > 0.0, "min_translation_stddev_meters", "> 0");
+  RequireOption(kOptions, options.min_rotation_stddev_radians > 0.0, "min_rotation_stddev_radians", "> 0");
   // PCL reports "not enough correspondences" on the console; the result struct says it instead.
   pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
   impl_ = std::make_unique<Impl>(options_);

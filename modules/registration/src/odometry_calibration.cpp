@@ -7,24 +7,23 @@
 
 #include <Eigen/LU>
 
+#include "raslam/core/require.hpp"
+
 namespace raslam::registration {
 namespace {
 
-void Require(bool condition, const char* field, const char* rule) {
-  if (!condition)
-    throw std::invalid_argument(std::string("OdometryCalibrationOptions.") + field + " must be " + rule);
-}
+constexpr const char* kOptions = "OdometryCalibrationOptions";
 
 }  // namespace
 
 void Validate(const OdometryCalibrationOptions& o) {
-  Require(o.memory_meters > 0.0, "memory_meters", "> 0");
-  Require(o.memory_radians > 0.0, "memory_radians", "> 0");
-  Require(o.prior_meters > 0.0, "prior_meters", "> 0");
-  Require(o.prior_radians > 0.0, "prior_radians", "> 0");
-  Require(o.max_scale_error >= 0.0 && o.max_scale_error < 1.0, "max_scale_error", "in [0, 1)");
-  Require(o.max_drift_radians_per_meter >= 0.0, "max_drift_radians_per_meter", ">= 0");
-  Require(o.max_disagreement > 0.0, "max_disagreement", "> 0");
+  RequireOption(kOptions, o.memory_meters > 0.0, "memory_meters", "> 0");
+  RequireOption(kOptions, o.memory_radians > 0.0, "memory_radians", "> 0");
+  RequireOption(kOptions, o.prior_meters > 0.0, "prior_meters", "> 0");
+  RequireOption(kOptions, o.prior_radians > 0.0, "prior_radians", "> 0");
+  RequireOption(kOptions, o.max_scale_error >= 0.0 && o.max_scale_error < 1.0, "max_scale_error", "in [0, 1)");
+  RequireOption(kOptions, o.max_drift_radians_per_meter >= 0.0, "max_drift_radians_per_meter", ">= 0");
+  RequireOption(kOptions, o.max_disagreement > 0.0, "max_disagreement", "> 0");
 }
 
 OdometryCalibration::OdometryCalibration(const OdometryCalibrationOptions& options) : options_(options) {

@@ -8,31 +8,31 @@
 #include <stdexcept>
 #include <string>
 
+#include "raslam/core/require.hpp"
+
 namespace raslam::relocalization {
 namespace {
 
-void Require(bool ok, const char* field, const char* rule) {
-  if (!ok) throw std::invalid_argument(std::string("GlobalLocalizerOptions::") + field + " " + rule);
-}
+constexpr const char* kOptions = "GlobalLocalizerOptions";
 
 const GlobalLocalizerOptions& Validated(const GlobalLocalizerOptions& o) {
-  Require(o.position_step_meters > 0.0 && std::isfinite(o.position_step_meters), "position_step_meters",
-          "must be positive");
-  Require(o.heading_step_radians > 0.0 && o.heading_step_radians <= M_PI, "heading_step_radians",
-          "must be in (0, pi]");
-  Require(o.min_obstacle_distance_meters >= 0.0, "min_obstacle_distance_meters", "must be >= 0");
-  Require(o.search_points >= 3, "search_points", "must be >= 3");
-  Require(o.search_sigma_meters > 0.0, "search_sigma_meters", "must be positive");
-  Require(o.hypotheses >= 1, "hypotheses", "must be >= 1");
-  Require(o.distinct_meters >= 0.0 && o.distinct_radians >= 0.0, "distinct_meters",
-          "and distinct_radians must be >= 0");
-  Require(o.inlier_distance_meters > 0.0, "inlier_distance_meters", "must be positive");
-  Require(o.evidence_per_frame > 0.0, "evidence_per_frame", "must be positive");
-  Require(o.min_frames >= 1, "min_frames", "must be >= 1");
-  Require(o.min_probability > 0.5 && o.min_probability <= 1.0, "min_probability", "must be in (0.5, 1]");
-  Require(o.min_agreement >= 0.0 && o.min_agreement <= 1.0, "min_agreement", "must be in [0, 1]");
-  Require(o.drop_probability >= 0.0 && o.drop_probability < 0.5, "drop_probability", "must be in [0, 0.5)");
-  Require(o.research_interval_seconds >= 0.0, "research_interval_seconds", "must be >= 0");
+  RequireOption(kOptions, o.position_step_meters > 0.0 && std::isfinite(o.position_step_meters), "position_step_meters",
+          "positive");
+  RequireOption(kOptions, o.heading_step_radians > 0.0 && o.heading_step_radians <= M_PI, "heading_step_radians",
+          "in (0, pi]");
+  RequireOption(kOptions, o.min_obstacle_distance_meters >= 0.0, "min_obstacle_distance_meters", ">= 0");
+  RequireOption(kOptions, o.search_points >= 3, "search_points", ">= 3");
+  RequireOption(kOptions, o.search_sigma_meters > 0.0, "search_sigma_meters", "positive");
+  RequireOption(kOptions, o.hypotheses >= 1, "hypotheses", ">= 1");
+  RequireOption(kOptions, o.distinct_meters >= 0.0 && o.distinct_radians >= 0.0, "distinct_meters and distinct_radians",
+                ">= 0");
+  RequireOption(kOptions, o.inlier_distance_meters > 0.0, "inlier_distance_meters", "positive");
+  RequireOption(kOptions, o.evidence_per_frame > 0.0, "evidence_per_frame", "positive");
+  RequireOption(kOptions, o.min_frames >= 1, "min_frames", ">= 1");
+  RequireOption(kOptions, o.min_probability > 0.5 && o.min_probability <= 1.0, "min_probability", "in (0.5, 1]");
+  RequireOption(kOptions, o.min_agreement >= 0.0 && o.min_agreement <= 1.0, "min_agreement", "in [0, 1]");
+  RequireOption(kOptions, o.drop_probability >= 0.0 && o.drop_probability < 0.5, "drop_probability", "in [0, 0.5)");
+  RequireOption(kOptions, o.research_interval_seconds >= 0.0, "research_interval_seconds", ">= 0");
   return o;
 }
 

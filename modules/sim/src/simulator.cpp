@@ -8,6 +8,8 @@
 #include <utility>
 #include <vector>
 
+#include "raslam/core/require.hpp"
+
 namespace raslam::sim {
 namespace {
 
@@ -23,49 +25,49 @@ constexpr double kShortestReturnMeters = 0.05;
 // Stamps that differ by this little are the same time (sums of periods round).
 constexpr double kStampToleranceSeconds = 1e-6;
 
-void Require(bool ok, const std::string& field, const std::string& requirement) {
-  if (!ok) throw std::invalid_argument("SimulatorOptions." + field + " must be " + requirement);
-}
+constexpr const char* kOptions = "SimulatorOptions";
 
 void Validate(const SimulatorOptions& options, std::size_t waypoint_count) {
   if (waypoint_count < 2) throw std::invalid_argument("Simulator: waypoints needs at least 2 points");
   const LaserModelOptions& laser = options.laser;
-  Require(laser.beam_count > 0, "laser.beam_count", "> 0");
-  Require(laser.angle_increment_radians > 0.0, "laser.angle_increment_radians", "> 0");
-  Require(laser.max_range_meters > 0.0, "laser.max_range_meters", "> 0");
-  Require(laser.no_return_range_meters >= laser.max_range_meters, "laser.no_return_range_meters",
+  RequireOption(kOptions, laser.beam_count > 0, "laser.beam_count", "> 0");
+  RequireOption(kOptions, laser.angle_increment_radians > 0.0, "laser.angle_increment_radians", "> 0");
+  RequireOption(kOptions, laser.max_range_meters > 0.0, "laser.max_range_meters", "> 0");
+  RequireOption(kOptions, laser.no_return_range_meters >= laser.max_range_meters, "laser.no_return_range_meters",
           ">= laser.max_range_meters");
-  Require(laser.range_noise_stddev_meters >= 0.0, "laser.range_noise_stddev_meters", ">= 0");
-  Require(laser.dropout_probability >= 0.0 && laser.dropout_probability <= 1.0,
+  RequireOption(kOptions, laser.range_noise_stddev_meters >= 0.0, "laser.range_noise_stddev_meters", ">= 0");
+  RequireOption(kOptions, laser.dropout_probability >= 0.0 && laser.dropout_probability <= 1.0,
           "laser.dropout_probability", "in [0, 1]");
-  Require(laser.range_noise_fraction_of_range >= 0.0, "laser.range_noise_fraction_of_range", ">= 0");
-  Require(laser.short_return_probability >= 0.0 && laser.short_return_probability <= 1.0,
+  RequireOption(kOptions, laser.range_noise_fraction_of_range >= 0.0, "laser.range_noise_fraction_of_range", ">= 0");
+  RequireOption(kOptions, laser.short_return_probability >= 0.0 && laser.short_return_probability <= 1.0,
           "laser.short_return_probability", "in [0, 1]");
   const OdometryModelOptions& odometry = options.odometry;
-  Require(odometry.translation_noise_per_meter >= 0.0, "odometry.translation_noise_per_meter",
+  RequireOption(kOptions, odometry.translation_noise_per_meter >= 0.0, "odometry.translation_noise_per_meter",
           ">= 0");
-  Require(odometry.rotation_noise_per_radian >= 0.0, "odometry.rotation_noise_per_radian", ">= 0");
-  Require(odometry.rotation_noise_per_meter_radians >= 0.0,
+  RequireOption(kOptions, odometry.rotation_noise_per_radian >= 0.0, "odometry.rotation_noise_per_radian", ">= 0");
+  RequireOption(kOptions, odometry.rotation_noise_per_meter_radians >= 0.0,
           "odometry.rotation_noise_per_meter_radians", ">= 0");
   for (const auto& [bias, name] : {std::pair{&odometry.bias, "odometry.bias"},
                                    std::pair{&odometry.bias_after_change, "odometry.bias_after_change"}}) {
     const std::string field(name);
-    Require(std::isfinite(bias->translation_scale_error) && bias->translation_scale_error > -1.0,
+    RequireOption(kOptions, std::isfinite(bias->translation_scale_error) && bias->translation_scale_error > -1.0,
             field + ".translation_scale_error", "finite and > -1");
-    Require(std::isfinite(bias->rotation_scale_error) && bias->rotation_scale_error > -1.0,
+    RequireOption(kOptions, std::isfinite(bias->rotation_scale_error) && bias->rotation_scale_error > -1.0,
             field + ".rotation_scale_error", "finite and > -1");
-    Require(std::isfinite(bias->heading_drift_radians_per_meter), field + ".heading_drift_radians_per_meter",
+    RequireOption(kOptions, std::isfinite(bias->heading_drift_radians_per_meter),
+                  field + ".heading_drift_radians_per_meter",
             "finite");
   }
-  Require(odometry.bias_change_after_meters >= 0.0, "odometry.bias_change_after_meters", ">= 0");
-  Require(odometry.slips_per_100_meters >= 0.0 && std::isfinite(odometry.slips_per_100_meters),
+  RequireOption(kOptions, odometry.bias_change_after_meters >= 0.0, "odometry.bias_change_after_meters", ">= 0");
+  RequireOption(kOptions, odometry.slips_per_100_meters >= 0.0 && std::isfinite(odometry.slips_per_100_meters),
           "odometry.slips_per_100_meters", "finite and >= 0");
-  Require(odometry.slip_translation_meters >= 0.0, "odometry.slip_translation_meters", ">= 0");
-  Require(odometry.slip_rotation_radians >= 0.0, "odometry.slip_rotation_radians", ">= 0");
-  Require(options.scan_period_seconds > 0.0, "scan_period_seconds", "> 0");
-  Require(options.scan_period_jitter_stddev_seconds >= 0.0, "scan_period_jitter_stddev_seconds", ">= 0");
-  Require(options.speed_meters_per_second > 0.0, "speed_meters_per_second", "> 0");
-  Require(options.turn_rate_radians_per_second > 0.0, "turn_rate_radians_per_second", "> 0");
+  RequireOption(kOptions, odometry.slip_translation_meters >= 0.0, "odometry.slip_translation_meters", ">= 0");
+  RequireOption(kOptions, odometry.slip_rotation_radians >= 0.0, "odometry.slip_rotation_radians", ">= 0");
+  RequireOption(kOptions, options.scan_period_seconds > 0.0, "scan_period_seconds", "> 0");
+  RequireOption(kOptions, options.scan_period_jitter_stddev_seconds >= 0.0, "scan_period_jitter_stddev_seconds",
+                ">= 0");
+  RequireOption(kOptions, options.speed_meters_per_second > 0.0, "speed_meters_per_second", "> 0");
+  RequireOption(kOptions, options.turn_rate_radians_per_second > 0.0, "turn_rate_radians_per_second", "> 0");
 }
 
 std::mt19937 MakeOdometryRng(std::uint32_t seed) {

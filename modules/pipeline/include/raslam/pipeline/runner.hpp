@@ -33,10 +33,9 @@ std::string ToString(Mode mode);
 struct LocalizeOptions {
   /// Match each scan against the local submap (ICP) for the motion even when odometry gives it.
   /// Off by default: on a saved map the particle filter matches every scan against the whole
-  /// map, and ICP is the slowest stage (ACES on the raslam+lc map, bench/localize: 0.0414 m at
-  /// 331x without it, 0.0378 m at 81-92x with it, the same machine minutes apart). Frames without
-  /// odometry are always matched. Turn it on for odometry that stalls and jumps: MIT-CSAIL's
-  /// (which repeats a pose for 4-6 scans) lost the pose 11 times without it and never with it.
+  /// map, and ICP is the slowest stage. Frames without odometry are always matched. Turn it on
+  /// for odometry that stalls and jumps (MIT-CSAIL's repeats a pose for 4-6 scans). README.md,
+  /// "Saved maps, localization and a second session", gives what each setting measured.
   bool match_scans_with_odometry = false;
 };
 
@@ -165,6 +164,8 @@ struct RunSummary {
   std::size_t low_effective_sample_size_updates = 0;
   double log_duration_seconds = 0.0;   ///< last minus first timestamp
   double wall_seconds = 0.0;
+  /// Seconds of log per second of wall time; 0 before any wall time has passed.
+  double real_time_factor() const { return wall_seconds > 0.0 ? log_duration_seconds / wall_seconds : 0.0; }
   Trajectory laser_trajectory;         ///< map_from_laser of every frame, stamped as the input
   std::vector<Pose2> robot_path;       ///< map_from_robot of every frame, for the map picture
   std::shared_ptr<const grid::OccupancyGrid> grid;  ///< the occupancy map at the end, or null
