@@ -323,7 +323,9 @@ TEST(Faults, PersonWalkingAheadInACorridor) {
     options.mode = Mode::kRaslam;
     if (!check_on) options.scan_match.odometry_disagreement_chi2 = 0.0;
     const RunSummary summary = pipeline::Run(source, options);
-    if (check_on) EXPECT_GT(summary.matches_moving_with_the_robot, 0u);
+    if (check_on) {
+      EXPECT_GT(summary.matches_moving_with_the_robot, 0u);
+    }
     const Trajectory& truth = source.truth();
     double worst = 0.0;
     for (std::size_t i = 0; i < truth.size(); ++i) {
