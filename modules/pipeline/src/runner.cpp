@@ -34,7 +34,6 @@ std::string ToString(Mode mode) {
 
 namespace {
 
-/// Mode localize: registration and the particle filter on the saved grid, which no stage changes.
 /// Moves the plugins' stages for `point` to the end of `pipeline`.
 void AddStagesAt(StagePoint point, Plugins* plugins, Pipeline& pipeline) {
   if (plugins == nullptr) return;
@@ -46,6 +45,7 @@ std::vector<std::shared_ptr<const gpf::LikelihoodTerm>> TermsOf(Plugins* plugins
   return plugins ? std::move(plugins->likelihood_terms) : std::vector<std::shared_ptr<const gpf::LikelihoodTerm>>{};
 }
 
+/// Mode localize: registration and the particle filter on the saved grid, which no stage changes.
 ModePipeline MakeLocalizePipeline(const RunOptions& options, const PriorMap* map, Plugins* plugins) {
   if (map == nullptr || !map->grid)
     throw std::invalid_argument("mode localize needs a saved map with an occupancy grid");
