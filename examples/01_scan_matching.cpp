@@ -21,15 +21,6 @@ namespace {
 
 using Cloud = raslam::registration::IcpScanMatcher::Cloud;
 
-// The matcher works on PCL clouds; raslam's PCD reader gives planar points. Put them at z = 0.
-Cloud::Ptr ToCloud(const raslam::io::Points2f& points) {
-  auto cloud = std::make_shared<Cloud>();
-  for (const auto& p : points) cloud->points.emplace_back(p.x(), p.y(), 0.0f);
-  cloud->width = static_cast<std::uint32_t>(cloud->points.size());
-  cloud->height = 1;
-  return cloud;
-}
-
 double Degrees(double radians) { return radians * 180.0 / M_PI; }
 
 }  // namespace
@@ -42,8 +33,9 @@ int main(int argc, char** argv) try {
 
   // 1. Load the scans. Each is a set of points in the frame of the robot that took it: x forward,
   //    y to the left, metres. The two frames differ by the motion we are looking for.
-  const Cloud::Ptr first = ToCloud(raslam::io::ReadPcdScan(first_path));
-  const Cloud::Ptr second = ToCloud(raslam::io::ReadPcdScan(second_path));
+  //    The matcher works on PCL clouds; registration::ToCloud puts the planar points at z = 0.
+  const Cloud::Ptr first = raslam::registration::ToCloud(raslam::io::ReadPcdScan(first_path));
+  const Cloud::Ptr second = raslam::registration::ToCloud(raslam::io::ReadPcdScan(second_path));
   std::printf("1. first scan: %zu points, second scan: %zu points\n", first->size(), second->size());
 
   // 2. Give the matcher its target, the scan we align *to*. It builds a kd-tree of the target

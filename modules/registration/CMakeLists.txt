@@ -1,5 +1,5 @@
 raslam_add_module(registration
-  SOURCES src/icp_scan_matcher.cpp src/local_submap.cpp src/motion.cpp src/odometry_calibration.cpp
+  SOURCES src/icp_scan_matcher.cpp src/local_submap.cpp src/motion.cpp src/odometry_calibration.cpp src/motion_estimator.cpp
   PUBLIC_DEPS raslam::core pcl_common
   PRIVATE_DEPS pcl_registration pcl_search pcl_kdtree)
 # GCC 12 reports a false -Warray-bounds inside Eigen's SSE load of a Vector3f, instantiated by

@@ -194,38 +194,6 @@ TEST(FeatureModes, TreesFromRawScansImproveRaslamOnTheSimulatedPark) {
   }
 }
 
-// Without odometry the scan match predicts with the mean motion of the last frames. A loop
-// closure that moves the previous pose (Frame::previous_belief_moved) moves the window with it:
-// the correction is not motion. With an empty submap the prediction is the frame's increment.
-TEST(ScanMatch, TheVelocityWindowMovesWithALoopCorrection) {
-  const auto submap = std::make_shared<registration::LocalSubmap>();
-  ScanMatchStage stage(ScanMatchOptions{}, submap);
-  Pose2 pose;
-  Frame frame;
-  for (int i = 1; i <= 8; ++i) {
-    frame = Frame{};
-    frame.index = static_cast<std::size_t>(i);
-    frame.time_seconds = 0.1 * i;
-    frame.previous_time_seconds = 0.1 * (i - 1);
-    frame.previous_map_from_robot = PoseGaussian{pose, Eigen::Matrix3d::Identity() * 1e-4};
-    stage.Process(frame);
-    pose = pose * Pose2(0.1, 0.0, 0.0);  // the robot drives 0.1 m a frame
-  }
-  EXPECT_NEAR(frame.increment.mean.x(), 0.1, 1e-9);
-  // A loop closure moves the last pose 2 m sideways and turns it by 0.3 rad.
-  const Pose2 correction(0.5, 2.0, 0.3);
-  frame = Frame{};
-  frame.index = 9;
-  frame.time_seconds = 0.9;
-  frame.previous_time_seconds = 0.8;
-  frame.previous_map_from_robot = PoseGaussian{correction * pose, Eigen::Matrix3d::Identity() * 1e-4};
-  frame.previous_belief_moved = correction;
-  stage.Process(frame);
-  EXPECT_NEAR(frame.increment.mean.x(), 0.1, 1e-9);
-  EXPECT_NEAR(frame.increment.mean.y(), 0.0, 1e-9);
-  EXPECT_NEAR(frame.increment.mean.theta(), 0.0, 1e-9);
-}
-
 TEST(Config, DefaultsRoundTripThroughYaml) {
   RunOptions changed;
   changed.scan_match.icp.max_iterations = 17;

@@ -1,5 +1,5 @@
 raslam_add_gtest(registration_test SOURCES icp_scan_matcher_test.cpp planar_grid_search_test.cpp
-  odometry_calibration_test.cpp
+  odometry_calibration_test.cpp motion_estimator_test.cpp
   LIBRARIES raslam::registration raslam::io pcl_search)
 
 # Not a test: regenerates the PCD fixtures of registration_test from the simulator.

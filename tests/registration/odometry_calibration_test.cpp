@@ -24,7 +24,7 @@ struct BiasedOdometry {
 };
 
 // Spans of 2 m straight, then a 0.5 rad turn on the spot, the matches exact but for a few
-// millimetres of noise: the spans ScanMatchStage observes.
+// millimetres of noise: the spans MotionEstimator observes.
 void Drive(OdometryCalibration& calibration, const BiasedOdometry& odometry, int spans, std::mt19937& rng) {
   std::normal_distribution<double> noise(0.0, 1.0);
   for (int i = 0; i < spans; ++i) {

@@ -39,21 +39,9 @@ Eigen::Matrix3d Information(const Eigen::Matrix3d& covariance) {
   return 0.5 * (information + information.transpose());
 }
 
-// Appends every k-th point (at most max_points of them) moved into the target frame.
-registration::IcpScanMatcher::Cloud::Ptr ToCloud(
-    const std::vector<Eigen::Vector2f, Eigen::aligned_allocator<Eigen::Vector2f>>& points,
-    const Pose2& target_from_points, std::size_t max_points, registration::IcpScanMatcher::Cloud::Ptr cloud) {
-  const Eigen::Matrix2f rotation = target_from_points.rotation().cast<float>();
-  const Eigen::Vector2f translation = target_from_points.translation().cast<float>();
-  const std::size_t stride = std::max<std::size_t>(1, (points.size() + max_points - 1) / max_points);
-  for (std::size_t i = 0; i < points.size(); i += stride) {
-    const Eigen::Vector2f q = rotation * points[i] + translation;
-    cloud->points.emplace_back(q.x(), q.y(), 0.0f);
-  }
-  cloud->width = static_cast<std::uint32_t>(cloud->points.size());
-  cloud->height = 1;
-  cloud->is_dense = true;
-  return cloud;
+// Every k-th point, so that at most max_points are matched.
+std::size_t Stride(std::size_t points, std::size_t max_points) {
+  return std::max<std::size_t>(1, (points + max_points - 1) / max_points);
 }
 
 }  // namespace
@@ -258,11 +246,12 @@ bool LoopCloser::TryLoop(std::size_t candidate) {
   for (std::size_t k = first; k <= last; ++k) {
     const Keyframe& member = keyframes_[k];
     if (!of_the_old_visit(member)) continue;
-    ToCloud(member.points_robot, Between(target_keyframe.map_from_robot, member.map_from_robot),
-            options_.max_points_per_scan, target);
+    registration::AppendToCloud(member.points_robot, Between(target_keyframe.map_from_robot, member.map_from_robot),
+                                Stride(member.points_robot.size(), options_.max_points_per_scan), target.get());
   }
   auto source = std::make_shared<registration::IcpScanMatcher::Cloud>();
-  ToCloud(keyframes_[current].points_robot, Pose2(), options_.max_points_per_scan, source);
+  registration::AppendToCloud(keyframes_[current].points_robot, Pose2(),
+                              Stride(keyframes_[current].points_robot.size(), options_.max_points_per_scan), source.get());
   if (target->empty() || source->empty()) return false;
   matcher_->setInputTarget(target);
 

@@ -233,52 +233,11 @@ void GridUpdateStage::ProcessFrame(Frame& frame) {
   grid_->InsertScan(scan, frame.map_from_laser());
 }
 
-LoopClosureStage::LoopClosureStage(std::shared_ptr<loop_closure::LoopCloser> closer,
-                                   std::shared_ptr<grid::OccupancyGrid> grid,
-                                   std::shared_ptr<ramf::FeatureMap> features,
-                                   std::shared_ptr<registration::LocalSubmap> submap)
-    : Stage("loop_closure"),
-      closer_(std::move(closer)),
-      grid_(std::move(grid)),
-      features_(std::move(features)),
-      submap_(std::move(submap)) {
-  if (!closer_) throw std::invalid_argument("LoopClosureStage needs a loop closer");
-  if (!submap_) throw std::invalid_argument("LoopClosureStage needs the local submap");
+LoopClosureStage::LoopClosureStage(std::shared_ptr<loop_closure::MapCorrector> corrector)
+    : Stage("loop_closure"), corrector_(std::move(corrector)) {
+  if (!corrector_) throw std::invalid_argument("LoopClosureStage needs a map corrector");
 }
 
-void LoopClosureStage::ProcessFrame(Frame& frame) {
-  const loop_closure::LoopClosureEvent event = closer_->Update(frame);
-  const std::size_t keyframe = closer_->KeyframeOf(frame.index);
-  if (features_ && !frame.features.empty()) {
-    // A landmark seen in this frame now follows this frame's keyframe (only a frame with
-    // features changes what the landmarks have been seen).
-    for (const ramf::Landmark& l : features_->landmarks()) {
-      LandmarkAnchor& anchor = landmark_anchors_[l.id];
-      if (anchor.times_seen != l.times_seen) anchor = {l.times_seen, keyframe};
-    }
-  }
-  if (!event.optimized) return;
-
-  // An exact rigid move of the belief: its covariance rotates with it.
-  frame.map_from_robot = Compose(PoseGaussian{event.correction, Eigen::Matrix3d::Zero()}, frame.map_from_robot);
-  frame.belief_moved = event.correction;
-  submap_->Transform(event.correction);
-  if (features_) {
-    for (std::size_t i = 0; i < features_->landmarks().size(); ++i) {
-      const auto anchor = landmark_anchors_.find(features_->landmarks()[i].id);
-      if (anchor == landmark_anchors_.end()) continue;
-      features_->MoveLandmark(i, event.keyframe_corrections[anchor->second.keyframe]);
-    }
-    features_->Fuse();
-  }
-  if (grid_ && event.rebuild_maps) {
-    grid_->Clear();
-    std::vector<grid::OccupancyGrid::PlacedScan> scans;
-    scans.reserve(closer_->keyframes().size());
-    for (const loop_closure::Keyframe& k : closer_->keyframes())
-      if (!k.points_robot.empty()) scans.push_back({&k.scan, k.map_from_robot * k.robot_from_laser});
-    grid_->InsertScans(scans);
-  }
-}
+void LoopClosureStage::ProcessFrame(Frame& frame) { corrector_->Update(frame); }
 
 }  // namespace raslam::pipeline

@@ -53,14 +53,14 @@ ModePipeline MakeLocalizePipeline(const RunOptions& options, const PriorMap* map
   ScanMatchOptions scan_match = options.scan_match;
   scan_match.match_with_odometry = options.localize.match_scans_with_odometry;
   ModePipeline mode;
+  mode.tracker = std::make_shared<relocalization::MapTracker>(map->grid, submap, options.relocalization,
+                                                              options.start_map_from_robot);
   Pipeline& pipeline = mode.pipeline;
   pipeline.Add(std::make_unique<PreprocessStage>(options.preprocess));
   AddStagesAt(StagePoint::kAfterPreprocessing, plugins, pipeline);
-  pipeline.Add(std::make_unique<OdometryStage>(options.odometry_noise, options.odometry_gate))
-      .Add(std::make_unique<ScanMatchStage>(scan_match, submap))
+  pipeline.Add(std::make_unique<MotionStage>(scan_match, options.odometry_noise, options.odometry_gate, submap))
       .Add(std::make_unique<GpfStage>(map->grid, nullptr, options.localization, TermsOf(plugins)))
-      .Add(std::make_unique<RelocalizationStage>(map->grid, submap, options.relocalization,
-                                                 options.start_map_from_robot));
+      .Add(std::make_unique<RelocalizationStage>(mode.tracker));
   AddStagesAt(StagePoint::kAfterLocalization, plugins, pipeline);
   pipeline.Add(std::make_unique<SubmapUpdateStage>(submap));
   AddStagesAt(StagePoint::kAfterMapping, plugins, pipeline);
@@ -100,25 +100,31 @@ ModePipeline MakePipeline(const RunOptions& options, const PriorMap* map, Plugin
   if (features) pipeline.Add(std::make_unique<FeatureExtractionStage>(options.features));
   ScanMatchOptions scan_match = options.scan_match;
   scan_match.map_corrects_the_pose = options.mode != Mode::kIcp;
-  pipeline.Add(std::make_unique<OdometryStage>(options.odometry_noise, options.odometry_gate))
-      .Add(std::make_unique<ScanMatchStage>(scan_match, submap));
+  pipeline.Add(std::make_unique<MotionStage>(scan_match, options.odometry_noise, options.odometry_gate, submap));
   if (grid) pipeline.Add(std::make_unique<MovingObjectFilterStage>(grid, options.moving_objects));
   if (options.mode == Mode::kIcpGrid && grid)
     pipeline.Add(std::make_unique<GridRefineStage>(grid, options.grid_refine));
   if (UsesFilter(options.mode))
     pipeline.Add(std::make_unique<GpfStage>(grid, features, options.localization, TermsOf(plugins)));
-  if (resume)
-    pipeline.Add(std::make_unique<RelocalizationStage>(grid, submap, options.relocalization,
-                                                       options.start_map_from_robot));
+  if (resume) {
+    mode.tracker = std::make_shared<relocalization::MapTracker>(grid, submap, options.relocalization,
+                                                                options.start_map_from_robot);
+    pipeline.Add(std::make_unique<RelocalizationStage>(mode.tracker));
+  }
   AddStagesAt(StagePoint::kAfterLocalization, plugins, pipeline);
   if (grid) pipeline.Add(std::make_unique<GridUpdateStage>(grid));
   if (features) pipeline.Add(std::make_unique<FeatureMapUpdateStage>(features));
   pipeline.Add(std::make_unique<SubmapUpdateStage>(submap));
-  if (closer) pipeline.Add(std::make_unique<LoopClosureStage>(closer, grid, features, submap));
+  std::shared_ptr<loop_closure::MapCorrector> corrector;
+  if (closer) {
+    corrector = std::make_shared<loop_closure::MapCorrector>(closer, grid, features, submap);
+    pipeline.Add(std::make_unique<LoopClosureStage>(corrector));
+  }
   AddStagesAt(StagePoint::kAfterMapping, plugins, pipeline);
   mode.grid = grid;
   mode.features = features;
   mode.loop_closer = closer;
+  mode.map_corrector = corrector;
   return mode;
 }
 
@@ -129,8 +135,8 @@ void ValidateRunOptions(const RunOptions& options) {
   MakePipeline(all);
   const grid::LikelihoodFieldMatcher grid_refine(options.grid_refine);
   auto grid = std::make_shared<grid::OccupancyGrid>(options.grid);
-  const RelocalizationStage relocalization(grid, std::make_shared<registration::LocalSubmap>(options.submap),
-                                           options.relocalization, std::nullopt);
+  const relocalization::MapTracker tracker(grid, std::make_shared<registration::LocalSubmap>(options.submap),
+                                          options.relocalization, std::nullopt);
 }
 
 RunSummary Run(FrameSource& source, const RunOptions& options, const Progress& progress, const PriorMap* map,

@@ -152,10 +152,8 @@ void Slam::AddFrame(Frame& frame) {
 }
 
 std::vector<Pose2> Slam::RobotPath() const {
-  if (!mode_.loop_closer) return summary_.robot_path;
   std::vector<Pose2> path = summary_.robot_path;
-  const std::vector<Pose2> corrected = mode_.loop_closer->CorrectedPath();
-  for (std::size_t i = 0; i < corrected.size() && i < path.size(); ++i) path[i] = corrected[i];
+  if (mode_.map_corrector) mode_.map_corrector->CorrectTrajectory(&path, nullptr);
   return path;
 }
 
@@ -163,18 +161,9 @@ RunSummary Slam::Summary() const {
   RunSummary summary = summary_;
   summary.median_effective_sample_size = UpperMedian(effective_sample_sizes_);
   summary.localization.median_map_agreement = UpperMedian(map_agreements_);
-  for (const auto& stage : mode_.pipeline.stages())
-    if (const auto* relocalization = dynamic_cast<const RelocalizationStage*>(stage.get()))
-      summary.localization.searches = relocalization->localizer().searches();
-  if (mode_.loop_closer) {
-    // Every pose follows the optimized graph: the laser keeps its mounting on the robot.
-    const std::vector<Pose2> corrected = mode_.loop_closer->CorrectedPath();
-    for (std::size_t i = 0; i < corrected.size() && i < summary.robot_path.size(); ++i) {
-      const Pose2 robot_from_laser = Between(summary.robot_path[i], summary.laser_trajectory[i].pose);
-      summary.robot_path[i] = corrected[i];
-      summary.laser_trajectory[i].pose = corrected[i] * robot_from_laser;
-    }
-  }
+  if (mode_.tracker) summary.localization.searches = mode_.tracker->localizer().searches();
+  // Every pose follows the optimized graph: the laser keeps its mounting on the robot.
+  if (mode_.map_corrector) mode_.map_corrector->CorrectTrajectory(&summary.robot_path, &summary.laser_trajectory);
   summary.timings = mode_.pipeline.Timings();
   summary.grid = mode_.grid;
   summary.features = mode_.features;

@@ -399,4 +399,26 @@ Discrimination IcpScanMatcher::Discriminate(const Cloud& source, const Pose2& ma
   return impl_->Discriminate(source, match, alternative, margin_meters);
 }
 
+void AppendToCloud(const Points2f& points, const Pose2& target_from_points, std::size_t stride,
+                   IcpScanMatcher::Cloud* cloud) {
+  const Eigen::Matrix2f rotation = target_from_points.rotation().cast<float>();
+  const Eigen::Vector2f translation = target_from_points.translation().cast<float>();
+  for (std::size_t i = 0; i < points.size(); i += stride) {
+    const Eigen::Vector2f q = rotation * points[i] + translation;
+    cloud->points.emplace_back(q.x(), q.y(), 0.0f);
+  }
+  cloud->width = static_cast<std::uint32_t>(cloud->points.size());
+  cloud->height = 1;
+  cloud->is_dense = true;
+}
+
+IcpScanMatcher::Cloud::Ptr ToCloud(const Points2f& points) {
+  auto cloud = std::make_shared<IcpScanMatcher::Cloud>();
+  cloud->points.reserve(points.size());
+  for (const Eigen::Vector2f& p : points) cloud->points.emplace_back(p.x(), p.y(), 0.0f);
+  cloud->width = static_cast<std::uint32_t>(cloud->points.size());
+  cloud->height = 1;
+  return cloud;
+}
+
 }  // namespace raslam::registration

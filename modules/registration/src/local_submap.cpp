@@ -3,6 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "raslam/registration/icp_scan_matcher.hpp"
+
 namespace raslam::registration {
 
 LocalSubmap::LocalSubmap(const LocalSubmapOptions& options)
@@ -40,15 +42,8 @@ void LocalSubmap::Rebuild() {
   std::size_t total = 0;
   for (const Scan& scan : scans_) total += scan.points_robot.size();
   cloud->points.reserve(total);
-  for (const Scan& scan : scans_) {
-    const Eigen::Matrix2f rotation = scan.map_from_robot.rotation().cast<float>();
-    const Eigen::Vector2f translation = scan.map_from_robot.translation().cast<float>();
-    for (const Eigen::Vector2f& p : scan.points_robot) {
-      const Eigen::Vector2f q = rotation * p + translation;
-      cloud->points.emplace_back(q.x(), q.y(), 0.0f);
-    }
-  }
-  cloud->width = static_cast<std::uint32_t>(cloud->points.size());
+  for (const Scan& scan : scans_) AppendToCloud(scan.points_robot, scan.map_from_robot, 1, cloud.get());
+  cloud->width = static_cast<std::uint32_t>(cloud->points.size());  // also when there is no scan
   cloud->height = 1;
   cloud->is_dense = true;
   cloud_ = cloud;

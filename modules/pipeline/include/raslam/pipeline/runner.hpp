@@ -100,6 +100,10 @@ struct ModePipeline {
   std::shared_ptr<const grid::OccupancyGrid> grid;       ///< null when grid_enabled is false
   std::shared_ptr<const ramf::FeatureMap> features;      ///< mode raslam; null otherwise
   std::shared_ptr<const loop_closure::LoopCloser> loop_closer;  ///< mode raslam+lc; null otherwise
+  /// Mode raslam+lc: puts the path on the optimized graph; null otherwise.
+  std::shared_ptr<const loop_closure::MapCorrector> map_corrector;
+  /// Mode localize, and a run that goes on in a saved map: the belief on that map; null otherwise.
+  std::shared_ptr<relocalization::MapTracker> tracker;
 };
 
 /// The stages of `options.mode`, in order; with a prior map, the ones that continue it; with

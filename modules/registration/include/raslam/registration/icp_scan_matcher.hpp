@@ -8,6 +8,7 @@
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
+#include "raslam/core/points.hpp"
 #include "raslam/core/pose2.hpp"
 
 namespace raslam::registration {
@@ -123,5 +124,13 @@ class IcpScanMatcher {
   const IcpOptions options_;
   std::unique_ptr<Impl> impl_;
 };
+
+/// Every `stride`-th point of `points` (from the first), moved by `target_from_points`, appended
+/// to `cloud` at z = 0; the cloud's width, height and is_dense are set for its new size.
+void AppendToCloud(const Points2f& points, const Pose2& target_from_points, std::size_t stride,
+                   IcpScanMatcher::Cloud* cloud);
+
+/// `points` as they are, as a new cloud at z = 0.
+IcpScanMatcher::Cloud::Ptr ToCloud(const Points2f& points);
 
 }  // namespace raslam::registration

@@ -54,7 +54,7 @@ class OdometryCalibration {
   /// `odometry` (an increment as read) with the estimated errors taken out.
   Pose2 Correct(const Pose2& odometry) const;
 
-  /// Frame by frame, the way ScanMatchStage feeds it: a span of frames well matched in a row,
+  /// Frame by frame, the way MotionEstimator feeds it: a span of frames well matched in a row,
   /// 2 m driven or 0.5 rad turned, is one Observe() of the odometry over it against the final
   /// poses at its ends (a single frame's match is biased by a percent or more). StartFrame
   /// takes the final pose of the frame before (it ends a span that is long enough and starts
