@@ -1,6 +1,6 @@
-// The snippet of README.md's "Using the pieces from a PCL program", compiled and run. This target
-// links raslam::features and raslam::registration (and the simulator, for the scans) but not
-// the rest of raslam. ReadmeSnippetIsInThisFile keeps README and this file the same.
+// The snippet of docs/library.md's "Using the pieces from a PCL program", compiled and run. This
+// target links raslam::features and raslam::registration (and the simulator, for the scans) but
+// not the rest of raslam. DocSnippetIsInThisFile keeps docs/library.md and this file the same.
 #include <raslam/features/tree_extractor.hpp>
 #include <raslam/registration/icp_scan_matcher.hpp>
 
@@ -27,7 +27,7 @@ struct SnippetResult {
   bool accepted = false;
 };
 
-// The README's lines, between the includes above and the return.
+// docs/library.md's lines, between the includes above and the return.
 SnippetResult RunSnippet(const pcl::PointCloud<pcl::PointXYZ>::Ptr& previous,
                          const pcl::PointCloud<pcl::PointXYZ>::Ptr& current) {
   raslam::features::TreeExtractor extractor;          // TreeExtractorOptions{}: the defaults
@@ -67,7 +67,7 @@ std::vector<std::string> TrimmedLines(const std::string& text) {
   return lines;
 }
 
-TEST(PclProgram, ReadmeSnippetFindsTrunksAndTheMotion) {
+TEST(PclProgram, DocSnippetFindsTrunksAndTheMotion) {
   // Two consecutive scans of the simulated park, 0.12 m apart.
   raslam::sim::Simulator simulator(raslam::sim::MakeParkWorld(), raslam::sim::MakeParkPath());
   raslam::Frame first, second;
@@ -82,21 +82,22 @@ TEST(PclProgram, ReadmeSnippetFindsTrunksAndTheMotion) {
   EXPECT_TRUE(raslam::testing::PosesNear(truth, result.previous_from_current, 0.02, 0.005));
 }
 
-TEST(PclProgram, ReadmeSnippetIsInThisFile) {
-  // Every line of the README's C++ block under the section's heading is a line of this file,
+TEST(PclProgram, DocSnippetIsInThisFile) {
+  // Every line of docs/library.md's C++ block under the section's heading is a line of this file,
   // in the same order.
-  const std::vector<std::string> readme = TrimmedLines(raslam::testing::ReadText(RASLAM_README));
+  const std::vector<std::string> doc = TrimmedLines(raslam::testing::ReadText(RASLAM_LIBRARY_DOC));
   const std::vector<std::string> source = TrimmedLines(raslam::testing::ReadText(RASLAM_THIS_FILE));
-  auto line = std::find(readme.begin(), readme.end(), "## Using the pieces from a PCL program");
-  ASSERT_NE(line, readme.end()) << "no section 'Using the pieces from a PCL program' in " << RASLAM_README;
-  line = std::find(line, readme.end(), "```cpp");
-  ASSERT_NE(line, readme.end()) << "no C++ block in the section";
+  auto line = std::find(doc.begin(), doc.end(), "## Using the pieces from a PCL program");
+  ASSERT_NE(line, doc.end()) << "no section 'Using the pieces from a PCL program' in " << RASLAM_LIBRARY_DOC;
+  line = std::find(line, doc.end(), "```cpp");
+  ASSERT_NE(line, doc.end()) << "no C++ block in the section";
   auto position = source.begin();
   std::size_t checked = 0;
-  for (++line; line != readme.end() && *line != "```"; ++line) {
+  for (++line; line != doc.end() && *line != "```"; ++line) {
     if (line->empty()) continue;
     const auto found = std::find(position, source.end(), *line);
-    ASSERT_NE(found, source.end()) << "README line not in " << RASLAM_THIS_FILE << " (in order): " << *line;
+    ASSERT_NE(found, source.end()) << RASLAM_LIBRARY_DOC << " line not in " << RASLAM_THIS_FILE << " (in order): "
+                                   << *line;
     position = found + 1;
     ++checked;
   }

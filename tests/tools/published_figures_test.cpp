@@ -1,9 +1,10 @@
-// Every accuracy figure the project publishes (README.md, and BENCHMARKS.md's tables for ACES and
-// Victoria Park), made again by the commands of the bench script that made it and held to within
-// 10 % of the published value, both ways: a regression fails, and so does an improvement that the
-// published figures do not show yet. A change that moves a figure on purpose moves it here, in
-// BENCHMARKS.md (rewritten by the bench script) and in README.md in the same commit;
-// PublishedFigures.AreTheOnesTheDocsQuote checks that the three agree.
+// Every accuracy figure the project publishes (README.md's results table, docs/usage.md, and
+// BENCHMARKS.md's tables for ACES and Victoria Park), made again by the commands of the bench
+// script that made it and held to within 10 % of the published value, both ways: a regression
+// fails, and so does an improvement that the published figures do not show yet. A change that
+// moves a figure on purpose moves it here, in BENCHMARKS.md (rewritten by the bench script), in
+// README.md and in docs/usage.md in the same commit; PublishedFigures.AreTheOnesTheDocsQuote
+// checks that they agree.
 //
 // Under RASLAM_TEST_SCAN_LIMIT=N (scripts/sanitize sets it) every log is cut to its first N scans:
 // the runs are checked for what they write, not for their accuracy, which the Release run checks.
@@ -66,7 +67,7 @@ bool Raslam(const std::string& arguments) {
   if (std::abs(measured - published) <= kTolerance * std::abs(published)) return ::testing::AssertionSuccess();
   return ::testing::AssertionFailure()
          << text << (measured < published ? " — better than published: put the new figure in BENCHMARKS.md "
-                                            "(its bench script), README.md and this test"
+                                            "(its bench script), README.md, docs/usage.md and this test"
                                           : " — a regression");
 }
 
@@ -291,7 +292,7 @@ INSTANTIATE_TEST_SUITE_P(PublishedFigures, AcesLocalize, ::testing::ValuesIn(kLo
                          [](const ::testing::TestParamInfo<LocalizeFigure>& info) { return info.param.name; });
 
 // ---------------------------------------------------------------------------------------------
-// README.md (`raslam run DIR --format pcd`): ACES written as a PCD directory by
+// docs/usage.md (`raslam run DIR --format pcd`): ACES written as a PCD directory by
 // examples/05_carmen_to_pcd and mapped from it in mode raslam; made by bench/pcd_directory.
 
 constexpr double kPcdDirectoryTranslationMeanMeters = 0.0378;
@@ -524,7 +525,8 @@ TEST(RaslamEval, ScoresTheAcesRunAsTheMetricIsDefined) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// The figures above are the ones BENCHMARKS.md's tables and README.md's text give.
+// The figures above are the ones BENCHMARKS.md's tables, README.md's results table and
+// docs/usage.md's text give.
 
 /// The text with every run of whitespace (line breaks of a paragraph included) made one space.
 std::string Flattened(const std::string& text) {
@@ -580,9 +582,11 @@ std::string Cell(const std::vector<std::string>& row, std::size_t column) {
 
 TEST(PublishedFigures, AreTheOnesTheDocsQuote) {
   const std::string benchmarks = testing::ReadText(std::string(RASLAM_SOURCE_DIR) + "/BENCHMARKS.md");
-  const std::string readme = Flattened(testing::ReadText(std::string(RASLAM_SOURCE_DIR) + "/README.md"));
+  const std::string readme = testing::ReadText(std::string(RASLAM_SOURCE_DIR) + "/README.md");
+  const std::string usage = Flattened(testing::ReadText(std::string(RASLAM_SOURCE_DIR) + "/docs/usage.md"));
   ASSERT_FALSE(benchmarks.empty());
   ASSERT_FALSE(readme.empty());
+  ASSERT_FALSE(usage.empty());
   const auto yes_no = [](bool b) { return std::string(b ? "yes" : "no"); };
   const auto with_without = [](bool b) { return std::string(b ? "with" : "without"); };
 
@@ -625,12 +629,36 @@ TEST(PublishedFigures, AreTheOnesTheDocsQuote) {
   EXPECT_EQ(Cell(odometry_row, 1), Fixed(kVictoriaParkDeadReckoning.speed_gate_rmse_meters, 3));
   EXPECT_EQ(Cell(odometry_row, 2), Fixed(kVictoriaParkDeadReckoning.both_gates_rmse_meters, 3));
 
-  // README.md quotes some of them in its text.
   const auto aces = [](const char* mode, bool with_odometry) {
     for (const AcesModeFigure& f : kAcesModeFigures)
       if (std::string(f.mode) == mode && f.with_odometry == with_odometry) return Fixed(f.translation_mean_meters, 4);
     return std::string("?");
   };
+
+  // README.md's results table: every row there, with the figure this test holds.
+  const auto results = TableRows(readme, "| data | mode | odometry | error |");
+  EXPECT_EQ(results.size(), 8u) << "README.md's results table has rows this test does not check, or lacks some";
+  for (const char* mode : {"raslam", "raslam+lc"}) {
+    for (const bool with_odometry : {true, false}) {
+      const std::string odometry = with_without(with_odometry);
+      const auto row = Row(results, {"ACES, relation error", "`" + std::string(mode) + "`", odometry});
+      EXPECT_EQ(Cell(row, 3), aces(mode, with_odometry) + " m") << "README.md: ACES " << mode << " " << odometry;
+    }
+  }
+  for (const LocalizeFigure& f : kLocalizeFigures) {
+    const auto row =
+        Row(results, {"ACES on its own `raslam+lc` map, relation error", "`localize`", with_without(f.with_odometry)});
+    EXPECT_EQ(Cell(row, 3), Fixed(f.translation_mean_meters, 4) + " m") << "README.md: localize " << f.name;
+  }
+  const auto gps_row = Row(results, {"Victoria Park, ATE RMSE against GPS", "`raslam` (tree detections)", "with"});
+  EXPECT_EQ(Cell(gps_row, 3), Fixed(kVictoriaParkRaslam.speed_gate_rmse_meters, 2) + " m")
+      << "README.md: Victoria Park";
+  const auto dead_reckoning_row =
+      Row(results, {"Victoria Park, ATE RMSE against GPS", "dead reckoning (mode `icp`, no scans)", "with"});
+  EXPECT_EQ(Cell(dead_reckoning_row, 3), Fixed(kVictoriaParkDeadReckoning.speed_gate_rmse_meters, 1) + " m")
+      << "README.md: Victoria Park dead reckoning";
+
+  // docs/usage.md quotes some of them in its text.
   const std::vector<std::string> quotes = {
       "On ACES `raslam` reaches " + aces("raslam", true) + " m with odometry and " + aces("raslam", false) + " m without",
       "ACES " + aces("raslam+lc", true) + " m with odometry and " + aces("raslam+lc", false) + " m without",
@@ -640,7 +668,8 @@ TEST(PublishedFigures, AreTheOnesTheDocsQuote) {
       "ACES through it scores " + Fixed(kPcdDirectoryTranslationMeanMeters, 4) + " m in mode raslam",
       Fixed(kVictoriaParkRaslam.speed_gate_rmse_meters, 2) + " m RMSE against GPS",
   };
-  for (const std::string& quote : quotes) EXPECT_NE(readme.find(quote), std::string::npos) << "README.md: " << quote;
+  for (const std::string& quote : quotes)
+    EXPECT_NE(usage.find(quote), std::string::npos) << "docs/usage.md: " << quote;
 }
 
 }  // namespace
