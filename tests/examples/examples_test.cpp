@@ -169,8 +169,8 @@ TEST(Examples, PcdSlamTakesModeAndNoOdometryFlags) {
 // The real log: ACES's first 1000 scans (37 m of corridor), once as CARMEN and once through the
 // PCD directory. The two inputs differ only by float rounding of the points, the beams
 // before the first and after the last return of each scan, and odometry rounded to the TUM
-// file's 6 decimals. README.md gives the figures (path 37.08 m against 37.03 m, poses at most
-// 5.2 cm apart, relation error 0.0336 m against 0.0333 m); they hold here to 10 %. Under
+// file's 6 decimals. docs/formats.md gives the figures (path 37.08 m against 37.03 m, poses at
+// most 5.2 cm apart, relation error 0.0336 m against 0.0333 m); they hold here to 10 %. Under
 // RASLAM_TEST_SCAN_LIMIT (the sanitizer run) the first that many scans, figures not checked.
 TEST(Examples, PcdSlamOnFirst1000AcesScansMatchesTheCarmenRun) {
   std::string log, relations_path;

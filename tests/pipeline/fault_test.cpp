@@ -272,7 +272,7 @@ sim::World CorridorWorld() {
 // 0.086 m off at most (3.96 m short at the end, 10 % of the corridor, when the grid term pulled
 // back at the ends of the mapped walls; mode icp, without the grid term: 0.275 m). Without odometry the motion
 // along it is not observable: the constant-velocity prediction decays and the robot seems to
-// stop (measured 35.8 m off at the end, a known limit in README.md).
+// stop (measured 35.8 m off at the end, a known limit in docs/faults.md).
 TEST(Faults, FortyMetreFeaturelessCorridor) {
   const std::vector<Eigen::Vector2d> path = {{-3.0, 0.0}, {43.0, 0.0}, {43.0, 2.0}};
   for (const bool with_odometry : {true, false}) {

@@ -327,7 +327,7 @@ TEST(Cli, EvalGpsAlignsTheTrajectoryAndGatesAJump) {
 
 
 // Issue 6, bad input end to end: each case gives one line on stderr naming the file (and the line
-// where there is one), exit status 1, and no output in --out. The README's table lists them.
+// where there is one), exit status 1, and no output in --out. docs/faults.md's table lists them.
 struct BadInput {
   std::string name;
   std::string command;        ///< the raslam arguments; OUT stands for the output directory
