@@ -25,3 +25,7 @@ endif()
 raslam_add_gtest(generalization_test SOURCES generalization_test.cpp LIBRARIES raslam::io raslam::eval
   PROPERTIES COST 50)
 add_dependencies(generalization_test raslam_cli)
+
+# docs/options.md is scripts/gen_docs's output for this build's `raslam config --defaults`.
+add_test(NAME docs.options_match_the_binary
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/options_doc_test.sh ${PROJECT_SOURCE_DIR} $<TARGET_FILE:raslam_cli>)
