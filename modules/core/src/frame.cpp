@@ -17,4 +17,8 @@ FeatureObservation GivenRadius(const FeatureObservation& o, double radius_meters
   return given;
 }
 
+PoseGaussian RegisteredPose(const Frame& frame) {
+  return Compose(PoseGaussian{frame.previous_map_from_robot->mean, Eigen::Matrix3d::Zero()}, frame.increment);
+}
+
 }  // namespace raslam

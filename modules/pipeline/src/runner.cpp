@@ -59,7 +59,7 @@ ModePipeline MakeLocalizePipeline(const RunOptions& options, const PriorMap* map
   pipeline.Add(std::make_unique<PreprocessStage>(options.preprocess));
   AddStagesAt(StagePoint::kAfterPreprocessing, plugins, pipeline);
   pipeline.Add(std::make_unique<MotionStage>(scan_match, options.odometry_noise, options.odometry_gate, submap))
-      .Add(std::make_unique<GpfStage>(map->grid, nullptr, options.localization, TermsOf(plugins)))
+      .Add(std::make_unique<GpfStage>(std::make_shared<gpf::Localizer>(map->grid, nullptr, options.localization, TermsOf(plugins))))
       .Add(std::make_unique<RelocalizationStage>(mode.tracker));
   AddStagesAt(StagePoint::kAfterLocalization, plugins, pipeline);
   pipeline.Add(std::make_unique<SubmapUpdateStage>(submap));
@@ -105,7 +105,7 @@ ModePipeline MakePipeline(const RunOptions& options, const PriorMap* map, Plugin
   if (options.mode == Mode::kIcpGrid && grid)
     pipeline.Add(std::make_unique<GridRefineStage>(grid, options.grid_refine));
   if (UsesFilter(options.mode))
-    pipeline.Add(std::make_unique<GpfStage>(grid, features, options.localization, TermsOf(plugins)));
+    pipeline.Add(std::make_unique<GpfStage>(std::make_shared<gpf::Localizer>(grid, features, options.localization, TermsOf(plugins))));
   if (resume) {
     mode.tracker = std::make_shared<relocalization::MapTracker>(grid, submap, options.relocalization,
                                                                 options.start_map_from_robot);

@@ -154,6 +154,11 @@ struct Frame {
   Pose2 map_from_laser() const { return map_from_robot.mean * robot_from_laser; }
 };
 
+/// The registered pose of a frame with a previous posterior: previous mean ⊕ u_k, with the
+/// uncertainty of u_k alone (the previous pose held fixed), in map coordinates: what the motion
+/// estimate says about this pose before the map has a say.
+PoseGaussian RegisteredPose(const Frame& frame);
+
 /// A stream of frames (a log reader, a simulator, a PCD sequence).
 class FrameSource {
  public:

@@ -9,9 +9,7 @@
 
 #include "raslam/core/stage.hpp"
 #include "raslam/features/tree_extractor.hpp"
-#include "raslam/gpf/feature_likelihood_term.hpp"
-#include "raslam/gpf/gaussian_particle_filter.hpp"
-#include "raslam/gpf/grid_likelihood_term.hpp"
+#include "raslam/gpf/localizer.hpp"
 #include "raslam/grid/likelihood_field_matcher.hpp"
 #include "raslam/grid/occupancy_grid.hpp"
 #include "raslam/loop_closure/map_corrector.hpp"
@@ -142,59 +140,20 @@ class GridRefineStage : public Stage {
   grid::LikelihoodFieldMatcher matcher_;
 };
 
-/// The Gauss-Newton search for the particle filter's proposal (grid::LikelihoodFieldMatcher):
-/// it scores the scan with the grid term's sigma_meters and huber_meters, so that it finds the
-/// mode of the posterior the weights describe; these are its own limits.
-struct ProposalSearchOptions {
-  int max_iterations = 10;
-  /// Fewer usable points and the search is not attempted.
-  std::size_t min_points = 20;
-  /// A search that moves the pose farther than this from the start is rejected (metres, radians).
-  double max_correction_meters = 0.3;
-  double max_correction_radians = 0.1;
-};
+using gpf::LocalizationOptions;
+using gpf::ProposalSearchOptions;
 
-struct LocalizationOptions {
-  gpf::GaussianParticleFilterOptions filter;
-  gpf::GridLikelihoodOptions grid_term;
-  ProposalSearchOptions proposal;
-  /// After the filter, refine the posterior mean against the likelihood field (DESIGN step 3:
-  /// "a final local refinement of the mean against the grid is allowed and must be measured").
-  bool refine_mean = false;
-  grid::LikelihoodFieldMatcherOptions refine;
-};
-
-/// Mode raslam (DESIGN step 3): the Gaussian particle filter. Prior: the previous posterior
-/// composed with u_k by sampling; proposal: the mode of prior × likelihood with the inverse
-/// Hessian (first prior × grid by Gauss-Newton from the registered pose; then the features,
-/// associated at that mode and its covariance, by an iterated EKF update of it), or the
-/// registered pose with u_k's covariance when neither applies; weights: the grid's endpoint
-/// likelihood and the features' innovations, each feature's centre conditioned on its
-/// landmark's radius (ramf::FeatureMap::AsObservationOf). Either the grid or the feature map
-/// may be null (no raw scans; no features). Writes frame.map_from_robot = N(x̂_k, P_k) and
-/// frame.feature_associations.
+/// Modes raslam, raslam+lc and localize (DESIGN step 3): the Gaussian particle filter's
+/// correction of the frame against the grid and the feature map (gpf::Localizer::Correct).
 class GpfStage : public Stage {
  public:
-  /// `extra_terms`: a program's own measurement models (Plugins::likelihood_terms), weighed
-  /// after the grid and the features on every frame; a term without a measurement for the frame
-  /// returns the same value for every pose.
-  GpfStage(std::shared_ptr<const grid::OccupancyGrid> grid,
-           std::shared_ptr<const ramf::FeatureMap> features, const LocalizationOptions& options,
-           std::vector<std::shared_ptr<const gpf::LikelihoodTerm>> extra_terms = {});
+  explicit GpfStage(std::shared_ptr<gpf::Localizer> localizer);
 
  protected:
   void ProcessFrame(Frame& frame) override;
 
  private:
-  std::shared_ptr<const grid::OccupancyGrid> grid_;
-  std::shared_ptr<const ramf::FeatureMap> features_;
-  const LocalizationOptions options_;
-  gpf::GaussianParticleFilter filter_;
-  std::unique_ptr<gpf::GridLikelihoodTerm> grid_term_;
-  gpf::FeatureLikelihoodTerm feature_term_;
-  grid::LikelihoodFieldMatcher proposer_;
-  grid::LikelihoodFieldMatcher refiner_;
-  std::vector<std::shared_ptr<const gpf::LikelihoodTerm>> extra_terms_;
+  std::shared_ptr<gpf::Localizer> localizer_;
 };
 
 using relocalization::RelocalizationOptions;
