@@ -100,6 +100,33 @@ LoopCloser::LoopCloser(const LoopCloserOptions& options) : options_(options) {
 
 LoopCloser::~LoopCloser() = default;
 
+void LoopCloser::AddKeyframe(const Frame& frame, LoopClosureEvent* event) {
+  const Pose2& pose = frame.map_from_robot.mean;
+  Keyframe k;
+  k.frame_index = frame.index;
+  k.map_from_robot = pose;
+  k.map_from_robot_at_rebuild = pose;
+  k.scan = frame.scan;
+  k.robot_from_laser = frame.robot_from_laser;
+  k.points_robot = frame.points_robot;
+  k.path_meters = path_meters_;
+  keyframes_.push_back(std::move(k));
+  graph_.AddVertex(static_cast<long>(frame.index), pose);  // g2o ids: the scan index
+  covariance_since_keyframe_.setZero();
+  event->keyframe_added = true;
+}
+
+void LoopCloser::AccumulateCovariance(const Frame& frame) {
+  // The relative uncertainty since the keyframe grows with each increment's (in the increment's
+  // frame; to first order the sum of the rotated covariances).
+  const Keyframe& k = keyframes_.back();
+  const Pose2 keyframe_from_previous = Between(k.map_from_robot, frame.map_from_robot.mean) * frame.increment.mean.inverse();
+  Eigen::Matrix3d d_previous, d_increment;
+  ComposeJacobians(keyframe_from_previous, frame.increment.mean, &d_previous, &d_increment);
+  covariance_since_keyframe_ = d_previous * covariance_since_keyframe_ * d_previous.transpose() +
+                               d_increment * frame.increment.covariance * d_increment.transpose();
+}
+
 LoopClosureEvent LoopCloser::Update(const Frame& frame) {
   LoopClosureEvent event;
   const Pose2& pose = frame.map_from_robot.mean;
@@ -107,22 +134,8 @@ LoopClosureEvent LoopCloser::Update(const Frame& frame) {
     throw std::invalid_argument("LoopCloser::Update: frame " + std::to_string(frame.index) +
                                 " out of order (expected " + std::to_string(anchors_.size()) + ")");
   }
-  const auto add_keyframe = [&]() {
-    Keyframe k;
-    k.frame_index = frame.index;
-    k.map_from_robot = pose;
-    k.map_from_robot_at_rebuild = pose;
-    k.scan = frame.scan;
-    k.robot_from_laser = frame.robot_from_laser;
-    k.points_robot = frame.points_robot;
-    k.path_meters = path_meters_;
-    keyframes_.push_back(std::move(k));
-    graph_.AddVertex(static_cast<long>(frame.index), pose);  // g2o ids: the scan index
-    covariance_since_keyframe_.setZero();
-    event.keyframe_added = true;
-  };
   if (keyframes_.empty()) {
-    add_keyframe();
+    AddKeyframe(frame, &event);
     graph_.fixed_vertex = 0;
     anchors_.push_back({0, Pose2()});
     last_pose_ = pose;
@@ -131,16 +144,7 @@ LoopClosureEvent LoopCloser::Update(const Frame& frame) {
 
   path_meters_ += Between(last_pose_, pose).translation().norm();
   last_pose_ = pose;
-  // The relative uncertainty since the keyframe grows with each increment's (in the increment's
-  // frame; to first order the sum of the rotated covariances).
-  {
-    const Keyframe& k = keyframes_.back();
-    const Pose2 keyframe_from_previous = Between(k.map_from_robot, pose) * frame.increment.mean.inverse();
-    Eigen::Matrix3d d_previous, d_increment;
-    ComposeJacobians(keyframe_from_previous, frame.increment.mean, &d_previous, &d_increment);
-    covariance_since_keyframe_ = d_previous * covariance_since_keyframe_ * d_previous.transpose() +
-                                 d_increment * frame.increment.covariance * d_increment.transpose();
-  }
+  AccumulateCovariance(frame);
   const Pose2 keyframe_from_robot = Between(keyframes_.back().map_from_robot, pose);
   const bool far = keyframe_from_robot.translation().norm() >= options_.keyframe_distance_meters ||
                    std::abs(keyframe_from_robot.theta()) >= options_.keyframe_rotation_radians;
@@ -152,7 +156,7 @@ LoopClosureEvent LoopCloser::Update(const Frame& frame) {
   // A new keyframe, tied to the previous one by the sequential edge.
   const std::size_t previous = keyframes_.size() - 1;
   const Eigen::Matrix3d sequential_covariance = covariance_since_keyframe_;
-  add_keyframe();
+  AddKeyframe(frame, &event);
   const std::size_t current = keyframes_.size() - 1;
   keyframes_[current].previous_from_this = keyframe_from_robot;
   graph_.AddEdge(previous, current, keyframe_from_robot,
@@ -162,8 +166,12 @@ LoopClosureEvent LoopCloser::Update(const Frame& frame) {
   ++keyframes_since_search_;
   if (keyframes_since_search_ < options_.search_every_keyframes) return event;
   keyframes_since_search_ = 0;
+  CloseLoops(current, &event);
+  return event;
+}
 
-  // Candidates: far enough behind along the path, near enough in space for the drift since.
+std::vector<std::size_t> LoopCloser::Candidates(std::size_t current) const {
+  // Far enough behind along the path, near enough in space for the drift since.
   const Keyframe& now = keyframes_[current];
   std::vector<std::pair<double, std::size_t>> near;
   for (std::size_t c = 0; c < current; ++c) {
@@ -187,75 +195,64 @@ LoopClosureEvent LoopCloser::Update(const Frame& frame) {
     });
     if (!overlaps) chosen.push_back(c);
   }
+  return chosen;
+}
+
+void LoopCloser::CloseLoops(std::size_t current, LoopClosureEvent* event) {
+  const std::vector<std::size_t> chosen = Candidates(current);
   const std::size_t first_new_edge = graph_.edges.size();
   const double chi_square_before = ChiSquare(graph_);
   const auto verification_start = std::chrono::steady_clock::now();
   for (const std::size_t c : chosen) {
-    ++event.proposed;
+    ++event->proposed;
     ++proposed_;
-    if (TryLoop(c)) ++event.accepted;
+    if (TryLoop(c)) ++event->accepted;
   }
   verification_seconds_ +=
       std::chrono::duration<double>(std::chrono::steady_clock::now() - verification_start).count();
-  if (event.accepted == 0) {
-    event.rejected = event.proposed;
-    rejected_ += event.proposed;
-    return event;
+  if (event->accepted == 0) {
+    event->rejected = event->proposed;
+    rejected_ += event->proposed;
+    return;
   }
 
   const std::vector<Pose2> before = graph_.poses;  // the keyframes' poses
   if (!OptimizeAndCheck(first_new_edge, chi_square_before)) {
-    event.accepted = 0;
-    event.rejected = event.proposed;
-    rejected_ += event.proposed;
-    return event;
+    event->accepted = 0;
+    event->rejected = event->proposed;
+    rejected_ += event->proposed;
+    return;
   }
-  event.keyframe_corrections.resize(keyframes_.size());
+  event->keyframe_corrections.resize(keyframes_.size());
   for (std::size_t k = 0; k < keyframes_.size(); ++k)
-    event.keyframe_corrections[k] = keyframes_[k].map_from_robot * before[k].inverse();
+    event->keyframe_corrections[k] = keyframes_[k].map_from_robot * before[k].inverse();
   // The loop edges of this keyframe that survived the consistency check.
-  event.accepted = static_cast<std::size_t>(std::count_if(
+  event->accepted = static_cast<std::size_t>(std::count_if(
       loop_edges_.begin(), loop_edges_.end(), [&](std::size_t e) { return graph_.edges[e].to == current; }));
-  event.rejected = event.proposed - event.accepted;
-  rejected_ += event.rejected;
-  event.optimized = true;
-  event.correction = event.keyframe_corrections[current];
+  event->rejected = event->proposed - event->accepted;
+  rejected_ += event->rejected;
+  event->optimized = true;
+  event->correction = event->keyframe_corrections[current];
+  event->rebuild_maps = MovedSinceRebuild();
+}
+
+bool LoopCloser::MovedSinceRebuild() {
+  bool moved = false;
   for (const Keyframe& k : keyframes_) {
     const Pose2 shift = Between(k.map_from_robot_at_rebuild, k.map_from_robot);
     if (shift.translation().norm() > options_.rebuild_shift_meters ||
         std::abs(shift.theta()) > options_.rebuild_shift_radians) {
-      event.rebuild_maps = true;
+      moved = true;
       break;
     }
   }
-  if (event.rebuild_maps)
+  if (moved)
     for (Keyframe& k : keyframes_) k.map_from_robot_at_rebuild = k.map_from_robot;
-  return event;
+  return moved;
 }
 
-bool LoopCloser::TryLoop(std::size_t candidate) {
-  const std::size_t current = keyframes_.size() - 1;
-  const Keyframe& target_keyframe = keyframes_[candidate];
-  const std::size_t first = candidate >= options_.submap_half_keyframes ? candidate - options_.submap_half_keyframes : 0;
-  const std::size_t last = std::min(candidate + options_.submap_half_keyframes, current - 1);
-  // The submap holds only keyframes of the candidate's visit: far behind the current one along the path.
-  const auto of_the_old_visit = [&](const Keyframe& member) {
-    return keyframes_[current].path_meters - member.path_meters >= options_.min_path_separation_meters;
-  };
-  auto target = std::make_shared<registration::IcpScanMatcher::Cloud>();
-  for (std::size_t k = first; k <= last; ++k) {
-    const Keyframe& member = keyframes_[k];
-    if (!of_the_old_visit(member)) continue;
-    registration::AppendToCloud(member.points_robot, Between(target_keyframe.map_from_robot, member.map_from_robot),
-                                Stride(member.points_robot.size(), options_.max_points_per_scan), target.get());
-  }
-  auto source = std::make_shared<registration::IcpScanMatcher::Cloud>();
-  registration::AppendToCloud(keyframes_[current].points_robot, Pose2(),
-                              Stride(keyframes_[current].points_robot.size(), options_.max_points_per_scan), source.get());
-  if (target->empty() || source->empty()) return false;
-  matcher_->setInputTarget(target);
-
-  const Pose2 guess = Between(target_keyframe.map_from_robot, keyframes_[current].map_from_robot);
+std::optional<registration::MatchResult> LoopCloser::VerifiedMatch(const registration::IcpScanMatcher::Cloud::ConstPtr& source,
+                                                                   const Pose2& guess) {
   const double h = options_.heading_offsets_radians, d = options_.position_offsets_meters;
   // Starts in the current keyframe's frame: the guess, turned, and moved ahead/behind/sideways.
   const Pose2 offsets[] = {Pose2(), Pose2(0.0, 0.0, -h), Pose2(0.0, 0.0, h), Pose2(d, 0.0, 0.0),
@@ -270,7 +267,7 @@ bool LoopCloser::TryLoop(std::size_t candidate) {
   }
   if (accepted.empty()) {
     ++rejected_no_match_;
-    return false;
+    return std::nullopt;
   }
   const registration::MatchResult best = *std::max_element(
       accepted.begin(), accepted.end(),
@@ -282,7 +279,7 @@ bool LoopCloser::TryLoop(std::size_t candidate) {
   };
   if (!std::all_of(accepted.begin(), accepted.end(), agrees)) {
     ++rejected_ambiguous_;
-    return false;  // ambiguous: the starts disagree
+    return std::nullopt;  // ambiguous: the starts disagree
   }
   if (const double w = options_.wide_position_offsets_meters; w > 0.0) {
     for (const Pose2& offset : {Pose2(w, 0.0, 0.0), Pose2(-w, 0.0, 0.0), Pose2(0.0, w, 0.0), Pose2(0.0, -w, 0.0)}) {
@@ -291,34 +288,65 @@ bool LoopCloser::TryLoop(std::size_t candidate) {
       if (result.accepted &&
           Between(best.target_from_source, result.target_from_source).translation().norm() >= 0.5 * w) {
         ++rejected_ambiguous_;
-        return false;  // it fits somewhere else as well
+        return std::nullopt;  // it fits somewhere else as well
       }
     }
   }
-  if (options_.max_through_wall_fraction > 0.0) {
-    SeenWalls walls;
-    for (std::size_t k = first; k <= last; ++k) {
-      const Keyframe& member = keyframes_[k];
-      if (!of_the_old_visit(member)) continue;
-      walls.AddKeyframe(member.points_robot, Between(target_keyframe.map_from_robot, member.map_from_robot));
-    }
-    if (walls.ThroughFraction(keyframes_[current].points_robot, best.target_from_source,
-                              keyframes_[current].robot_from_laser) > options_.max_through_wall_fraction) {
-      ++rejected_through_walls_;
-      return false;
-    }
+  return best;
+}
+
+bool LoopCloser::TryLoop(std::size_t candidate) {
+  const std::size_t current = keyframes_.size() - 1;
+  const Keyframe& target_keyframe = keyframes_[candidate];
+  const std::size_t first = candidate >= options_.submap_half_keyframes ? candidate - options_.submap_half_keyframes : 0;
+  const std::size_t last = std::min(candidate + options_.submap_half_keyframes, current - 1);
+  // The submap holds only keyframes of the candidate's visit: far behind the current one along the path.
+  std::vector<std::size_t> members;
+  for (std::size_t k = first; k <= last; ++k)
+    if (keyframes_[current].path_meters - keyframes_[k].path_meters >= options_.min_path_separation_meters)
+      members.push_back(k);
+  auto target = std::make_shared<registration::IcpScanMatcher::Cloud>();
+  for (const std::size_t k : members) {
+    const Keyframe& member = keyframes_[k];
+    registration::AppendToCloud(member.points_robot, Between(target_keyframe.map_from_robot, member.map_from_robot),
+                                Stride(member.points_robot.size(), options_.max_points_per_scan), target.get());
   }
-  Eigen::Matrix3d covariance = best.covariance;
+  auto source = std::make_shared<registration::IcpScanMatcher::Cloud>();
+  registration::AppendToCloud(keyframes_[current].points_robot, Pose2(),
+                              Stride(keyframes_[current].points_robot.size(), options_.max_points_per_scan), source.get());
+  if (target->empty() || source->empty()) return false;
+  matcher_->setInputTarget(target);
+
+  const Pose2 guess = Between(target_keyframe.map_from_robot, keyframes_[current].map_from_robot);
+  const std::optional<registration::MatchResult> best = VerifiedMatch(source, guess);
+  if (!best) return false;
+  if (ThroughWalls(candidate, members, best->target_from_source)) {
+    ++rejected_through_walls_;
+    return false;
+  }
+  Eigen::Matrix3d covariance = best->covariance;
   if (const auto axis = registration::DegenerateTranslationAxis(covariance, options_.max_match_anisotropy)) {
     registration::FreeTranslationAxis(*axis, options_.max_search_radius_meters * options_.max_search_radius_meters,
                                       &covariance);
     ++degenerate_loops_;
   }
   const Eigen::Matrix3d information =
-      options_.loop_information_scale * Information(ErrorCovariance(best.target_from_source, covariance));
-  graph_.AddEdge(candidate, current, best.target_from_source, information);
+      options_.loop_information_scale * Information(ErrorCovariance(best->target_from_source, covariance));
+  graph_.AddEdge(candidate, current, best->target_from_source, information);
   loop_edges_.push_back(graph_.edges.size() - 1);
   return true;
+}
+
+bool LoopCloser::ThroughWalls(std::size_t candidate, const std::vector<std::size_t>& members,
+                              const Pose2& candidate_from_current) const {
+  if (options_.max_through_wall_fraction <= 0.0) return false;
+  const Keyframe& target_keyframe = keyframes_[candidate];
+  const Keyframe& now = keyframes_.back();
+  SeenWalls walls;
+  for (const std::size_t k : members)
+    walls.AddKeyframe(keyframes_[k].points_robot, Between(target_keyframe.map_from_robot, keyframes_[k].map_from_robot));
+  return walls.ThroughFraction(now.points_robot, candidate_from_current, now.robot_from_laser) >
+         options_.max_through_wall_fraction;
 }
 
 bool LoopCloser::OptimizeAndCheck(std::size_t first_new_edge, double chi_square_before) {

@@ -59,23 +59,13 @@ struct Binding {
   std::string unit;     ///< for the comment in ToYaml
 };
 
-// The one list of configurable fields. Names equal the option struct fields.
-std::vector<Binding> Bind(RunOptions& o) {
+// The bindings of the motion estimate: preprocessing, odometry, scan matching.
+std::vector<Binding> BindMotion(RunOptions& o) {
   auto& p = o.preprocess;
   auto& n = o.odometry_noise;
   auto& og = o.odometry_gate;
   auto& s = o.scan_match;
   auto& i = o.scan_match.icp;
-  auto& m = o.submap;
-  auto& d = o.moving_objects;
-  auto& f = o.features;
-  auto& fm = o.feature_map;
-  auto& g = o.grid;
-  auto& r = o.grid_refine;
-  auto& l = o.localization;
-  auto& c = o.loop_closure;
-  auto& rl = o.relocalization;
-  auto& gl = o.relocalization.global;
   return {
       {"preprocess", "min_range_meters", &p.min_range_meters, "m"},
       {"preprocess", "max_range_meters", &p.max_range_meters, "m"},
@@ -129,6 +119,18 @@ std::vector<Binding> Bind(RunOptions& o) {
       {"scan_match.icp", "covariance_scale", &i.covariance_scale, "factor"},
       {"scan_match.icp", "min_translation_stddev_meters", &i.min_translation_stddev_meters, "m"},
       {"scan_match.icp", "min_rotation_stddev_radians", &i.min_rotation_stddev_radians, "rad"},
+  };
+}
+
+// The bindings of the maps: features, landmarks, moving objects, submap, grid.
+std::vector<Binding> BindMaps(RunOptions& o) {
+  auto& m = o.submap;
+  auto& d = o.moving_objects;
+  auto& f = o.features;
+  auto& fm = o.feature_map;
+  auto& g = o.grid;
+  auto& r = o.grid_refine;
+  return {
       {"features", "enabled", &f.enabled, "bool"},
       {"features.extractor", "max_jump_meters", &f.extractor.max_jump_meters, "m"},
       {"features.extractor", "max_jump_range_fraction", &f.extractor.max_jump_range_fraction, "fraction of the range"},
@@ -184,6 +186,13 @@ std::vector<Binding> Bind(RunOptions& o) {
       {"grid_refine", "min_points", &r.min_points, "count"},
       {"grid_refine", "max_correction_meters", &r.max_correction_meters, "m"},
       {"grid_refine", "max_correction_radians", &r.max_correction_radians, "rad"},
+  };
+}
+
+// The bindings of the particle filter.
+std::vector<Binding> BindLocalization(RunOptions& o) {
+  auto& l = o.localization;
+  return {
       {"localization", "refine_mean", &l.refine_mean, "bool"},
       {"localization.filter", "sample_count", &l.filter.sample_count, "count"},
       {"localization.filter", "seed", &l.filter.seed, "integer"},
@@ -203,6 +212,13 @@ std::vector<Binding> Bind(RunOptions& o) {
       {"localization.refine", "min_points", &l.refine.min_points, "count"},
       {"localization.refine", "max_correction_meters", &l.refine.max_correction_meters, "m"},
       {"localization.refine", "max_correction_radians", &l.refine.max_correction_radians, "rad"},
+  };
+}
+
+// The bindings of loop closure.
+std::vector<Binding> BindLoopClosure(RunOptions& o) {
+  auto& c = o.loop_closure;
+  return {
       {"loop_closure", "keyframe_distance_meters", &c.keyframe_distance_meters, "m"},
       {"loop_closure", "keyframe_rotation_radians", &c.keyframe_rotation_radians, "rad"},
       {"loop_closure", "search_radius_meters", &c.search_radius_meters, "m"},
@@ -253,6 +269,14 @@ std::vector<Binding> Bind(RunOptions& o) {
       {"loop_closure.optimizer", "max_iterations", &c.optimizer.max_iterations, "count"},
       {"loop_closure.optimizer", "relative_chi_square_tolerance", &c.optimizer.relative_chi_square_tolerance, "fraction"},
       {"loop_closure.optimizer", "initial_lambda", &c.optimizer.initial_lambda, "relative damping"},
+  };
+}
+
+// The bindings of mode localize and relocalization on a saved map.
+std::vector<Binding> BindRelocalization(RunOptions& o) {
+  auto& rl = o.relocalization;
+  auto& gl = o.relocalization.global;
+  return {
       {"localize", "match_scans_with_odometry", &o.localize.match_scans_with_odometry, "bool"},
       {"relocalization", "lost_agreement", &rl.lost_agreement, "fraction"},
       {"relocalization", "lost_after_seconds", &rl.lost_after_seconds, "s"},
@@ -280,6 +304,16 @@ std::vector<Binding> Bind(RunOptions& o) {
       {"relocalization.global.refine", "max_correction_meters", &gl.refine.max_correction_meters, "m"},
       {"relocalization.global.refine", "max_correction_radians", &gl.refine.max_correction_radians, "rad"},
   };
+}
+// The one list of configurable fields, in the order ToYaml writes them. Names equal the option
+// struct fields.
+std::vector<Binding> Bind(RunOptions& o) {
+  std::vector<Binding> all;
+  for (auto* part : {BindMotion, BindMaps, BindLocalization, BindLoopClosure, BindRelocalization}) {
+    std::vector<Binding> bindings = part(o);
+    all.insert(all.end(), std::make_move_iterator(bindings.begin()), std::make_move_iterator(bindings.end()));
+  }
+  return all;
 }
 
 std::vector<std::string> Split(const std::string& dotted) {

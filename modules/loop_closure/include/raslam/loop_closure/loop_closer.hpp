@@ -2,6 +2,7 @@
 
 #include <cstddef>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include <Eigen/Core>
@@ -177,8 +178,30 @@ class LoopCloser {
     std::size_t keyframe = 0;
     Pose2 keyframe_from_robot;
   };
+  /// Appends the keyframe of `frame` (at its pose, with the driven path so far).
+  void AddKeyframe(const Frame& frame, LoopClosureEvent* event);
+  /// The covariance of the motion since the last keyframe, grown by the frame's increment.
+  void AccumulateCovariance(const Frame& frame);
+  /// The loop search from keyframe `current`: verifies its candidates and optimizes with the
+  /// loop edges found; fills the event's counts, corrections and rebuild flag.
+  void CloseLoops(std::size_t current, LoopClosureEvent* event);
+  /// The nearest keyframes far enough behind `current` along the path, at most max_candidates,
+  /// from different visits.
+  std::vector<std::size_t> Candidates(std::size_t current) const;
+  /// Whether some keyframe moved by more than rebuild_shift_* since the maps last placed it;
+  /// then every keyframe's placement is taken as the new one.
+  bool MovedSinceRebuild();
   /// Verifies candidate keyframe `c` for the newest keyframe; adds a loop edge when it matches.
   bool TryLoop(std::size_t candidate);
+  /// The ICP match of `source` on the candidate's submap (set as the matcher's target) from
+  /// `guess` and the offset starts, when every accepted start agrees and no wide start fits
+  /// elsewhere; nullopt (counted) otherwise.
+  std::optional<registration::MatchResult> VerifiedMatch(const registration::IcpScanMatcher::Cloud::ConstPtr& source,
+                                                         const Pose2& guess);
+  /// max_through_wall_fraction: the newest keyframe's beams, placed at `candidate_from_current`,
+  /// pass through more of the walls the submap `members` saw than allowed.
+  bool ThroughWalls(std::size_t candidate, const std::vector<std::size_t>& members,
+                    const Pose2& candidate_from_current) const;
   /// Optimizes with the loop edges from `first_new_edge` on, just added to a graph whose χ² was
   /// `chi_square_before`. Takes the new edges back (and the poses) when they raise the χ² at the
   /// optimum by more than max_loop_chi_square each; otherwise drops any loop edge whose own χ²
