@@ -87,18 +87,19 @@ FeatureObservation GivenRadius(const FeatureObservation& o, double radius_meters
 /// What the map-based correction (grid refinement or the particle filter) did with this frame.
 struct CorrectionSummary {
   bool attempted = false;
-  /// The scan matched the map: the correction (icp+grid) or the proposal (raslam) came from it.
+  /// The scan matched the map: the grid refinement's correction or the particle filter's
+  /// proposal came from it.
   bool map_matched = false;
   std::string failure;  ///< why the map did not match, when attempted and not matched
-  /// raslam only: the particle filter's effective sample size (N for even weights) and whether
+  /// With the particle filter: its effective sample size (N for even weights) and whether
   /// it fell below the filter's threshold.
   double effective_sample_size = 0.0;
   bool low_effective_sample_size = false;
 };
 
-/// Mode localize: where the frame's pose stands against the saved map.
+/// Where the frame's pose stands against a saved map that is not being changed.
 enum class MapLocalization {
-  kOff,       ///< not localizing against a saved map (the modes that build their own)
+  kOff,       ///< no saved map to localize against (the map is being built)
   kTracking,  ///< the belief follows the map
   kLost,      ///< the pose in the map is not known (not yet found, or lost): dead reckoning
   kFound,     ///< found globally at this frame: the belief was replaced (relocalization)
@@ -145,7 +146,7 @@ struct Frame {
   CorrectionSummary correction;
   PoseGaussian map_from_robot;                     ///< pose belief N(x̂_k, P_k)
   MapLocalization localization = MapLocalization::kOff;
-  /// Mode localize: the fraction of the scan's points within reach of the map's walls at the
+  /// Against a saved map: the fraction of the scan's points within reach of the map's walls at the
   /// final pose (relocalization::MapAgreement); NaN otherwise.
   double map_agreement = std::numeric_limits<double>::quiet_NaN();
   bool belief_reset = false;  ///< a stage replaced the belief (see previous_belief_reset)

@@ -20,8 +20,7 @@ struct GridLikelihoodOptions {
   /// on a wall the map has not seen yet pulls with bounded force (metres).
   double huber_meters = 0.05;
   /// Every n-th point of the scan enters the likelihood (fewer points: a faster filter and a
-  /// weaker map term). On ACES every point (1) is what keeps the map term strong enough to hold
-  /// the pose in long corridors; 4 lost the pose there on three of three seeds.
+  /// weaker map term that may not hold the pose in long corridors; BENCHMARKS.md).
   std::size_t point_stride = 1;
 };
 

@@ -45,9 +45,8 @@ struct LoopCloserOptions {
   /// When those agree, starts this far ahead, behind and to either side too (0 = off). A start
   /// the ICP accepts at half this distance or more from the best match shows that the scan fits
   /// two places: along a corridor whose rooms repeat every 2 m, drift put the guess one room
-  /// off, and every near start ended on the wrong room with a tight covariance. On the simulated
-  /// family (issue 15, sixth part in BENCHMARKS.md) 1 m took the worst world with odometry from
-  /// 0.109 to 0.064 m; 2 m did less.
+  /// off, and every near start ended on the wrong room with a tight covariance (measured:
+  /// BENCHMARKS.md, issue 15 sixth part).
   double wide_position_offsets_meters = 1.0;
   double agreement_meters = 0.05;
   double agreement_radians = 0.01;
@@ -61,17 +60,12 @@ struct LoopCloserOptions {
   /// than along its strongest (ratio of standard deviations) is a corridor seen twice: it fixes
   /// the lateral position and the heading, but its information along the axis comes from the
   /// noise of the wall normals and from where the two clouds end, not from structure. Along that
-  /// axis the edge gets a standard deviation of max_search_radius_meters (0 = off). In a
-  /// simulated office, loop edges above 20 were off by 0.03-3.8 m along the axis (up to 28 of
-  /// their standard deviations); those below 5.1 by at most 0.04 m.
+  /// axis the edge gets a standard deviation of max_search_radius_meters (0 = off).
   double max_match_anisotropy = 10.0;
   /// A loop match whose beams, placed by the match, pass through walls the candidate's submap
   /// saw (SeenWalls) on more than this fraction of them is rejected (0 = off, the default). It
-  /// catches matches slid along a corridor onto the wrong doorway. On the simulated family with
-  /// odometry, 0.1 together with max_match_anisotropy 5 took the worst office from 0.109 to
-  /// 0.063 m and the family mean from 0.020 to 0.015 m (ACES 0.0372 -> 0.0377 m); without
-  /// odometry it rejected the one loop that closes park-d (0.069 -> 0.115 m), so it is not on by
-  /// default. True matches in parks and campuses reach 0.1-0.15 (beams that graze trunks).
+  /// catches matches slid along a corridor onto the wrong doorway, but true matches outdoors
+  /// reach 0.1-0.15 (beams that graze trunks): off by default (BENCHMARKS.md, issue 15).
   double max_through_wall_fraction = 0.0;
   /// Consistency: new loop edges that raise the graph's χ² at the optimum by more than this each
   /// are taken back, and after an optimization a loop edge whose own χ² exceeds it disagrees with

@@ -70,11 +70,9 @@ class SubmapUpdateStage : public Stage {
 };
 
 struct FeatureExtractionOptions {
-  /// Extract tree trunks from raw scans (mode raslam). Inputs that bring their own detections
-  /// (Victoria Park) are used as they come either way. On the simulated park the feature term
-  /// cuts the relation error by 8-20 % against the grid alone (three noise draws, with and
-  /// without odometry); indoors it finds pillars, door frames and furniture legs (about 70 on
-  /// ACES, 55 on Intel) and changes the error little (BENCHMARKS.md).
+  /// Extract tree trunks from raw scans (the runs with a feature map). Inputs that bring their
+  /// own detections (Victoria Park) are used as they come either way. Indoors it finds pillars,
+  /// door frames and furniture legs (what the features do to the error: BENCHMARKS.md).
   bool enabled = true;
   features::TreeExtractorOptions extractor;
 };

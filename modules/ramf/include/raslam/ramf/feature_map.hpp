@@ -39,8 +39,7 @@ struct FeatureMapOptions {
   /// Floor of a landmark's position uncertainty (per axis, metres): repeated sightings are not
   /// independent (the detector's error depends on the viewpoint), so the EKF's variance would
   /// otherwise shrink without bound and the feature term would overrule everything else.
-  /// 0 = none. On the simulated park 0.04 m moved the error from 0.0048 to 0.0042 m with
-  /// odometry (features off: 0.0043) and from 0.0058 to 0.0054 m without (off: 0.0053).
+  /// 0 = none (measured: BENCHMARKS.md).
   double min_landmark_stddev_meters = 0.0;
   /// Run the relative-absolute fusion (over the confirmed landmarks) every this many updates
   /// (0: never; also on request). Victoria Park: every 50 took 17 of 18 s of the run.

@@ -15,11 +15,9 @@ namespace raslam::registration {
 /// constrained, so that where it is not (a bare corridor, where the odometry carries the
 /// motion along the axis) the odometry's own bias is taken out.
 struct OdometryCalibrationOptions {
-  /// Off by default: on bench/generalize's worlds with odometry it recovered a simulated
-  /// robot's +1 % / -1 % / 0.5 deg/m to within 0.2 % and 0.1 deg/m, but raslam+lc's family
-  /// mean went from 0.0498 to 0.0518 m (office-d 0.094 -> 0.147 m, park-d 0.036 -> 0.051 m;
-  /// office-a 0.014 -> 0.010 m): the errors that remain are the loop closure's and the
-  /// walkers', not the odometry's bias (BENCHMARKS.md, issue 15 notes).
+  /// Off by default: it recovers a simulated robot's scale and heading drift, but the errors
+  /// that remain on the simulated family are the loop closure's and the walkers', not the
+  /// odometry's bias, and it made them larger (BENCHMARKS.md, issue 15 notes).
   bool enabled = false;
   /// An observation made this many metres driven (or radians turned) ago weighs e⁻¹ of a new
   /// one: a bias that changes (a load, a tyre) is followed within about this distance.
