@@ -37,7 +37,19 @@ add_subdirectory(modules/relocalization)
 add_subdirectory(modules/ramf)
 add_subdirectory(modules/eval)
 add_subdirectory(modules/loop_closure)
+add_subdirectory(modules/map_io)
 add_subdirectory(modules/pipeline)
+
+# File formats stay at the edge: no algorithm module links io or map_io (the modules above them,
+# pipeline and the tools, do).
+foreach(module grid ramf loop_closure registration features gpf relocalization eval sim)
+  get_target_property(module_links raslam_${module} LINK_LIBRARIES)
+  foreach(edge raslam::io raslam::map_io)
+    if(edge IN_LIST module_links)
+      message(FATAL_ERROR "raslam::${module} links ${edge}: file formats belong in io and map_io")
+    endif()
+  endforeach()
+endforeach()
 
 # Umbrella target: everything, through <raslam/raslam.hpp>.
 add_library(raslam INTERFACE)
@@ -52,7 +64,8 @@ target_link_libraries(raslam INTERFACE
   raslam::relocalization
   raslam::features
   raslam::ramf
-  raslam::loop_closure)
+  raslam::loop_closure
+  raslam::map_io)
 install(TARGETS raslam EXPORT raslamTargets)
 install(DIRECTORY include/raslam DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 

@@ -27,7 +27,7 @@ int main(int argc, char** argv) try {
     // 1a. Read the graph. Files with VERTEX_SE2 lines give the poses; files with only EDGE_SE2
     //     lines leave them at the origin for the initialisation below. Malformed lines throw
     //     raslam::InputError naming the file and line.
-    graph = lc::ReadG2o(argv[1]).graph;
+    graph = raslam::map_io::ReadG2o(argv[1]).graph;
   } else {
     // 1b. Build one: five poses around a 2 m square. The odometry says each side is 2 m and each
     //     corner a quarter turn, but it over-turns by 0.1 rad, so chained, the poses do not close.
@@ -55,7 +55,7 @@ int main(int argc, char** argv) try {
   std::printf("3. optimised:         chi2 %.6g after %d iterations (%s, %.3f s)\n", result.final_chi_square,
               result.iterations, result.converged ? "converged" : "not converged", result.seconds);
 
-  // 4. The corrected poses; lc::WriteG2o(path, graph) would save them.
+  // 4. The corrected poses; raslam::map_io::WriteG2o(path, graph) would save them.
   const std::size_t shown = graph.size() < 5 ? graph.size() : 5;
   for (std::size_t v = 0; v < shown; ++v)
     std::printf("   pose %ld: x %.3f m  y %.3f m  theta %.3f rad\n", graph.ids[v], graph.poses[v].x(),

@@ -1,5 +1,5 @@
 // libFuzzer harness: the input is a map.bt (the map `raslam run --mode localize --map DIR` and
-// `--resume DIR` read) read by grid::ReadBt. A map that reads is written back with grid::WriteBt
+// `--resume DIR` read) read by map_io::ReadBt. A map that reads is written back with map_io::WriteBt
 // and read again, which must give the same resolution, known cells and occupied cells, and
 // written once more the same bytes. InputError is the parser's answer to bad input; anything else
 // escaping, a crash or a sanitizer report is a finding.
@@ -15,8 +15,8 @@
 
 #include "fuzz_input.hpp"
 #include "raslam/core/errors.hpp"
-#include "raslam/grid/map_export.hpp"
 #include "raslam/grid/occupancy_grid.hpp"
+#include "raslam/map_io/octomap_bt.hpp"
 
 namespace {
 
@@ -38,16 +38,16 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   raslam::fuzz::WriteBytes(path, std::string_view(reinterpret_cast<const char*>(data), size));
   std::optional<raslam::grid::OccupancyGrid> grid;
   try {
-    grid.emplace(raslam::grid::ReadBt(path));
+    grid.emplace(raslam::map_io::ReadBt(path));
   } catch (const raslam::InputError&) {
     return 0;
   }
-  raslam::grid::WriteBt(*grid, copy);
-  const raslam::grid::OccupancyGrid back = raslam::grid::ReadBt(copy);
+  raslam::map_io::WriteBt(*grid, copy);
+  const raslam::grid::OccupancyGrid back = raslam::map_io::ReadBt(copy);
   if (back.resolution_meters() != grid->resolution_meters()) std::abort();
   if (!SameBox(back.known_bounds(), grid->known_bounds())) std::abort();
   if (back.occupied_cells() != grid->occupied_cells()) std::abort();
-  raslam::grid::WriteBt(back, again);
+  raslam::map_io::WriteBt(back, again);
   if (ReadBytes(again) != ReadBytes(copy)) std::abort();
   return 0;
 }

@@ -1,5 +1,5 @@
 // libFuzzer harness: the input is a g2o pose graph (plain text or gzip) read by
-// loop_closure::ReadG2o. A graph that reads is written back with WriteG2o, which promises the
+// map_io::ReadG2o. A graph that reads is written back with WriteG2o, which promises the
 // same doubles, and read again: the same ids, poses, edges, information and fixed vertex, or the
 // harness aborts. InputError is the parser's answer to bad input; anything else escaping, a crash
 // or a sanitizer report is a finding.
@@ -11,7 +11,7 @@
 
 #include "fuzz_input.hpp"
 #include "raslam/core/errors.hpp"
-#include "raslam/loop_closure/g2o_io.hpp"
+#include "raslam/map_io/g2o.hpp"
 
 namespace {
 
@@ -40,14 +40,14 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   static const std::string path = raslam::fuzz::ScratchFolder() + "/graph.g2o";
   static const std::string copy = raslam::fuzz::ScratchFolder() + "/copy.g2o";
   raslam::fuzz::WriteBytes(path, std::string_view(reinterpret_cast<const char*>(data), size));
-  raslam::loop_closure::G2oFile file;
+  raslam::map_io::G2oFile file;
   try {
-    file = raslam::loop_closure::ReadG2o(path);
+    file = raslam::map_io::ReadG2o(path);
   } catch (const raslam::InputError&) {
     return 0;
   }
-  raslam::loop_closure::WriteG2o(copy, file.graph);
-  const raslam::loop_closure::G2oFile again = raslam::loop_closure::ReadG2o(copy);
+  raslam::map_io::WriteG2o(copy, file.graph);
+  const raslam::map_io::G2oFile again = raslam::map_io::ReadG2o(copy);
   if (!again.has_vertices || !SameGraph(file.graph, again.graph)) std::abort();
   return 0;
 }

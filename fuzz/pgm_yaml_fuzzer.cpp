@@ -1,4 +1,4 @@
-// libFuzzer harness for grid::ReadPgmYaml, which reads a map_server map.yaml and the image it
+// libFuzzer harness for map_io::ReadPgmYaml, which reads a map_server map.yaml and the image it
 // names. The input is split at a line reading exactly "%%" into map.yaml and map.pgm (the image
 // the seeds' YAML names). A map that reads must hold one cell per pixel. InputError is the
 // parser's answer to bad input; anything else escaping, a crash or a sanitizer report is a
@@ -13,7 +13,7 @@
 
 #include "fuzz_input.hpp"
 #include "raslam/core/errors.hpp"
-#include "raslam/grid/map_export.hpp"
+#include "raslam/map_io/map_server.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static const std::string yaml = raslam::fuzz::ScratchFolder() + "/map.yaml";
@@ -21,9 +21,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::vector<std::string_view> parts = raslam::fuzz::SplitParts(data, size, 2);
   raslam::fuzz::WriteBytes(yaml, parts[0]);
   raslam::fuzz::WriteBytes(pgm, parts[1]);
-  raslam::grid::PgmYamlMap map;
+  raslam::map_io::PgmYamlMap map;
   try {
-    map = raslam::grid::ReadPgmYaml(yaml);
+    map = raslam::map_io::ReadPgmYaml(yaml);
   } catch (const raslam::InputError&) {
     return 0;
   }

@@ -1,4 +1,4 @@
 raslam_add_module(ramf
   SOURCES src/feature_map.cpp
   PUBLIC_DEPS raslam::core
-  PRIVATE_DEPS raslam::io FLANN::FLANN)
+  PRIVATE_DEPS FLANN::FLANN)

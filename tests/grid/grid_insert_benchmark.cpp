@@ -11,9 +11,11 @@
 #include <string>
 #include <vector>
 
-#include "raslam/grid/map_export.hpp"
 #include "raslam/grid/occupancy_grid.hpp"
 #include "raslam/io/carmen_reader.hpp"
+#include "raslam/map_io/map_png.hpp"
+#include "raslam/map_io/map_server.hpp"
+#include "raslam/map_io/octomap_bt.hpp"
 #include "raslam/sim/simulator.hpp"
 #include "test_support.hpp"
 
@@ -97,9 +99,9 @@ void Write(const std::string& folder, const std::string& name, const OccupancyGr
            const Timing& timing) {
   if (folder.empty()) return;
   const auto start = Clock::now();
-  raslam::grid::WritePng(folder + "/" + name + ".png", grid, timing.trajectory);
-  raslam::grid::WritePgmYaml(grid, folder + "/" + name + ".pgm", folder + "/" + name + ".yaml");
-  raslam::grid::WriteBt(grid, folder + "/" + name + ".bt");
+  raslam::map_io::WritePng(folder + "/" + name + ".png", grid, timing.trajectory);
+  raslam::map_io::WritePgmYaml(grid, folder + "/" + name + ".pgm", folder + "/" + name + ".yaml");
+  raslam::map_io::WriteBt(grid, folder + "/" + name + ".bt");
   std::printf("%-28s              exports written in %.0f ms\n", "",
               std::chrono::duration<double, std::milli>(Clock::now() - start).count());
 }

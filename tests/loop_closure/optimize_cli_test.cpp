@@ -7,8 +7,8 @@
 #include <sstream>
 #include <string>
 
-#include "raslam/loop_closure/g2o_io.hpp"
 #include "raslam/loop_closure/initialization.hpp"
+#include "raslam/map_io/g2o.hpp"
 #include "synthetic_graph.hpp"
 #include "test_support.hpp"
 
@@ -25,7 +25,7 @@ std::string NoisyGraphFile() {
   synthetic.rotation_stddev_radians = 0.01;
   auto world = testing::MakeSquareLaps(synthetic);
   const std::string path = ::raslam::testing::MakeTempDir() + "/in.g2o";
-  WriteG2o(path, world.graph);
+  map_io::WriteG2o(path, world.graph);
   return path;
 }
 
@@ -37,8 +37,8 @@ TEST(OptimizeCli, WritesTheOptimisedGraphAndReportsChiSquare) {
   for (const char* key : {"\"chi_square_initial\"", "\"chi_square_final\"", "\"iterations\"", "\"wall_seconds\"",
                           "\"converged\": true", "\"initialization\": \"chain\""})
     EXPECT_NE(o.out.find(key), std::string::npos) << key << " in\n" << o.out;
-  const G2oFile written = ReadG2o(out);
-  G2oFile input = ReadG2o(in);
+  const map_io::G2oFile written = map_io::ReadG2o(out);
+  map_io::G2oFile input = map_io::ReadG2o(in);
   InitializeChain(input.graph);
   EXPECT_LT(ChiSquare(written.graph), ChiSquare(input.graph));
   const OptimizationResult again = Optimize(input.graph);
@@ -60,14 +60,14 @@ TEST(OptimizeCli, PrintsChiSquareBeforeAndAfter) {
   synthetic.rotation_stddev_radians = 0.01;
   const testing::SyntheticGraph world = testing::MakeSquareLaps(synthetic);
   const std::string in = ::raslam::testing::MakeTempDir() + "/in.g2o";
-  WriteG2o(in, world.graph);
+  map_io::WriteG2o(in, world.graph);
   const std::string out = ::raslam::testing::MakeTempDir() + "/o.g2o";
   const Outcome o = RunTool("optimize '" + in + "' --out '" + out + "' --kernel huber");
   ASSERT_EQ(o.status, 0) << o.err;
-  const G2oFile file = ReadG2o(in);
+  const map_io::G2oFile file = map_io::ReadG2o(in);
   PoseGraph start = file.graph;
   InitializeLago(start);
-  const PoseGraph written = ReadG2o(out).graph;
+  const PoseGraph written = map_io::ReadG2o(out).graph;
   const double at_truth = ChiSquare(file.graph), at_start = ChiSquare(start), at_end = ChiSquare(written);
   const auto near = [](double printed, double expected) { return std::abs(printed - expected) <= 1e-5 * expected; };
   EXPECT_PRED2(near, NumberAfter(o.out, "chi2 of the file's poses  "), at_truth) << o.out;

@@ -5,9 +5,9 @@
 #include <cstdlib>
 #include <string>
 
-#include "raslam/loop_closure/g2o_io.hpp"
 #include "raslam/loop_closure/initialization.hpp"
 #include "raslam/loop_closure/pose_graph.hpp"
+#include "raslam/map_io/g2o.hpp"
 #include "test_support.hpp"
 
 namespace raslam::loop_closure {
@@ -28,7 +28,7 @@ TEST_P(PoseGraphBenchmark, ReachesTheReferenceChiSquareFromTheLagoStart) {
   const Benchmark& b = GetParam();
   std::string path;
   RASLAM_REQUIRE_DATA(std::string("posegraphs/") + b.file, path);
-  G2oFile file = ReadG2o(path);
+  map_io::G2oFile file = map_io::ReadG2o(path);
   EXPECT_EQ(file.graph.size(), b.poses);
   EXPECT_EQ(file.graph.edges.size(), b.edges);
   InitializeLago(file.graph);
@@ -60,7 +60,7 @@ INSTANTIATE_TEST_SUITE_P(
 TEST(PoseGraphBenchmarkMit, FromTheFilePosesStallsInALocalMinimum) {
   std::string path;
   RASLAM_REQUIRE_DATA("posegraphs/MIT.g2o", path);
-  G2oFile file = ReadG2o(path);
+  map_io::G2oFile file = map_io::ReadG2o(path);
   ASSERT_TRUE(file.has_vertices);
   const OptimizationResult result = Optimize(file.graph);
   EXPECT_GT(result.final_chi_square, 10.0 * 41.1633);

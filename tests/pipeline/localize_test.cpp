@@ -9,7 +9,7 @@
 #include <functional>
 #include <map>
 
-#include "raslam/grid/map_export.hpp"
+#include "raslam/map_io/octomap_bt.hpp"
 #include "raslam/pipeline/runner.hpp"
 #include "raslam/relocalization/global_localizer.hpp"
 #include "raslam/sim/simulator.hpp"
@@ -21,8 +21,8 @@ namespace {
 /// The map as a later run gets it: written to map.bt and read back.
 PriorMap SaveAndLoad(const grid::OccupancyGrid& grid) {
   const std::string path = testing::MakeTempDir() + "/map.bt";
-  grid::WriteBt(grid, path);
-  return PriorMap{std::make_shared<grid::OccupancyGrid>(grid::ReadBt(path)), nullptr};
+  map_io::WriteBt(grid, path);
+  return PriorMap{std::make_shared<grid::OccupancyGrid>(map_io::ReadBt(path)), nullptr};
 }
 
 /// Passes the frames of `source` on, leaving out those `skip` says, renumbered; keeps the

@@ -18,13 +18,14 @@
 #include "raslam/core/errors.hpp"
 #include "raslam/eval/absolute_trajectory_error.hpp"
 #include "raslam/eval/relation_metric.hpp"
-#include "raslam/grid/map_export.hpp"
 #include "raslam/io/atomic_file.hpp"
 #include "raslam/io/carmen_reader.hpp"
 #include "raslam/io/pcd_directory_reader.hpp"
 #include "raslam/io/staged_outputs.hpp"
 #include "raslam/io/trajectory_io.hpp"
 #include "raslam/io/victoria_park_reader.hpp"
+#include "raslam/map_io/landmarks_csv.hpp"
+#include "raslam/map_io/octomap_bt.hpp"
 #include "raslam/pipeline/config.hpp"
 #include "raslam/pipeline/outputs.hpp"
 #include "raslam/pipeline/runner.hpp"
@@ -368,11 +369,11 @@ int Run(const Args& args) {
   if (localize || resume) {
     if (format == "victoria-park") throw UsageError("--mode localize and --resume need raw scans (--format carmen or pcd)");
     const std::filesystem::path dir = localize ? *args.Value("--map") : *resume;
-    prior_map.grid = std::make_shared<grid::OccupancyGrid>(grid::ReadBt((dir / "map.bt").string(), options.grid));
+    prior_map.grid = std::make_shared<grid::OccupancyGrid>(map_io::ReadBt((dir / "map.bt").string(), options.grid));
     const std::string landmarks = (dir / "landmarks.csv").string();
     if (resume && pipeline::UsesFilter(options.mode) && std::filesystem::exists(landmarks)) {
       prior_map.features = std::make_shared<ramf::FeatureMap>(options.feature_map);
-      for (const ramf::Landmark& l : ramf::ReadLandmarksCsv(landmarks)) prior_map.features->AddSaved(l);
+      for (const ramf::Landmark& l : map_io::ReadLandmarksCsv(landmarks)) prior_map.features->AddSaved(l);
     }
   }
 

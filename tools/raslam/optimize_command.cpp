@@ -7,9 +7,9 @@
 #include <string>
 
 #include "json_writer.hpp"
-#include "raslam/loop_closure/g2o_io.hpp"
 #include "raslam/loop_closure/initialization.hpp"
 #include "raslam/loop_closure/pose_graph.hpp"
+#include "raslam/map_io/g2o.hpp"
 
 namespace raslam::tool {
 
@@ -116,7 +116,7 @@ double SecondsSince(std::chrono::steady_clock::time_point start) {
 int OptimizeCommand(int argc, char** argv, int first) {
   const Options options = Parse(argc, argv, first);
   const auto start = std::chrono::steady_clock::now();
-  loop_closure::G2oFile file = loop_closure::ReadG2o(options.in);
+  map_io::G2oFile file = map_io::ReadG2o(options.in);
   loop_closure::PoseGraph& graph = file.graph;
   const double read_seconds = SecondsSince(start);
   if (options.initialization == loop_closure::Initialization::kFile && !file.has_vertices)
@@ -131,7 +131,7 @@ int OptimizeCommand(int argc, char** argv, int first) {
   const double solve_seconds = init_seconds + result.seconds;
 
   const auto write_start = std::chrono::steady_clock::now();
-  loop_closure::WriteG2o(options.out, graph);
+  map_io::WriteG2o(options.out, graph);
   const double write_seconds = SecondsSince(write_start);
   const std::string initialization = loop_closure::ToString(options.initialization);
 

@@ -3,10 +3,13 @@
 #include <cstdio>
 #include <vector>
 
-#include "raslam/grid/map_export.hpp"
 #include "raslam/io/atomic_file.hpp"
 #include "raslam/io/trajectory_io.hpp"
-#include "raslam/loop_closure/g2o_io.hpp"
+#include "raslam/map_io/g2o.hpp"
+#include "raslam/map_io/landmarks_csv.hpp"
+#include "raslam/map_io/map_png.hpp"
+#include "raslam/map_io/map_server.hpp"
+#include "raslam/map_io/octomap_bt.hpp"
 #include "raslam/pipeline/config.hpp"
 
 namespace raslam::pipeline {
@@ -14,33 +17,33 @@ namespace {
 
 /// map.pgm + map.yaml, map.bt and map.png, landmarks.csv and graph.g2o, as the run has them.
 void StageMaps(io::StagedOutputs& outputs, const RunSummary& summary) {
-  std::vector<grid::PngLandmark> landmarks;
+  std::vector<map_io::PngLandmark> landmarks;
   if (summary.features) {
     outputs.Stage("landmarks.csv",
-                  [&](const std::string& path) { ramf::WriteLandmarksCsv(*summary.features, path); });
+                  [&](const std::string& path) { map_io::WriteLandmarksCsv(*summary.features, path); });
     for (const ramf::Landmark& l : summary.features->landmarks())
       if (l.confirmed()) landmarks.push_back({l.position, l.radius_meters});
   }
   if (!summary.grid) {  // an input without raw scans has no occupancy map: path and landmarks
     outputs.Stage("map.png", [&](const std::string& path) {
-      grid::WriteTrajectoryPng(path, summary.robot_path, landmarks);
+      map_io::WriteTrajectoryPng(path, summary.robot_path, landmarks);
     });
     return;
   }
-  std::vector<grid::PngSegment> loops;
+  std::vector<map_io::PngSegment> loops;
   if (summary.loop_closer) {
     const loop_closure::LoopCloser& closer = *summary.loop_closer;
-    outputs.Stage("graph.g2o", [&](const std::string& path) { loop_closure::WriteG2o(path, closer.graph()); });
+    outputs.Stage("graph.g2o", [&](const std::string& path) { map_io::WriteG2o(path, closer.graph()); });
     for (const std::size_t e : closer.loop_edges()) {
       const loop_closure::PoseEdge& edge = closer.graph().edges[e];
       loops.push_back({closer.graph().poses[edge.from].translation(), closer.graph().poses[edge.to].translation()});
     }
   }
   const grid::OccupancyGrid& map = *summary.grid;
-  grid::WritePgmYaml(map, outputs.Stage("map.pgm"), outputs.Stage("map.yaml"));
-  outputs.Stage("map.bt", [&](const std::string& path) { grid::WriteBt(map, path); });
+  map_io::WritePgmYaml(map, outputs.Stage("map.pgm"), outputs.Stage("map.yaml"));
+  outputs.Stage("map.bt", [&](const std::string& path) { map_io::WriteBt(map, path); });
   outputs.Stage("map.png", [&](const std::string& path) {
-    grid::WritePng(path, map, summary.robot_path, landmarks, loops);
+    map_io::WritePng(path, map, summary.robot_path, landmarks, loops);
   });
 }
 
@@ -62,7 +65,7 @@ void StageRunOutputs(io::StagedOutputs& outputs, const RunSummary& summary, cons
   outputs.Stage("trajectory.tum", [&](const std::string& path) { io::WriteTum(path, summary.laser_trajectory); });
   outputs.Stage("options.yaml", [&](const std::string& path) { io::WriteFileAtomically(path, OptionsYaml(options)); });
   if (options.mode == Mode::kLocalize && summary.grid) {
-    outputs.Stage("map.png", [&](const std::string& path) { grid::WritePng(path, *summary.grid, summary.robot_path); });
+    outputs.Stage("map.png", [&](const std::string& path) { map_io::WritePng(path, *summary.grid, summary.robot_path); });
   } else {
     StageMaps(outputs, summary);
   }

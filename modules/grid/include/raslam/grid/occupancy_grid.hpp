@@ -104,7 +104,7 @@ class OccupancyGrid {
     int cy = 0;
     float log_odds = 0.0f;
   };
-  /// Fills an empty grid with saved cells (a map read back from a file, see ReadBt): each cell
+  /// Fills an empty grid with saved cells (a map read back from a file, see map_io::ReadBt): each cell
   /// gets its log-odds, clamped to the options' clamping range, and counts as observed; the tree
   /// and the distance field are built once. A cell given twice keeps its last value. Throws
   /// std::logic_error unless the grid is empty (no cell known), std::invalid_argument for a

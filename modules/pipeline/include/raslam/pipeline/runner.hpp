@@ -70,7 +70,7 @@ struct RunOptions {
 /// first; a resumed run adds nothing to the map while its pose in it is not known.
 struct PriorMap {
   std::shared_ptr<grid::OccupancyGrid> grid;
-  /// Mode raslam: the saved landmarks to go on with (ramf::ReadLandmarksCsv); null starts an
+  /// Mode raslam: the saved landmarks to go on with (map_io::ReadLandmarksCsv); null starts an
   /// empty feature map.
   std::shared_ptr<ramf::FeatureMap> features;
 };

@@ -124,7 +124,7 @@ class FeatureMap {
   /// keyframe it was last seen from. The pair distances are unchanged by a rigid move.
   void MoveLandmark(std::size_t index, const Pose2& correction);
 
-  /// Adds a confirmed landmark saved by an earlier run (ReadLandmarksCsv), to go on mapping
+  /// Adds a confirmed landmark saved by an earlier run (map_io::ReadLandmarksCsv), to go on mapping
   /// with it: it keeps its id, position, covariance, radius, radius variance and times seen; new
   /// landmarks get ids after the largest. It has no pair distances (the file keeps none). Throws
   /// std::invalid_argument for an id already in the map, a negative id, or a covariance that is
@@ -162,16 +162,5 @@ class FeatureMap {
   mutable std::unique_ptr<Index> index_;
   mutable bool index_stale_ = true;
 };
-
-/// landmarks.csv: `id,x,y,radius,sigma_x,sigma_y,times_seen` per confirmed landmark, metres,
-/// written atomically. Throws OutputError.
-void WriteLandmarksCsv(const FeatureMap& map, const std::string& path);
-
-/// Reads landmarks.csv as WriteLandmarksCsv writes it (header line, then one landmark per line):
-/// position, radius and times seen as written, covariance diag(sigma_x², sigma_y²), radius
-/// variance 0; every landmark read is one FeatureMap::AddSaved takes. Throws InputError with the
-/// file and line for a malformed line, a sigma whose square is 0 or infinite, an id listed twice
-/// and the largest long as an id (no id would be left for a new landmark).
-std::vector<Landmark, Eigen::aligned_allocator<Landmark>> ReadLandmarksCsv(const std::string& path);
 
 }  // namespace raslam::ramf

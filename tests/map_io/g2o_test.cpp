@@ -1,4 +1,4 @@
-#include "raslam/loop_closure/g2o_io.hpp"
+#include "raslam/map_io/g2o.hpp"
 
 #include <gtest/gtest.h>
 #include <zlib.h>
@@ -9,9 +9,11 @@
 #include "synthetic_graph.hpp"
 #include "test_support.hpp"
 
-namespace raslam::loop_closure {
+namespace raslam::map_io {
 namespace {
 
+using loop_closure::PoseEdge;
+using loop_closure::PoseGraph;
 using ::raslam::testing::MakeTempDir;
 using ::raslam::testing::WriteText;
 
@@ -39,10 +41,10 @@ void ExpectSameGraph(const PoseGraph& expected, const PoseGraph& actual) {
 }
 
 TEST(G2o, WriteThenReadGivesTheSameGraph) {
-  testing::SyntheticOptions synthetic;
+  loop_closure::testing::SyntheticOptions synthetic;
   synthetic.translation_stddev_meters = 0.03;
   synthetic.rotation_stddev_radians = 0.02;
-  auto world = testing::MakeSquareLaps(synthetic);
+  auto world = loop_closure::testing::MakeSquareLaps(synthetic);
   world.graph.edges[3].information(0, 1) = world.graph.edges[3].information(1, 0) = 12.345678901234567;
   world.graph.edges[3].information(1, 2) = world.graph.edges[3].information(2, 1) = -0.1;
   world.graph.fixed_vertex = 4;  // written as a FIX line
@@ -139,4 +141,4 @@ TEST(G2o, WriteIntoAMissingDirectoryIsAnOutputError) {
 }
 
 }  // namespace
-}  // namespace raslam::loop_closure
+}  // namespace raslam::map_io

@@ -1,4 +1,4 @@
-#include "raslam/loop_closure/g2o_io.hpp"
+#include "raslam/map_io/g2o.hpp"
 
 #include <algorithm>
 #include <charconv>
@@ -14,7 +14,11 @@
 #include "raslam/io/atomic_file.hpp"
 #include "raslam/io/line_reader.hpp"
 
-namespace raslam::loop_closure {
+namespace raslam::map_io {
+
+using loop_closure::PoseEdge;
+using loop_closure::PoseGraph;
+
 namespace {
 
 constexpr std::size_t kMaxLineBytes = 4096;
@@ -185,4 +189,4 @@ void WriteG2o(const std::string& path, const PoseGraph& graph) {
   io::WriteFileAtomically(path, out);
 }
 
-}  // namespace raslam::loop_closure
+}  // namespace raslam::map_io

@@ -4,7 +4,7 @@
 
 #include <stdexcept>
 
-namespace raslam::grid::internal {
+namespace raslam::map_io::internal {
 namespace {
 
 void AppendBigEndian32(std::uint32_t value, std::string* out) {
@@ -69,4 +69,4 @@ std::string EncodePngRgb8(int width, int height, const std::vector<std::uint8_t>
   return png;
 }
 
-}  // namespace raslam::grid::internal
+}  // namespace raslam::map_io::internal

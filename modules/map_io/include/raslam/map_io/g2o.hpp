@@ -12,13 +12,13 @@
 
 #include "raslam/loop_closure/pose_graph.hpp"
 
-namespace raslam::loop_closure {
+namespace raslam::map_io {
 
 struct G2oFile {
   /// Vertices in the order of their VERTEX_SE2 lines; without any, one per id the edges name, in
-  /// ascending id order, at the identity (initialise them, initialization.hpp). Edges in file
-  /// order. fixed_vertex: the FIX line's vertex, else index 0.
-  PoseGraph graph;
+  /// ascending id order, at the identity (initialise them, loop_closure/initialization.hpp).
+  /// Edges in file order. fixed_vertex: the FIX line's vertex, else index 0.
+  loop_closure::PoseGraph graph;
   bool has_vertices = false;  ///< the file gave the poses
 };
 
@@ -34,6 +34,6 @@ G2oFile ReadG2o(const std::string& path);
 /// fixed vertex is not index 0), numbers with 17 significant digits so that reading it back gives
 /// the same doubles. Plain text, written atomically: the file appears only when complete. Throws
 /// OutputError.
-void WriteG2o(const std::string& path, const PoseGraph& graph);
+void WriteG2o(const std::string& path, const loop_closure::PoseGraph& graph);
 
-}  // namespace raslam::loop_closure
+}  // namespace raslam::map_io
