@@ -143,21 +143,27 @@ TEST(PgmYaml, MalformedYamlNamesTheFileAndLine) {
   struct Case {
     std::string yaml;
     std::size_t line;
+    std::string words;  ///< in the message
   };
   const std::vector<Case> cases = {
-      {"image: map.pgm\nresolution: abc\norigin: [0, 0, 0]\n", 2},
-      {"image: map.pgm\nresolution: 0.05\norigin: [0, 0]\n", 3},
-      {"image: map.pgm\n\nresolution: -0.05\norigin: [0, 0, 0]\n", 3},
-      {"image: map.pgm\nthis is not yaml\n", 2},
-      {"image: map.pgm\nimage: other.pgm\n", 2},
-      {"image: map.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nmode: raw\n", 4},
-      {"image: map.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: maybe\n", 4},
-      {"image: map.pgm\norigin: [0, 0, 0]\n", 0},  // resolution missing
+      {"image: map.pgm\nresolution: abc\norigin: [0, 0, 0]\n", 2, "resolution: not a finite number: 'abc'"},
+      {"image: map.pgm\nresolution: 0.05\norigin: [0, 0]\n", 3, "origin: expected 3 numbers [x, y, yaw]"},
+      {"image: map.pgm\n\nresolution: -0.05\norigin: [0, 0, 0]\n", 3, "resolution: must be positive"},
+      {"image: map.pgm\nthis: is: not yaml\n", 2, "illegal map value"},  // yaml-cpp's words
+      {"image:\nresolution: 0.05\norigin: [0, 0, 0]\n", 1, "image: empty value"},
+      {"image: [a.pgm]\nresolution: 0.05\norigin: [0, 0, 0]\n", 1, "image: expected a single value"},
+      {"- image\n- map.pgm\n", 1, "expected 'key: value' lines"},
+      {"image: map.pgm\nimage: other.pgm\n", 2, "duplicate key 'image'"},
+      {"image: map.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nmode: raw\n", 4, "mode: raw is not supported"},
+      {"image: map.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: maybe\n", 4, "negate: expected 0 or 1"},
+      {"image: map.pgm\norigin: [0, 0, 0]\n", 0, "missing key 'resolution'"},
+      {"", 0, "missing key 'image'"},
   };
   for (const Case& c : cases) {
     const InputError e = ReadError(c.yaml, kGoodPgm);
     EXPECT_EQ(e.line(), c.line) << c.yaml << e.what();
     EXPECT_EQ(std::filesystem::path(e.file()).filename(), "map.yaml") << e.what();
+    EXPECT_NE(std::string(e.what()).find(c.words), std::string::npos) << e.what();
   }
 }
 

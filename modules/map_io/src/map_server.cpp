@@ -8,7 +8,11 @@
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <string>
 #include <system_error>
+#include <vector>
+
+#include <yaml-cpp/yaml.h>
 
 #include "raslam/core/errors.hpp"
 #include "raslam/io/atomic_file.hpp"
@@ -87,137 +91,124 @@ std::string ImageReference(const std::string& pgm_path, const std::string& yaml_
 }
 
 // ---------------------------------------------------------------------------------------------
-// YAML reading: the flat "key: value" subset map_server files use.
+// YAML reading (yaml-cpp): the flat "key: value" mapping map_server files hold.
 
-std::string Trim(const std::string& text) {
-  const auto begin = text.find_first_not_of(" \t");
-  if (begin == std::string::npos) return "";
-  const auto end = text.find_last_not_of(" \t");
-  return text.substr(begin, end - begin + 1);
-}
-
-std::string StripComment(const std::string& line) {
-  char quote = '\0';
-  for (std::size_t i = 0; i < line.size(); ++i) {
-    const char c = line[i];
-    if (quote != '\0') {
-      if (c == '\\' && quote == '"') {
-        ++i;
-      } else if (c == quote) {
-        quote = '\0';
-      }
-    } else if (c == '"' || c == '\'') {
-      quote = c;
-    } else if (c == '#' && (i == 0 || line[i - 1] == ' ' || line[i - 1] == '\t')) {
-      return line.substr(0, i);
-    }
-  }
-  return line;
-}
-
-class YamlLine {
+// A value of map.yaml and where it is: errors name the file and the value's line (the key's line
+// for an empty value, which yaml-cpp places on the line after).
+class YamlValue {
  public:
-  YamlLine(const std::string& file, std::size_t line) : file_(file), line_(line) {}
+  YamlValue(const std::string& file, const std::string& key, const YAML::Node& value,
+            std::size_t key_line)
+      : file_(file),
+        key_(key),
+        value_(value),
+        line_(value.IsNull() || value.Mark().line < 0 ? key_line
+                                                     : static_cast<std::size_t>(value.Mark().line + 1)) {}
 
   [[noreturn]] void Fail(const std::string& message) const {
-    throw InputError(file_, line_, message);
+    throw InputError(file_, line_, key_ + ": " + message);
   }
 
-  double Number(const std::string& text, const std::string& key) const {
-    double value = 0.0;
-    const char* end = text.data() + text.size();
-    const auto result = std::from_chars(text.data(), end, value);
-    if (text.empty() || result.ec != std::errc() || result.ptr != end || !std::isfinite(value)) {
-      Fail(key + ": not a finite number: '" + text + "'");
-    }
-    return value;
+  // The scalar's text; a list, a mapping or no value is an error.
+  std::string Text() const {
+    if (value_.IsNull()) Fail("empty value");
+    if (!value_.IsScalar()) Fail("expected a single value, not a list or a mapping");
+    return value_.Scalar();
   }
 
-  std::string String(const std::string& text, const std::string& key) const {
-    if (text.empty()) Fail(key + ": empty value");
-    const char quote = text.front();
-    if (quote != '"' && quote != '\'') return text;
-    if (text.size() < 2 || text.back() != quote) Fail(key + ": unterminated quoted string");
-    std::string value;
-    for (std::size_t i = 1; i + 1 < text.size(); ++i) {
-      const char c = text[i];
-      if (quote == '"' && c == '\\' && i + 2 < text.size()) {
-        value.push_back(text[++i]);
-      } else if (quote == '\'' && c == '\'' && i + 2 < text.size() && text[i + 1] == '\'') {
-        value.push_back(text[++i]);
-      } else {
-        value.push_back(c);
-      }
-    }
-    if (value.empty()) Fail(key + ": empty value");
-    return value;
+  double Number() const { return NumberIn(value_); }
+
+  // Exactly `count` numbers in a list: [x, y, yaw].
+  std::vector<double> Numbers(std::size_t count, const std::string& layout) const {
+    if (!value_.IsSequence() || value_.size() != count)
+      Fail("expected " + std::to_string(count) + " numbers " + layout);
+    std::vector<double> numbers;
+    for (const YAML::Node& item : value_) numbers.push_back(NumberIn(item));
+    return numbers;
+  }
+
+  std::string String() const {
+    const std::string text = Text();
+    if (text.empty()) Fail("empty value");
+    return text;
   }
 
  private:
+  double NumberIn(const YAML::Node& node) const {
+    const std::string text = node.IsScalar() ? node.Scalar() : std::string();
+    double value = 0.0;
+    const char* end = text.data() + text.size();
+    const auto result = std::from_chars(text.data(), end, value);
+    if (text.empty() || result.ec != std::errc() || result.ptr != end || !std::isfinite(value))
+      Fail("not a finite number: '" + text + "'");
+    return value;
+  }
+
   const std::string& file_;
+  const std::string& key_;
+  const YAML::Node value_;  // a handle into the document
   std::size_t line_;
 };
 
-void ParseYaml(const std::string& yaml_path, PgmYamlMap* map) {
-  std::string text;
-  if (!ReadWholeFile(yaml_path, &text)) throw InputError(yaml_path, 0, "cannot read the file");
-  std::map<std::string, std::size_t> seen;
-  std::istringstream lines(text);
-  std::string raw;
-  std::size_t number = 0;
-  std::string image;
-  while (std::getline(lines, raw)) {
-    ++number;
-    const YamlLine at(yaml_path, number);
-    if (!raw.empty() && raw.back() == '\r') raw.pop_back();
-    const std::string line = Trim(StripComment(raw));
-    if (line.empty() || line == "---" || line == "...") continue;
-    std::size_t colon = line.find(':');
-    while (colon != std::string::npos && colon + 1 < line.size() && line[colon + 1] != ' ' &&
-           line[colon + 1] != '\t') {
-      colon = line.find(':', colon + 1);
-    }
-    if (colon == std::string::npos) at.Fail("expected 'key: value', got '" + line + "'");
-    const std::string key = Trim(line.substr(0, colon));
-    const std::string value = Trim(line.substr(colon + 1));
-    if (key.empty()) at.Fail("empty key");
-    if (!seen.emplace(key, number).second) at.Fail("duplicate key '" + key + "'");
+// One key of map.yaml into `map` (the image name into `image`); keys map_server does not know are
+// ignored.
+void ReadKey(const std::string& key, const YamlValue& value, PgmYamlMap* map, std::string* image) {
+  if (key == "image") {
+    *image = value.String();
+  } else if (key == "resolution") {
+    map->resolution_meters = value.Number();
+    if (!(map->resolution_meters > 0.0)) value.Fail("must be positive");
+  } else if (key == "origin") {
+    const std::vector<double> origin = value.Numbers(3, "[x, y, yaw]");
+    map->origin_meters = {origin[0], origin[1]};
+    map->origin_yaw_radians = origin[2];
+  } else if (key == "occupied_thresh" || key == "free_thresh") {
+    const double threshold = value.Number();
+    if (threshold < 0.0 || threshold > 1.0) value.Fail("must be in [0, 1]");
+    (key == "occupied_thresh" ? map->occupied_thresh : map->free_thresh) = threshold;
+  } else if (key == "negate") {
+    const std::string text = value.Text();
+    if (text != "0" && text != "1" && text != "false" && text != "true")
+      value.Fail("expected 0 or 1, got '" + text + "'");
+    map->negate = text == "1" || text == "true";
+  } else if (key == "mode") {
+    map->mode = value.String();
+    if (map->mode == "raw") value.Fail("raw is not supported");
+    if (map->mode != "trinary" && map->mode != "scale")
+      value.Fail("expected trinary or scale, got '" + map->mode + "'");
+  }
+}
 
-    if (key == "image") {
-      image = at.String(value, key);
-    } else if (key == "resolution") {
-      map->resolution_meters = at.Number(value, key);
-      if (!(map->resolution_meters > 0.0)) at.Fail("resolution: must be positive");
-    } else if (key == "origin") {
-      if (value.size() < 2 || value.front() != '[' || value.back() != ']') {
-        at.Fail("origin: expected [x, y, yaw], got '" + value + "'");
-      }
-      std::vector<double> numbers;
-      std::istringstream items(value.substr(1, value.size() - 2));
-      std::string item;
-      while (std::getline(items, item, ',')) numbers.push_back(at.Number(Trim(item), key));
-      if (numbers.size() != 3) at.Fail("origin: expected 3 numbers [x, y, yaw]");
-      map->origin_meters = {numbers[0], numbers[1]};
-      map->origin_yaw_radians = numbers[2];
-    } else if (key == "occupied_thresh" || key == "free_thresh") {
-      const double threshold = at.Number(value, key);
-      if (threshold < 0.0 || threshold > 1.0) at.Fail(key + ": must be in [0, 1]");
-      (key == "occupied_thresh" ? map->occupied_thresh : map->free_thresh) = threshold;
-    } else if (key == "negate") {
-      if (value == "0" || value == "false") {
-        map->negate = false;
-      } else if (value == "1" || value == "true") {
-        map->negate = true;
-      } else {
-        at.Fail("negate: expected 0 or 1, got '" + value + "'");
-      }
-    } else if (key == "mode") {
-      map->mode = at.String(value, key);
-      if (map->mode == "raw") at.Fail("mode: raw is not supported");
-      if (map->mode != "trinary" && map->mode != "scale") {
-        at.Fail("mode: expected trinary or scale, got '" + map->mode + "'");
-      }
-    }
+// The document of map.yaml: a mapping, or null for an empty file. Throws InputError with the file
+// and the line yaml-cpp reports.
+YAML::Node LoadYaml(const std::string& yaml_path) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(yaml_path);
+  } catch (const YAML::BadFile&) {
+    throw InputError(yaml_path, 0, "cannot read the file");
+  } catch (const YAML::Exception& e) {
+    throw InputError(yaml_path, e.mark.line >= 0 ? static_cast<std::size_t>(e.mark.line + 1) : 0,
+                     e.msg);
+  }
+  if (!root.IsNull() && !root.IsMap()) {
+    throw InputError(yaml_path, static_cast<std::size_t>(std::max(0, root.Mark().line + 1)),
+                     "expected 'key: value' lines");
+  }
+  return root;
+}
+
+void ParseYaml(const std::string& yaml_path, PgmYamlMap* map) {
+  const YAML::Node root = LoadYaml(yaml_path);
+  std::map<std::string, std::size_t> seen;  // key -> its line
+  std::string image;
+  for (const auto& entry : root) {
+    const std::size_t line = static_cast<std::size_t>(std::max(0, entry.first.Mark().line + 1));
+    if (!entry.first.IsScalar()) throw InputError(yaml_path, line, "a key that is not a name");
+    const std::string key = entry.first.Scalar();
+    if (!seen.emplace(key, line).second)
+      throw InputError(yaml_path, line, "duplicate key '" + key + "'");
+    ReadKey(key, YamlValue(yaml_path, key, entry.second, line), map, &image);
   }
   for (const char* required : {"image", "resolution", "origin"}) {
     if (seen.count(required) == 0) {
