@@ -3,7 +3,8 @@
 # feature map, g2o of a pose graph.
 find_package(yaml-cpp REQUIRED)
 raslam_add_module(map_io
-  SOURCES src/map_server.cpp src/octomap_bt.cpp src/map_png.cpp src/png_encoder.cpp
+  SOURCES src/map_server.cpp src/octomap_bt.cpp
+          src/map_png.cpp src/canvas.cpp src/bitmap_font.cpp src/png_encoder.cpp
           src/landmarks_csv.cpp src/g2o.cpp
   PUBLIC_DEPS raslam::core raslam::grid raslam::ramf raslam::loop_closure
   PRIVATE_DEPS raslam::io ZLIB::ZLIB yaml-cpp)

@@ -37,10 +37,28 @@ struct PngSegment {
   Eigen::Vector2d to = Eigen::Vector2d::Zero();
 };
 
+/// Sizes that grow with the picture, so that it stays legible shrunk to a screen: for a map of
+/// width x height pixels, the half-width of the path (the loop edges one less), of the dark square
+/// an occupied pixel is drawn as (0 below 1000 pixels), and the pixels of one font pixel.
+struct PngStyle {
+  int line_radius_pixels = 1;
+  int wall_radius_pixels = 0;
+  int font_scale = 1;
+};
+PngStyle PngStyleFor(int width_pixels, int height_pixels);
+
+/// The scale bar's length for a map `width_meters` wide: the largest 1, 2 or 5 x 10^k metres not
+/// over a quarter of the width, at least 0.01 m.
+double ScaleBarMeters(double width_meters);
+
 /// Writes an 8-bit RGB PNG of the map over ComputePngWindow: free white, occupied black, unknown
 /// mid-grey (a subsampled pixel is occupied when any of its cells is, else free when any is),
-/// row 0 at the top = max y, with the trajectory as a red polyline, the landmarks in green and
-/// the segments in blue.
+/// row 0 at the top = max y, each occupied pixel widened to a square of PngStyle's wall radius,
+/// with the trajectory as a red polyline, the landmarks in green and the segments in blue.
+/// Below the map's height_pixels rows, behind a one-pixel grey line, a white band holds the scale
+/// bar (ScaleBarMeters long, labelled "<length> m") and a legend naming the path, the loops and
+/// the landmarks, each only when some of it was drawn. The band widens the picture when the map
+/// is narrower than the band's widest entry; the map stays at the top left.
 void WritePng(const std::string& path, const grid::OccupancyGrid& grid,
               const std::vector<Pose2>& trajectory_map_from_robot,
               const std::vector<PngLandmark>& landmarks = {},
@@ -48,7 +66,7 @@ void WritePng(const std::string& path, const grid::OccupancyGrid& grid,
 
 /// The same picture without an occupancy map (inputs without raw scans): a white field around
 /// the trajectory and the landmarks with a margin of 5 m, `meters_per_pixel` a pixel (coarser when
-/// a side would exceed kPngMaxPixels).
+/// a side would exceed kPngMaxPixels), and the same band below it.
 void WriteTrajectoryPng(const std::string& path, const std::vector<Pose2>& trajectory_map_from_robot,
                         const std::vector<PngLandmark>& landmarks, double meters_per_pixel = 0.2);
 
