@@ -338,6 +338,54 @@ void PrintLocalization(const pipeline::RunSummary& summary, double first_time_se
   }
 }
 
+// The reader of a run's input, by --format (carmen, victoria-park or pcd).
+struct Readers {
+  Readers(const std::string& log, const std::string& format, bool use_odometry) {
+    if (format == "pcd") {
+      io::PcdDirectoryReaderOptions reader_options;
+      reader_options.use_odometry = use_odometry;
+      pcd = std::make_unique<io::PcdDirectoryReader>(log, reader_options);
+    } else if (format == "victoria-park") {
+      io::VictoriaParkReaderOptions reader_options;
+      reader_options.use_odometry = use_odometry;
+      victoria_park = std::make_unique<io::VictoriaParkReader>(log, reader_options);
+    } else {
+      io::CarmenReaderOptions reader_options;
+      reader_options.use_odometry = use_odometry;
+      carmen = std::make_unique<io::CarmenReader>(log, reader_options);
+    }
+  }
+  FrameSource& source() {
+    return carmen ? static_cast<FrameSource&>(*carmen)
+           : pcd  ? static_cast<FrameSource&>(*pcd)
+                  : static_cast<FrameSource&>(*victoria_park);
+  }
+  std::unique_ptr<io::CarmenReader> carmen;
+  std::unique_ptr<io::VictoriaParkReader> victoria_park;
+  std::unique_ptr<io::PcdDirectoryReader> pcd;
+};
+
+// The lines `run` prints after the run: speed, input faults, loop closure.
+void PrintRunSummary(const pipeline::RunSummary& summary) {
+  std::printf("%zu scans (%zu without a match), %.1f s of log in %.2f s: %.0fx real time\n", summary.frames,
+              summary.failed_matches, summary.log_duration_seconds, summary.wall_seconds,
+              summary.real_time_factor());
+  if (summary.faults.total() > 0) {
+    const pipeline::InputFaults& f = summary.faults;
+    std::printf("input faults: %zu time gaps (longest interval %.1f s), %zu scans without returns, "
+                "%zu non-finite odometry readings, %zu odometry jumps ignored\n",
+                f.time_gaps, f.longest_interval_seconds, f.scans_without_returns, f.non_finite_odometry,
+                f.odometry_jumps);
+  }
+  if (summary.loop_closer) {
+    const loop_closure::LoopCloser& closer = *summary.loop_closer;
+    std::printf("loop closure: %zu keyframes, %zu candidates verified, %zu loop edges kept, %zu rejected, "
+                "%zu optimizations\n",
+                closer.keyframes().size(), closer.proposed(), closer.loop_edges().size(), closer.rejected(),
+                closer.optimizations());
+  }
+}
+
 int Run(const Args& args) {
   if (args.positionals().size() != 1) throw UsageError("run needs exactly one LOG");
   const auto out = args.Value("--out");
@@ -368,35 +416,13 @@ int Run(const Args& args) {
   pipeline::PriorMap prior_map;
   if (localize || resume) {
     if (format == "victoria-park") throw UsageError("--mode localize and --resume need raw scans (--format carmen or pcd)");
-    const std::filesystem::path dir = localize ? *args.Value("--map") : *resume;
-    prior_map.grid = std::make_shared<grid::OccupancyGrid>(map_io::ReadBt((dir / "map.bt").string(), options.grid));
-    const std::string landmarks = (dir / "landmarks.csv").string();
-    if (resume && pipeline::UsesFilter(options.mode) && std::filesystem::exists(landmarks)) {
-      prior_map.features = std::make_shared<ramf::FeatureMap>(options.feature_map);
-      for (const ramf::Landmark& l : map_io::ReadLandmarksCsv(landmarks)) prior_map.features->AddSaved(l);
-    }
+    prior_map = pipeline::ReadSavedMap(localize ? *args.Value("--map") : *resume, options,
+                                       resume && pipeline::UsesFilter(options.mode));
   }
 
-  std::unique_ptr<io::CarmenReader> carmen;
-  std::unique_ptr<io::VictoriaParkReader> victoria_park;
-  std::unique_ptr<io::PcdDirectoryReader> pcd;
-  if (format == "pcd") {
-    io::PcdDirectoryReaderOptions reader_options;
-    reader_options.use_odometry = use_odometry;
-    pcd = std::make_unique<io::PcdDirectoryReader>(log, reader_options);
-  } else if (format == "victoria-park") {
-    io::VictoriaParkReaderOptions reader_options;
-    reader_options.use_odometry = use_odometry;
-    victoria_park = std::make_unique<io::VictoriaParkReader>(log, reader_options);
-    options.grid_enabled = false;  // tree detections only: no raw scans to build a grid from
-  } else {
-    io::CarmenReaderOptions reader_options;
-    reader_options.use_odometry = use_odometry;
-    carmen = std::make_unique<io::CarmenReader>(log, reader_options);
-  }
-  FrameSource& whole = carmen ? static_cast<FrameSource&>(*carmen)
-                      : pcd  ? static_cast<FrameSource&>(*pcd)
-                             : static_cast<FrameSource&>(*victoria_park);
+  Readers readers(log, format, use_odometry);
+  if (format == "victoria-park") options.grid_enabled = false;  // tree detections only: no raw scans to build a grid from
+  FrameSource& whole = readers.source();
   std::optional<FirstFrames> first;
   if (max_scans) first.emplace(whole, *max_scans);
   FrameSource& reader = first ? static_cast<FrameSource&>(*first) : whole;
@@ -411,27 +437,12 @@ int Run(const Args& args) {
   }
   pipeline::StageRunOutputs(outputs, summary, options);
   const std::string report =
-      ReportJson(log, options, use_odometry, summary, carmen ? &carmen->stats() : nullptr, nullptr,
-                 victoria_park ? &victoria_park->stats() : nullptr, pcd ? &pcd->stats() : nullptr);
+      ReportJson(log, options, use_odometry, summary, readers.carmen ? &readers.carmen->stats() : nullptr, nullptr,
+                 readers.victoria_park ? &readers.victoria_park->stats() : nullptr,
+                 readers.pcd ? &readers.pcd->stats() : nullptr);
   outputs.Stage("report.json", [&](const std::string& path) { io::WriteFileAtomically(path, report); });
 
-  std::printf("%zu scans (%zu without a match), %.1f s of log in %.2f s: %.0fx real time\n", summary.frames,
-              summary.failed_matches, summary.log_duration_seconds, summary.wall_seconds,
-              summary.real_time_factor());
-  if (summary.faults.total() > 0) {
-    const pipeline::InputFaults& f = summary.faults;
-    std::printf("input faults: %zu time gaps (longest interval %.1f s), %zu scans without returns, "
-                "%zu non-finite odometry readings, %zu odometry jumps ignored\n",
-                f.time_gaps, f.longest_interval_seconds, f.scans_without_returns, f.non_finite_odometry,
-                f.odometry_jumps);
-  }
-  if (summary.loop_closer) {
-    const loop_closure::LoopCloser& closer = *summary.loop_closer;
-    std::printf("loop closure: %zu keyframes, %zu candidates verified, %zu loop edges kept, %zu rejected, "
-                "%zu optimizations\n",
-                closer.keyframes().size(), closer.proposed(), closer.loop_edges().size(), closer.rejected(),
-                closer.optimizations());
-  }
+  PrintRunSummary(summary);
   if ((localize || resume) && !summary.laser_trajectory.empty())
     PrintLocalization(summary, summary.laser_trajectory.front().time_seconds);
   CheckStandardOutput();  // a full stdout fails the run before its outputs land

@@ -1,6 +1,7 @@
 #include "raslam/pipeline/outputs.hpp"
 
 #include <cstdio>
+#include <filesystem>
 #include <vector>
 
 #include "raslam/io/atomic_file.hpp"
@@ -69,6 +70,18 @@ void StageRunOutputs(io::StagedOutputs& outputs, const RunSummary& summary, cons
   } else {
     StageMaps(outputs, summary);
   }
+}
+
+PriorMap ReadSavedMap(const std::string& directory, const RunOptions& options, bool with_landmarks) {
+  const std::filesystem::path dir(directory);
+  PriorMap map;
+  map.grid = std::make_shared<grid::OccupancyGrid>(map_io::ReadBt((dir / "map.bt").string(), options.grid));
+  const std::string landmarks = (dir / "landmarks.csv").string();
+  if (with_landmarks && std::filesystem::exists(landmarks)) {
+    map.features = std::make_shared<ramf::FeatureMap>(options.feature_map);
+    for (const ramf::Landmark& l : map_io::ReadLandmarksCsv(landmarks)) map.features->AddSaved(l);
+  }
+  return map;
 }
 
 }  // namespace raslam::pipeline

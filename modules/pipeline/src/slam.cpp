@@ -32,6 +32,11 @@ Slam::Slam(const RunOptions& options, Plugins plugins) : Slam(options, nullptr, 
 
 Slam::Slam(const RunOptions& options, const PriorMap& map, Plugins plugins) : Slam(options, &map, std::move(plugins)) {}
 
+Slam::Slam(const RunOptions& options, const std::string& saved_map_directory, Plugins plugins)
+    : Slam(options,
+           ReadSavedMap(saved_map_directory, options, UsesFilter(options.mode)),
+           std::move(plugins)) {}
+
 Slam::Slam(const RunOptions& options, const PriorMap* map, Plugins plugins)
     : options_(options), mode_(MakePipeline(options, map, &plugins)), start_(std::chrono::steady_clock::now()) {}
 

@@ -19,4 +19,10 @@ std::string OptionsYaml(const RunOptions& options);
 /// - mode localize: map.png alone, of the saved map with this run's path.
 void StageRunOutputs(io::StagedOutputs& outputs, const RunSummary& summary, const RunOptions& options);
 
+/// The map an earlier run saved in `directory` (its --out, or Slam::Save's folder): the grid from
+/// map.bt (with options.grid's sensor model), and, when `with_landmarks` and the folder has a
+/// landmarks.csv, the feature map from it (with options.feature_map). Throws InputError naming
+/// the file on a missing or malformed one.
+PriorMap ReadSavedMap(const std::string& directory, const RunOptions& options, bool with_landmarks);
+
 }  // namespace raslam::pipeline

@@ -33,6 +33,9 @@ class Slam {
   /// (mode localize); `map`'s grid is the one the run changes. Throws std::invalid_argument as
   /// MakePipeline does.
   Slam(const RunOptions& options, const PriorMap& map, Plugins plugins = {});
+  /// The same on the map saved in `saved_map_directory` (ReadSavedMap; the landmarks too when
+  /// going on mapping in mode raslam). Throws InputError naming a missing or malformed file.
+  Slam(const RunOptions& options, const std::string& saved_map_directory, Plugins plugins = {});
   ~Slam();
   Slam(const Slam&) = delete;
   Slam& operator=(const Slam&) = delete;
