@@ -226,23 +226,33 @@ Eigen::Vector2d At(const Cloud& cloud, pcl::index_t index) {
   return {cloud[index].x, cloud[index].y};
 }
 
-SegmentVerdict ClassifySegment(const TreeExtractorOptions& options,
-                               const TreeExtractor::CloudConstPtr& cloud,
-                               const pcl::Indices& segment, FeatureObservation& tree) {
+// Why a segment fails a check, or nothing when it passes it.
+using Rejection = std::optional<SegmentVerdict>;
+
+Rejection CheckSizeAndWidth(const TreeExtractorOptions& options, const Cloud& cloud,
+                            const pcl::Indices& segment) {
   const std::size_t n = segment.size();
   if (n < options.min_points) return SegmentVerdict::kTooFewPoints;
   if (n > options.max_points) return SegmentVerdict::kTooManyPoints;
-  const double width = (At(*cloud, segment.back()) - At(*cloud, segment.front())).norm();
+  const double width = (At(cloud, segment.back()) - At(cloud, segment.front())).norm();
   if (width < options.min_width_meters) return SegmentVerdict::kTooNarrow;
   if (width > options.max_width_meters) return SegmentVerdict::kTooWide;
+  return std::nullopt;
+}
 
+bool IsCollinear(const Cloud& cloud, const pcl::Indices& segment) {
   Points points;
-  points.reserve(n);
-  for (const pcl::index_t index : segment) points.push_back(At(*cloud, index));
-  if (LineRms(points) < kCollinearRmsMeters) return SegmentVerdict::kStraight;
+  points.reserve(segment.size());
+  for (const pcl::index_t index : segment) points.push_back(At(cloud, index));
+  return LineRms(points) < kCollinearRmsMeters;
+}
 
-  // RANSAC over the segment's points only; the model's sampler is seeded with a constant, so
-  // the same scan gives the same trees.
+// RANSAC over the segment's points only; the model's sampler is seeded with a constant, so the
+// same scan gives the same trees. On success `inliers` holds the inliers' points and
+// `ransac_circle` RANSAC's circle through three of them.
+Rejection FindCircleInliers(const TreeExtractorOptions& options,
+                            const TreeExtractor::CloudConstPtr& cloud, const pcl::Indices& segment,
+                            Points* inliers, Circle* ransac_circle) {
   const auto model = std::make_shared<CircleModel>(cloud, segment);
   pcl::RandomSampleConsensus<PointT> ransac(model, options.max_point_residual_meters);
   ransac.setMaxIterations(options.ransac_max_iterations);
@@ -252,48 +262,63 @@ SegmentVerdict ClassifySegment(const TreeExtractorOptions& options,
   Eigen::VectorXf coefficients;
   ransac.getModelCoefficients(coefficients);
   if (inlier_indices.size() < 3 ||
-      static_cast<double>(inlier_indices.size()) < options.min_inlier_fraction * n) {
+      static_cast<double>(inlier_indices.size()) < options.min_inlier_fraction * segment.size()) {
     return SegmentVerdict::kTooFewInliers;
   }
+  inliers->reserve(inlier_indices.size());
+  for (const pcl::index_t index : inlier_indices) inliers->push_back(At(*cloud, index));
+  ransac_circle->center = coefficients.head<2>().cast<double>();
+  ransac_circle->radius = coefficients(2);
+  return std::nullopt;
+}
 
-  Points inliers;
-  inliers.reserve(inlier_indices.size());
-  for (const pcl::index_t index : inlier_indices) inliers.push_back(At(*cloud, index));
-  // The geometric fit starts from the algebraic fit of all inliers, or from RANSAC's circle
-  // through three of them when the algebraic fit is degenerate.
+// The geometric fit starts from the algebraic fit of all inliers, or from RANSAC's circle
+// when the algebraic fit is degenerate; its radius must lie within the options' bounds.
+Rejection FitCircle(const TreeExtractorOptions& options, const Points& inliers,
+                    const Circle& ransac_circle, CircleFit* fit) {
   Circle initial;
   if (const std::optional<Circle> kasa = KasaCircle(inliers)) {
     initial = *kasa;
   } else {
-    initial.center = coefficients.head<2>().cast<double>();
-    initial.radius = coefficients(2);
+    initial = ransac_circle;
   }
   const double radius_cap = kRadiusCapFactor * options.max_radius_meters;
   if (!(initial.radius <= radius_cap)) return SegmentVerdict::kRadiusOutOfBounds;
-  const CircleFit fit = RefineCircle(inliers, initial, radius_cap);
-  if (fit.status == FitStatus::kRadiusUnbounded) return SegmentVerdict::kRadiusOutOfBounds;
-  if (fit.status != FitStatus::kConverged) return SegmentVerdict::kNoCircle;
-  const Circle& circle = fit.circle;
+  *fit = RefineCircle(inliers, initial, radius_cap);
+  if (fit->status == FitStatus::kRadiusUnbounded) return SegmentVerdict::kRadiusOutOfBounds;
+  if (fit->status != FitStatus::kConverged) return SegmentVerdict::kNoCircle;
+  const Circle& circle = fit->circle;
   if (circle.radius < options.min_radius_meters || circle.radius > options.max_radius_meters) {
     return SegmentVerdict::kRadiusOutOfBounds;
   }
+  return std::nullopt;
+}
 
-  // Convex as seen from the laser: the laser is outside the circle and the centre lies behind
-  // the points. The inside of a round room or of an arched niche fails both.
-  const double center_range = circle.center.norm();
+// Convex as seen from the laser: the laser is outside the circle and the centre lies behind
+// the points. The inside of a round room or of an arched niche fails both.
+bool IsConvexFromLaser(const Points& inliers, const Circle& circle, double center_range) {
   double mean_range = 0.0;
   for (const Eigen::Vector2d& p : inliers) mean_range += p.norm();
   mean_range /= static_cast<double>(inliers.size());
-  if (center_range <= circle.radius || center_range <= mean_range) return SegmentVerdict::kConcave;
+  return !(center_range <= circle.radius || center_range <= mean_range);
+}
 
+// The inliers lie close to the circle and clearly off a line.
+Rejection CheckResiduals(const TreeExtractorOptions& options, const Points& inliers,
+                         const CircleFit& fit) {
   const double m = static_cast<double>(inliers.size());
   const double rms = std::sqrt(fit.sum_squared_residuals / m);
   if (rms > options.max_rms_residual_meters) return SegmentVerdict::kResidualTooLarge;
   if (LineRms(inliers) < options.min_line_rms_ratio * std::max(rms, options.range_stddev_meters)) {
     return SegmentVerdict::kStraight;
   }
+  return std::nullopt;
+}
 
-  // Angular extent of the inliers seen from the laser against the circle's silhouette.
+// Angular extent of the inliers seen from the laser against the circle's silhouette.
+bool IsPlausibleArc(const TreeExtractorOptions& options, const Points& inliers,
+                    const Circle& circle, double center_range) {
+  const double m = static_cast<double>(inliers.size());
   const Eigen::Vector2d& first = inliers.front();
   const Eigen::Vector2d& last = inliers.back();
   const double extent = std::abs(NormalizeAngle(std::atan2(last.y(), last.x()) -
@@ -301,10 +326,12 @@ SegmentVerdict ClassifySegment(const TreeExtractorOptions& options,
   const double beam_spacing = extent / (m - 1.0);
   const double silhouette = 2.0 * std::asin(circle.radius / center_range);
   const double coverage = (extent + beam_spacing) / silhouette;
-  if (coverage < options.min_arc_coverage || coverage > options.max_arc_coverage) {
-    return SegmentVerdict::kImplausibleArc;
-  }
+  return !(coverage < options.min_arc_coverage || coverage > options.max_arc_coverage);
+}
 
+void DescribeTree(const TreeExtractorOptions& options, const Points& inliers,
+                  const CircleFit& fit, double center_range, FeatureObservation& tree) {
+  const Circle& circle = fit.circle;
   tree.center_robot = circle.center;
   tree.range_meters = center_range;
   tree.bearing_radians = std::atan2(circle.center.y(), circle.center.x());
@@ -313,6 +340,28 @@ SegmentVerdict ClassifySegment(const TreeExtractorOptions& options,
   tree.covariance = covariance.topLeftCorner<2, 2>();
   tree.radius_variance = covariance(2, 2);
   tree.center_radius_covariance = covariance.topRightCorner<2, 1>();
+}
+
+SegmentVerdict ClassifySegment(const TreeExtractorOptions& options,
+                               const TreeExtractor::CloudConstPtr& cloud,
+                               const pcl::Indices& segment, FeatureObservation& tree) {
+  if (const Rejection rejected = CheckSizeAndWidth(options, *cloud, segment)) return *rejected;
+  if (IsCollinear(*cloud, segment)) return SegmentVerdict::kStraight;
+  Points inliers;
+  Circle ransac_circle;
+  if (const Rejection rejected =
+          FindCircleInliers(options, cloud, segment, &inliers, &ransac_circle)) {
+    return *rejected;
+  }
+  CircleFit fit;
+  if (const Rejection rejected = FitCircle(options, inliers, ransac_circle, &fit)) return *rejected;
+  const double center_range = fit.circle.center.norm();
+  if (!IsConvexFromLaser(inliers, fit.circle, center_range)) return SegmentVerdict::kConcave;
+  if (const Rejection rejected = CheckResiduals(options, inliers, fit)) return *rejected;
+  if (!IsPlausibleArc(options, inliers, fit.circle, center_range)) {
+    return SegmentVerdict::kImplausibleArc;
+  }
+  DescribeTree(options, inliers, fit, center_range, tree);
   return SegmentVerdict::kTree;
 }
 
