@@ -321,7 +321,14 @@ double OccupancyGrid::ScanLogLikelihood(const Points& points_robot, const Pose2&
   return -sum_squared / (2.0 * sigma_meters * sigma_meters);
 }
 
-void OccupancyGrid::InsertScan(const LaserScan& scan, const Pose2& map_from_laser) {
+namespace {
+
+// Throws std::invalid_argument when `map_from_laser` or the scan's angles are not finite, and
+// std::out_of_range when the laser lies more than `max_origin_cells` cells from the origin on
+// either axis.
+void RequireInsertable(const LaserScan& scan, const Pose2& map_from_laser,
+                       double inverse_resolution, double max_origin_cells,
+                       double resolution_meters) {
   if (!std::isfinite(map_from_laser.x()) || !std::isfinite(map_from_laser.y()) ||
       !std::isfinite(map_from_laser.theta())) {
     throw std::invalid_argument("OccupancyGrid::InsertScan: map_from_laser is not finite");
@@ -330,30 +337,32 @@ void OccupancyGrid::InsertScan(const LaserScan& scan, const Pose2& map_from_lase
     throw std::invalid_argument("OccupancyGrid::InsertScan: scan angles are not finite");
   }
   const Eigen::Vector2d origin = map_from_laser.translation();
-  const Eigen::Vector2d origin_cells = origin * inverse_resolution_;
-  if (std::abs(origin_cells.x()) > max_origin_cells_ ||
-      std::abs(origin_cells.y()) > max_origin_cells_) {
+  const Eigen::Vector2d origin_cells = origin * inverse_resolution;
+  if (std::abs(origin_cells.x()) > max_origin_cells ||
+      std::abs(origin_cells.y()) > max_origin_cells) {
     std::ostringstream message;
     message << "OccupancyGrid::InsertScan: laser at (" << origin.x() << ", " << origin.y()
-            << ") m is outside the mappable square of +-"
-            << max_origin_cells_ * options_.resolution_meters << " m";
+            << ") m is outside the mappable square of +-" << max_origin_cells * resolution_meters
+            << " m";
     throw std::out_of_range(message.str());
   }
-  ++scans_inserted_;
+}
 
-  Arrays& a = *arrays_;
-  const int origin_cx = static_cast<int>(std::floor(origin_cells.x()));
-  const int origin_cy = static_cast<int>(std::floor(origin_cells.y()));
-  int min_cx = origin_cx, max_cx = origin_cx, min_cy = origin_cy, max_cy = origin_cy;
-  a.beams.clear();
+// Calls visit(direction_map, length_meters, hit) for each beam of `scan` that updates cells, in
+// beam order. A range in (0, max_range_meters) is a hit at that length; NaN, a no-return reading
+// and a range at or beyond max_range_meters are misses of no_return_free_range_meters (none
+// when that is 0); other ranges are skipped.
+template <typename Visit>
+void ForEachBeam(const LaserScan& scan, const Pose2& map_from_laser,
+                 const OccupancyGridOptions& options, Visit visit) {
   for (std::size_t i = 0; i < scan.ranges_meters.size(); ++i) {
     const double range = scan.ranges_meters[i];
     double length = range;
     bool hit = true;
     if (std::isnan(range) ||
         (scan.no_return_range_meters > 0.0 && range >= scan.no_return_range_meters) ||
-        range >= options_.max_range_meters) {
-      length = options_.no_return_free_range_meters;
+        range >= options.max_range_meters) {
+      length = options.no_return_free_range_meters;
       hit = false;
     } else if (!(range > 0.0)) {
       continue;
@@ -361,14 +370,44 @@ void OccupancyGrid::InsertScan(const LaserScan& scan, const Pose2& map_from_lase
     if (!(length > 0.0)) continue;
     const double angle = map_from_laser.theta() + scan.angle_min_radians +
                          static_cast<double>(i) * scan.angle_increment_radians;
-    const Eigen::Vector2d direction(std::cos(angle), std::sin(angle));
-    const Eigen::Vector2i end = CellOf(origin + length * direction);
-    a.beams.push_back({direction, end.x(), end.y(), hit});
-    min_cx = std::min(min_cx, end.x());
-    max_cx = std::max(max_cx, end.x());
-    min_cy = std::min(min_cy, end.y());
-    max_cy = std::max(max_cy, end.y());
+    visit(Eigen::Vector2d(std::cos(angle), std::sin(angle)), length, hit);
   }
+}
+
+// The smallest box holding `a` and `b`; `a` may be empty.
+CellBox Union(const CellBox& a, const CellBox& b) {
+  if (a.empty()) return b;
+  const int x0 = std::min(a.min_cx, b.min_cx);
+  const int y0 = std::min(a.min_cy, b.min_cy);
+  const int x1 = std::max(a.max_cx(), b.max_cx());
+  const int y1 = std::max(a.max_cy(), b.max_cy());
+  return {x0, y0, x1 - x0 + 1, y1 - y0 + 1};
+}
+
+}  // namespace
+
+void OccupancyGrid::InsertScan(const LaserScan& scan, const Pose2& map_from_laser) {
+  RequireInsertable(scan, map_from_laser, inverse_resolution_, max_origin_cells_,
+                    options_.resolution_meters);
+  ++scans_inserted_;
+
+  // The beams' end cells, and the box of cells the scan reaches.
+  Arrays& a = *arrays_;
+  const Eigen::Vector2d origin = map_from_laser.translation();
+  const Eigen::Vector2d origin_cells = origin * inverse_resolution_;
+  const int origin_cx = static_cast<int>(std::floor(origin_cells.x()));
+  const int origin_cy = static_cast<int>(std::floor(origin_cells.y()));
+  int min_cx = origin_cx, max_cx = origin_cx, min_cy = origin_cy, max_cy = origin_cy;
+  a.beams.clear();
+  ForEachBeam(scan, map_from_laser, options_,
+              [&](const Eigen::Vector2d& direction, double length, bool hit) {
+                const Eigen::Vector2i end = CellOf(origin + length * direction);
+                a.beams.push_back({direction, end.x(), end.y(), hit});
+                min_cx = std::min(min_cx, end.x());
+                max_cx = std::max(max_cx, end.x());
+                min_cy = std::min(min_cy, end.y());
+                max_cy = std::max(max_cy, end.y());
+              });
   if (a.beams.empty()) return;
   const CellBox scan_box{min_cx, min_cy, max_cx - min_cx + 1, max_cy - min_cy + 1};
   EnsureCovers({min_cx - margin_cells_, min_cy - margin_cells_, scan_box.width + 2 * margin_cells_,
@@ -393,16 +432,7 @@ void OccupancyGrid::InsertScan(const LaserScan& scan, const Pose2& map_from_lase
   for (const std::size_t index : a.hit_cells) a.flags[index] = kObserved;
   for (const std::size_t index : a.free_cells) a.flags[index] = kObserved;
   if (!defer_distance_field_) UpdateDistanceField();
-
-  if (known_.empty()) {
-    known_ = scan_box;
-  } else {
-    const int x0 = std::min(known_.min_cx, scan_box.min_cx);
-    const int y0 = std::min(known_.min_cy, scan_box.min_cy);
-    const int x1 = std::max(known_.max_cx(), scan_box.max_cx());
-    const int y1 = std::max(known_.max_cy(), scan_box.max_cy());
-    known_ = {x0, y0, x1 - x0 + 1, y1 - y0 + 1};
-  }
+  known_ = Union(known_, scan_box);
 }
 
 // Amanatides & Woo's traversal in cell units, from the laser to the cell before the end cell.
