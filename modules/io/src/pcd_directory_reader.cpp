@@ -71,15 +71,13 @@ struct ScanFile {
   double time_seconds = 0.0;
 };
 
-}  // namespace
+struct Polar {
+  double bearing;  ///< radians, in (-pi, pi]
+  double range;    ///< metres, > 0
+};
 
-LaserScan PointsToLaserScan(const Points2f& points_laser, const PcdDirectoryReaderOptions& options,
-                            std::size_t* points_behind_nearer) {
-  Validate(options);
-  struct Polar {
-    double bearing;
-    double range;
-  };
+// The finite points at a positive range, in polar form, sorted by bearing.
+std::vector<Polar> SortedPolar(const Points2f& points_laser) {
   std::vector<Polar> polar;
   polar.reserve(points_laser.size());
   for (const auto& p : points_laser) {
@@ -88,32 +86,39 @@ LaserScan PointsToLaserScan(const Points2f& points_laser, const PcdDirectoryRead
     if (!(range > 0.0)) continue;
     polar.push_back({std::atan2(static_cast<double>(p.y()), static_cast<double>(p.x())), range});
   }
-  if (points_behind_nearer != nullptr) *points_behind_nearer = 0;
-  LaserScan scan;
-  scan.no_return_range_meters = options.no_return_range_meters;
-  if (polar.empty()) return scan;
   std::sort(polar.begin(), polar.end(),
             [](const Polar& a, const Polar& b) { return a.bearing < b.bearing; });
+  return polar;
+}
 
-  // Distinct bearings: a bearing within same_bearing_radians of the last distinct one joins it.
+// Distinct bearings: a bearing within `same_bearing_radians` of the last distinct one joins it.
+std::vector<double> DistinctBearings(const std::vector<Polar>& polar, double same_bearing_radians) {
   std::vector<double> distinct;
   for (const Polar& p : polar) {
-    if (distinct.empty() || p.bearing - distinct.back() >= options.same_bearing_radians)
+    if (distinct.empty() || p.bearing - distinct.back() >= same_bearing_radians)
       distinct.push_back(p.bearing);
   }
-  const std::size_t n = distinct.size();
-  if (n == 1) {
-    double nearest = polar.front().range;
-    for (const Polar& p : polar) nearest = std::min(nearest, p.range);
-    scan.angle_min_radians = distinct.front();
-    scan.ranges_meters.push_back(
-        static_cast<float>(std::min(nearest, options.no_return_range_meters)));
-    if (points_behind_nearer != nullptr) *points_behind_nearer = polar.size() - 1;
-    return scan;
-  }
+  return distinct;
+}
 
-  // The scan starts after the widest gap round the circle (for a scan of less than a full turn,
-  // the gap behind the laser: the scan starts at the smallest bearing).
+// A one-beam scan at `bearing` with the nearest range; returns the points behind it.
+std::size_t FillSingleBeam(const std::vector<Polar>& polar, double bearing,
+                           const PcdDirectoryReaderOptions& options, LaserScan* scan) {
+  double nearest = polar.front().range;
+  for (const Polar& p : polar) nearest = std::min(nearest, p.range);
+  scan->angle_min_radians = bearing;
+  scan->ranges_meters.push_back(
+      static_cast<float>(std::min(nearest, options.no_return_range_meters)));
+  return polar.size() - 1;
+}
+
+double Unwrap(double bearing, double start) { return bearing < start ? bearing + kTwoPi : bearing; }
+
+// The n >= 2 distinct bearings in scan order, unwrapped to increase from the first one. The scan
+// starts after the widest gap round the circle (for a scan of less than a full turn, the gap
+// behind the laser: the scan starts at the smallest bearing).
+std::vector<double> UnwrapFromWidestGap(const std::vector<double>& distinct) {
+  const std::size_t n = distinct.size();
   std::size_t widest = n - 1;  // gap n - 1: from the last bearing round to the first
   double widest_gap = distinct.front() + kTwoPi - distinct.back();
   for (std::size_t i = 0; i + 1 < n; ++i) {
@@ -123,30 +128,26 @@ LaserScan PointsToLaserScan(const Points2f& points_laser, const PcdDirectoryRead
     }
   }
   const double start = distinct[(widest + 1) % n];
-  const auto unwrap = [start](double bearing) { return bearing < start ? bearing + kTwoPi : bearing; };
   std::vector<double> unwrapped(n);
-  for (std::size_t j = 0; j < n; ++j) unwrapped[j] = unwrap(distinct[(widest + 1 + j) % n]);
+  for (std::size_t j = 0; j < n; ++j) unwrapped[j] = Unwrap(distinct[(widest + 1 + j) % n], start);
+  return unwrapped;
+}
 
-  // Beam spacing: the lower median of the n - 1 gaps inside the scan.
-  std::vector<double> gaps(n - 1);
-  for (std::size_t j = 0; j + 1 < n; ++j) gaps[j] = unwrapped[j + 1] - unwrapped[j];
+// Beam spacing: the lower median of the gaps between consecutive unwrapped bearings.
+double LowerMedianGap(const std::vector<double>& unwrapped) {
+  std::vector<double> gaps(unwrapped.size() - 1);
+  for (std::size_t j = 0; j + 1 < unwrapped.size(); ++j) gaps[j] = unwrapped[j + 1] - unwrapped[j];
   const auto median = gaps.begin() + static_cast<std::ptrdiff_t>((gaps.size() - 1) / 2);
   std::nth_element(gaps.begin(), median, gaps.end());
-  const double increment = *median;
+  return *median;
+}
 
-  const double last_beam = std::round((unwrapped.back() - start) / increment);
-  if (!(last_beam + 1.0 <= static_cast<double>(options.max_beams))) {
-    throw std::length_error("the points' bearings give a beam spacing of " +
-                            std::to_string(increment) + " rad over " +
-                            std::to_string(unwrapped.back() - start) + " rad: more than " +
-                            std::to_string(options.max_beams) + " beams (max_beams)");
-  }
-  const auto beam_of = [&](double bearing) {
-    return static_cast<std::size_t>(std::llround((unwrap(bearing) - start) / increment));
-  };
-
-  // Refine the first angle a and the spacing c: least squares of bearing = a + beam × c over the
-  // distinct bearings.
+// Sets the scan's first angle a and spacing c: least squares of bearing = a + beam × c over the
+// unwrapped bearings, with beam = round((bearing - start) / increment); `start` and `increment`
+// themselves when the fitted spacing is not positive and finite.
+void FitBeamAngles(const std::vector<double>& unwrapped, double start, double increment,
+                   LaserScan* scan) {
+  const std::size_t n = unwrapped.size();
   double mean_beam = 0.0, mean_bearing = 0.0;
   for (const double u : unwrapped) {
     mean_beam += std::round((u - start) / increment);
@@ -162,20 +163,62 @@ LaserScan PointsToLaserScan(const Points2f& points_laser, const PcdDirectoryRead
   }
   const double slope = variance > 0.0 ? covariance / variance : 0.0;
   const bool refined = slope > 0.0 && std::isfinite(slope);
-  scan.angle_increment_radians = refined ? slope : increment;
-  scan.angle_min_radians = refined ? mean_bearing - slope * mean_beam : start;
+  scan->angle_increment_radians = refined ? slope : increment;
+  scan->angle_min_radians = refined ? mean_bearing - slope * mean_beam : start;
+}
 
-  const std::size_t beams = static_cast<std::size_t>(last_beam) + 1;
-  scan.ranges_meters.assign(beams, static_cast<float>(options.no_return_range_meters));
+// Fills `beams` ranges with the nearest point of each beam (beam round((bearing - start) /
+// increment), the last one taking any beyond it), no_return_range_meters where none falls;
+// returns the points behind a nearer one.
+std::size_t BinRanges(const std::vector<Polar>& polar, double start, double increment,
+                      std::size_t beams, const PcdDirectoryReaderOptions& options,
+                      LaserScan* scan) {
+  const auto beam_of = [&](double bearing) {
+    return static_cast<std::size_t>(std::llround((Unwrap(bearing, start) - start) / increment));
+  };
+  scan->ranges_meters.assign(beams, static_cast<float>(options.no_return_range_meters));
   std::vector<std::size_t> hits(beams, 0);
   for (const Polar& p : polar) {
     const std::size_t beam = std::min(beam_of(p.bearing), beams - 1);
     ++hits[beam];
-    scan.ranges_meters[beam] = std::min(scan.ranges_meters[beam], static_cast<float>(p.range));
+    scan->ranges_meters[beam] = std::min(scan->ranges_meters[beam], static_cast<float>(p.range));
   }
-  if (points_behind_nearer != nullptr) {
-    for (const std::size_t h : hits) *points_behind_nearer += h > 1 ? h - 1 : 0;
+  std::size_t behind = 0;
+  for (const std::size_t h : hits) behind += h > 1 ? h - 1 : 0;
+  return behind;
+}
+
+}  // namespace
+
+LaserScan PointsToLaserScan(const Points2f& points_laser, const PcdDirectoryReaderOptions& options,
+                            std::size_t* points_behind_nearer) {
+  Validate(options);
+  const std::vector<Polar> polar = SortedPolar(points_laser);
+  if (points_behind_nearer != nullptr) *points_behind_nearer = 0;
+  LaserScan scan;
+  scan.no_return_range_meters = options.no_return_range_meters;
+  if (polar.empty()) return scan;
+
+  const std::vector<double> distinct = DistinctBearings(polar, options.same_bearing_radians);
+  if (distinct.size() == 1) {
+    const std::size_t behind = FillSingleBeam(polar, distinct.front(), options, &scan);
+    if (points_behind_nearer != nullptr) *points_behind_nearer = behind;
+    return scan;
   }
+  const std::vector<double> unwrapped = UnwrapFromWidestGap(distinct);
+  const double start = unwrapped.front();
+  const double increment = LowerMedianGap(unwrapped);
+  const double last_beam = std::round((unwrapped.back() - start) / increment);
+  if (!(last_beam + 1.0 <= static_cast<double>(options.max_beams))) {
+    throw std::length_error("the points' bearings give a beam spacing of " +
+                            std::to_string(increment) + " rad over " +
+                            std::to_string(unwrapped.back() - start) + " rad: more than " +
+                            std::to_string(options.max_beams) + " beams (max_beams)");
+  }
+  FitBeamAngles(unwrapped, start, increment, &scan);
+  const std::size_t beams = static_cast<std::size_t>(last_beam) + 1;
+  const std::size_t behind = BinRanges(polar, start, increment, beams, options, &scan);
+  if (points_behind_nearer != nullptr) *points_behind_nearer = behind;
   return scan;
 }
 
