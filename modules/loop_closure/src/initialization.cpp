@@ -100,6 +100,115 @@ Eigen::VectorXd SolveSymmetric(int n, const Triplets& triplets, const Eigen::Vec
   return solver.solve(rhs);
 }
 
+// Unwrapped orientations along the tree, from the fixed vertex's.
+std::vector<double> TreeOrientations(const PoseGraph& graph, const Tree& tree) {
+  std::vector<double> tree_theta(graph.size(), 0.0);
+  tree_theta[graph.fixed_vertex] = graph.poses[graph.fixed_vertex].theta();
+  for (std::size_t v : tree.order) {
+    const std::size_t k = tree.parent_edge[v];
+    if (k == kNone) continue;
+    const PoseEdge& edge = graph.edges[k];
+    const std::size_t parent = Other(edge, v);
+    tree_theta[v] = tree_theta[parent] + (edge.from == parent ? 1.0 : -1.0) * edge.measurement.theta();
+  }
+  return tree_theta;
+}
+
+// The unknown of each vertex (-1 for the fixed one), numbered in a fill-reducing order of the
+// poses (both systems have the graph's pattern); `count` receives the number of unknowns.
+std::vector<int> NumberUnknowns(const PoseGraph& graph, int* count) {
+  std::vector<int> variable(graph.size(), -1);
+  *count = 0;
+  for (std::size_t v = 0; v < graph.size(); ++v)
+    if (v != graph.fixed_vertex) variable[v] = (*count)++;
+  std::vector<std::pair<int, int>> pairs;
+  for (const PoseEdge& edge : graph.edges)
+    if (variable[edge.from] >= 0 && variable[edge.to] >= 0) pairs.emplace_back(variable[edge.from], variable[edge.to]);
+  const std::vector<int> position = internal::MinimumDegreeOrder(static_cast<std::size_t>(*count), pairs);
+  for (int& i : variable)
+    if (i >= 0) i = position[i];
+  return variable;
+}
+
+// 1. Orientations: minimise Σ w (θⱼ − θᵢ − δᵢⱼ)², δᵢⱼ = θ_z + 2πk unwrapped against the tree.
+// Returns every vertex's orientation, the fixed vertex keeping its tree orientation.
+std::vector<double> SolveOrientations(const PoseGraph& graph, const std::vector<double>& tree_theta,
+                                      const std::vector<int>& variable, int count) {
+  Triplets triplets;
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(count);
+  for (const PoseEdge& edge : graph.edges) {
+    const double z = edge.measurement.theta();
+    const double turns = std::round((tree_theta[edge.to] - tree_theta[edge.from] - z) / (2.0 * M_PI));
+    const double delta = z + 2.0 * M_PI * turns;
+    const double covariance = edge.information.inverse()(2, 2);
+    const double w = covariance > 0.0 && std::isfinite(covariance) ? 1.0 / covariance : edge.information(2, 2);
+    const int i = variable[edge.from], j = variable[edge.to];
+    // Residual θⱼ − θᵢ − δ with a fixed endpoint moved to the right-hand side.
+    double known = -delta;
+    if (i < 0) known -= tree_theta[edge.from];
+    if (j < 0) known += tree_theta[edge.to];
+    if (i >= 0) {
+      triplets.emplace_back(i, i, w);
+      rhs[i] += w * known;
+    }
+    if (j >= 0) {
+      triplets.emplace_back(j, j, w);
+      rhs[j] -= w * known;
+    }
+    if (i >= 0 && j >= 0) {
+      triplets.emplace_back(i, j, -w);
+      triplets.emplace_back(j, i, -w);
+    }
+  }
+  const Eigen::VectorXd theta = SolveSymmetric(count, triplets, rhs, "orientation");
+  std::vector<double> orientation(graph.size(), tree_theta[graph.fixed_vertex]);
+  for (std::size_t v = 0; v < graph.size(); ++v)
+    if (variable[v] >= 0) orientation[v] = theta[variable[v]];
+  return orientation;
+}
+
+// The 2 x 2 block of unknowns (r, c) of the position system.
+void AddBlock(int r, int c, const Eigen::Matrix2d& block, Triplets* triplets) {
+  for (int a = 0; a < 2; ++a)
+    for (int b = 0; b < 2; ++b) triplets->emplace_back(2 * r + a, 2 * c + b, block(a, b));
+}
+
+// 2. Positions: minimise Σ dᵀ M d, d = tⱼ − tᵢ − Rᵢ t_z, M = Rᵢ R_z I_tt R_zᵀ Rᵢᵀ, with the
+// orientations fixed. Sets every pose but the fixed one.
+void SolvePositions(const std::vector<double>& orientation, const std::vector<int>& variable, int count,
+                    PoseGraph& graph) {
+  Triplets triplets;
+  Eigen::VectorXd position_rhs = Eigen::VectorXd::Zero(2 * count);
+  const Eigen::Vector2d fixed_position = graph.poses[graph.fixed_vertex].translation();
+  for (const PoseEdge& edge : graph.edges) {
+    const Eigen::Matrix2d ri = Eigen::Rotation2Dd(orientation[edge.from]).toRotationMatrix();
+    const Eigen::Matrix2d rotation = ri * edge.measurement.rotation();
+    const Eigen::Matrix2d m = rotation * edge.information.topLeftCorner<2, 2>() * rotation.transpose();
+    const int i = variable[edge.from], j = variable[edge.to];
+    Eigen::Vector2d known = -ri * edge.measurement.translation();
+    if (i < 0) known -= fixed_position;
+    if (j < 0) known += fixed_position;
+    if (i >= 0) {
+      AddBlock(i, i, m, &triplets);
+      position_rhs.segment<2>(2 * i) += m * known;
+    }
+    if (j >= 0) {
+      AddBlock(j, j, m, &triplets);
+      position_rhs.segment<2>(2 * j) -= m * known;
+    }
+    if (i >= 0 && j >= 0) {
+      AddBlock(i, j, -m, &triplets);
+      AddBlock(j, i, -m, &triplets);
+    }
+  }
+  const Eigen::VectorXd positions = SolveSymmetric(2 * count, triplets, position_rhs, "position");
+  for (std::size_t v = 0; v < graph.size(); ++v) {
+    if (variable[v] < 0) continue;
+    const int i = variable[v];
+    graph.poses[v] = Pose2(positions[2 * i], positions[2 * i + 1], orientation[v]);
+  }
+}
+
 }  // namespace
 
 void InitializeChain(PoseGraph& graph) {
@@ -134,99 +243,11 @@ void InitializeSpanningTree(PoseGraph& graph) {
 void InitializeLago(PoseGraph& graph) {
   CheckGraph(graph);
   if (graph.size() < 2) return;
-  const Tree tree = BreadthFirstTree(graph);
-  const std::size_t fixed = graph.fixed_vertex;
-
-  // Unwrapped orientations along the tree.
-  std::vector<double> tree_theta(graph.size(), 0.0);
-  tree_theta[fixed] = graph.poses[fixed].theta();
-  for (std::size_t v : tree.order) {
-    const std::size_t k = tree.parent_edge[v];
-    if (k == kNone) continue;
-    const PoseEdge& edge = graph.edges[k];
-    const std::size_t parent = Other(edge, v);
-    tree_theta[v] = tree_theta[parent] + (edge.from == parent ? 1.0 : -1.0) * edge.measurement.theta();
-  }
-
-  // Unknowns numbered in a fill-reducing order of the poses (both systems have the graph's pattern).
-  std::vector<int> variable(graph.size(), -1);
+  const std::vector<double> tree_theta = TreeOrientations(graph, BreadthFirstTree(graph));
   int count = 0;
-  for (std::size_t v = 0; v < graph.size(); ++v)
-    if (v != fixed) variable[v] = count++;
-  std::vector<std::pair<int, int>> pairs;
-  for (const PoseEdge& edge : graph.edges)
-    if (variable[edge.from] >= 0 && variable[edge.to] >= 0) pairs.emplace_back(variable[edge.from], variable[edge.to]);
-  const std::vector<int> position = internal::MinimumDegreeOrder(static_cast<std::size_t>(count), pairs);
-  for (int& i : variable)
-    if (i >= 0) i = position[i];
-
-  // 1. Orientations: minimise Σ w (θⱼ − θᵢ − δᵢⱼ)², δᵢⱼ = θ_z + 2πk unwrapped against the tree.
-  Triplets triplets;
-  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(count);
-  for (const PoseEdge& edge : graph.edges) {
-    const double z = edge.measurement.theta();
-    const double turns = std::round((tree_theta[edge.to] - tree_theta[edge.from] - z) / (2.0 * M_PI));
-    const double delta = z + 2.0 * M_PI * turns;
-    const double covariance = edge.information.inverse()(2, 2);
-    const double w = covariance > 0.0 && std::isfinite(covariance) ? 1.0 / covariance : edge.information(2, 2);
-    const int i = variable[edge.from], j = variable[edge.to];
-    // Residual θⱼ − θᵢ − δ with a fixed endpoint moved to the right-hand side.
-    double known = -delta;
-    if (i < 0) known -= tree_theta[edge.from];
-    if (j < 0) known += tree_theta[edge.to];
-    if (i >= 0) {
-      triplets.emplace_back(i, i, w);
-      rhs[i] += w * known;
-    }
-    if (j >= 0) {
-      triplets.emplace_back(j, j, w);
-      rhs[j] -= w * known;
-    }
-    if (i >= 0 && j >= 0) {
-      triplets.emplace_back(i, j, -w);
-      triplets.emplace_back(j, i, -w);
-    }
-  }
-  const Eigen::VectorXd theta = SolveSymmetric(count, triplets, rhs, "orientation");
-  std::vector<double> orientation(graph.size(), tree_theta[fixed]);
-  for (std::size_t v = 0; v < graph.size(); ++v)
-    if (variable[v] >= 0) orientation[v] = theta[variable[v]];
-
-  // 2. Positions: minimise Σ dᵀ M d, d = tⱼ − tᵢ − Rᵢ t_z, M = Rᵢ R_z I_tt R_zᵀ Rᵢᵀ.
-  triplets.clear();
-  Eigen::VectorXd position_rhs = Eigen::VectorXd::Zero(2 * count);
-  const Eigen::Vector2d fixed_position = graph.poses[fixed].translation();
-  for (const PoseEdge& edge : graph.edges) {
-    const Eigen::Matrix2d ri = Eigen::Rotation2Dd(orientation[edge.from]).toRotationMatrix();
-    const Eigen::Matrix2d rotation = ri * edge.measurement.rotation();
-    const Eigen::Matrix2d m = rotation * edge.information.topLeftCorner<2, 2>() * rotation.transpose();
-    const int i = variable[edge.from], j = variable[edge.to];
-    Eigen::Vector2d known = -ri * edge.measurement.translation();
-    if (i < 0) known -= fixed_position;
-    if (j < 0) known += fixed_position;
-    auto add_block = [&](int r, int c, const Eigen::Matrix2d& block) {
-      for (int a = 0; a < 2; ++a)
-        for (int b = 0; b < 2; ++b) triplets.emplace_back(2 * r + a, 2 * c + b, block(a, b));
-    };
-    if (i >= 0) {
-      add_block(i, i, m);
-      position_rhs.segment<2>(2 * i) += m * known;
-    }
-    if (j >= 0) {
-      add_block(j, j, m);
-      position_rhs.segment<2>(2 * j) -= m * known;
-    }
-    if (i >= 0 && j >= 0) {
-      add_block(i, j, -m);
-      add_block(j, i, -m);
-    }
-  }
-  const Eigen::VectorXd positions = SolveSymmetric(2 * count, triplets, position_rhs, "position");
-  for (std::size_t v = 0; v < graph.size(); ++v) {
-    if (variable[v] < 0) continue;
-    const int i = variable[v];
-    graph.poses[v] = Pose2(positions[2 * i], positions[2 * i + 1], orientation[v]);
-  }
+  const std::vector<int> variable = NumberUnknowns(graph, &count);
+  const std::vector<double> orientation = SolveOrientations(graph, tree_theta, variable, count);
+  SolvePositions(orientation, variable, count, graph);
 }
 
 void Initialize(PoseGraph& graph, Initialization initialization) {

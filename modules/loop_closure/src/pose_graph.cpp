@@ -238,6 +238,107 @@ void ApplyStep(const NormalEquations& equations, const Eigen::VectorXd& step, Po
   }
 }
 
+// What the iterations carry from one to the next.
+struct IterationState {
+  double cost = 0.0;    ///< robust χ² at the linearisation point
+  double lambda = 0.0;  ///< Levenberg-Marquardt damping
+  double nu = 2.0;      ///< λ's growth factor on the next failure
+  Eigen::VectorXd step; ///< the last solution of the normal equations
+};
+
+enum class Outcome { kGoOn, kConverged, kSolverFailed };
+
+// Grows λ by ν, and ν by 2; false when λ has left its range (beyond 1e16, or not finite).
+bool DampHarder(IterationState* state) {
+  state->lambda *= state->nu;
+  state->nu *= 2.0;
+  return std::isfinite(state->lambda) && !(state->lambda > 1e16);
+}
+
+// After a Levenberg-Marquardt step that did not lower the cost (and was undone): damps harder.
+// Converged when λ leaves its range (no step lowers the cost: a minimum) or when the step
+// would have changed the cost by less than the tolerance.
+Outcome RejectStep(const OptimizerOptions& options, double new_cost, double predicted,
+                   IterationState* state) {
+  if (!DampHarder(state)) return Outcome::kConverged;
+  if (std::abs(state->cost - new_cost) <= options.relative_chi_square_tolerance * state->cost &&
+      predicted <= options.relative_chi_square_tolerance * state->cost) {
+    return Outcome::kConverged;
+  }
+  return Outcome::kGoOn;
+}
+
+// One iteration from the linearisation at the graph's poses: solves for a step and applies it,
+// then relinearises. Levenberg-Marquardt damps the system first, and undoes a step that does not
+// lower the cost.
+Outcome Iterate(NormalEquations& equations, const OptimizerOptions& options, PoseGraph& graph,
+                IterationState* state) {
+  const bool lm = options.algorithm == Algorithm::kLevenbergMarquardt;
+  if (lm) equations.Damp(state->lambda);
+  if (!equations.Solve(&state->step)) {
+    // Not positive definite even when damped: damp harder.
+    if (!lm || !DampHarder(state)) return Outcome::kSolverFailed;
+    return Outcome::kGoOn;
+  }
+  const Eigen::VectorXd& step = state->step;
+  // A step below round-off of the coordinates: at the minimum (χ² near 0 when the measurements
+  // agree exactly, where the relative fall is all noise).
+  const bool negligible_step = step.lpNorm<Eigen::Infinity>() <= kNegligibleStep;
+  const std::vector<Pose2> previous = graph.poses;
+  ApplyStep(equations, step, &graph);
+  const double new_cost = RobustChiSquare(graph, options.kernel, options.kernel_width);
+  const double cost = state->cost;
+  if (lm) {
+    // Gain ratio: actual fall over the fall the damped quadratic model predicts, δᵀ(Dδ − b)
+    // with D the damping (the model of Σ eᵀIe is χ² + 2bᵀδ + δᵀHδ, and (H + D)δ = −b).
+    const double predicted = step.dot(equations.damping().cwiseProduct(step) - equations.gradient());
+    const double rho = predicted > 0.0 ? (cost - new_cost) / predicted : -1.0;
+    if (negligible_step && std::isfinite(new_cost) && new_cost <= cost * (1.0 + 1e-12)) {
+      return Outcome::kConverged;
+    }
+    if (rho <= 0.0 || !std::isfinite(new_cost)) {
+      graph.poses = previous;
+      return RejectStep(options, new_cost, predicted, state);
+    }
+    // Nielsen's update (Madsen, Nielsen & Tingleff 2004, "Methods for non-linear least squares
+    // problems", Sec. 3.2): shrink λ by up to 3 after a good step, grow it by ν, 2ν, ... on failures.
+    state->lambda *= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3));
+    state->nu = 2.0;
+  }
+  const double fall = cost - new_cost;
+  state->cost = equations.Linearize(graph, options);
+  if (negligible_step ||
+      std::abs(fall) <= options.relative_chi_square_tolerance * std::max(state->cost + fall, 0.0)) {
+    return Outcome::kConverged;
+  }
+  return Outcome::kGoOn;
+}
+
+// Iterates until convergence, a solver failure or max_iterations; sets those fields of `result`.
+// The graph has two vertices or more, an edge or more and a valid fixed vertex.
+void RunIterations(PoseGraph& graph, const OptimizerOptions& options, OptimizationResult* result) {
+  NormalEquations equations(graph);
+  IterationState state;
+  state.cost = equations.Linearize(graph, options);
+  state.lambda = options.initial_lambda;
+  while (result->iterations < options.max_iterations) {
+    if (state.cost <= 0.0) {
+      result->converged = true;
+      return;
+    }
+    ++result->iterations;
+    const Outcome outcome = Iterate(equations, options, graph, &state);
+    if (outcome == Outcome::kConverged) {
+      result->converged = true;
+      return;
+    }
+    if (outcome == Outcome::kSolverFailed) {
+      result->solver_failed = true;
+      return;
+    }
+  }
+}
+
 }  // namespace
 
 std::size_t PoseGraph::AddVertex(long id, const Pose2& pose) {
@@ -328,90 +429,17 @@ OptimizationResult Optimize(PoseGraph& graph, const OptimizerOptions& options) {
   OptimizationResult result;
   result.initial_chi_square = ChiSquare(graph);
   result.initial_robust_chi_square = RobustChiSquare(graph, options.kernel, options.kernel_width);
-  auto finish = [&] {
-    result.final_chi_square = ChiSquare(graph);
-    result.final_robust_chi_square = RobustChiSquare(graph, options.kernel, options.kernel_width);
-    result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    return result;
-  };
   if (graph.size() < 2 || graph.edges.empty()) {
     result.converged = true;
-    return finish();
+  } else {
+    if (graph.fixed_vertex >= graph.size())
+      throw std::invalid_argument("PoseGraph.fixed_vertex is not a vertex index");
+    RunIterations(graph, options, &result);
   }
-  if (graph.fixed_vertex >= graph.size())
-    throw std::invalid_argument("PoseGraph.fixed_vertex is not a vertex index");
-
-  NormalEquations equations(graph);
-  Eigen::VectorXd step;
-  double cost = equations.Linearize(graph, options);
-  const bool lm = options.algorithm == Algorithm::kLevenbergMarquardt;
-  double lambda = options.initial_lambda;
-  double nu = 2.0;
-  while (result.iterations < options.max_iterations) {
-    if (cost <= 0.0) {
-      result.converged = true;
-      break;
-    }
-    if (lm) equations.Damp(lambda);
-    ++result.iterations;
-    const bool solved = equations.Solve(&step);
-    if (!solved && !lm) {
-      result.solver_failed = true;
-      break;
-    }
-    if (!solved) {  // not positive definite even when damped: damp harder
-      lambda *= nu;
-      nu *= 2.0;
-      if (!std::isfinite(lambda) || lambda > 1e16) {
-        result.solver_failed = true;
-        break;
-      }
-      continue;
-    }
-    // A step below round-off of the coordinates: at the minimum (χ² near 0 when the measurements
-    // agree exactly, where the relative fall is all noise).
-    const bool negligible_step = step.lpNorm<Eigen::Infinity>() <= kNegligibleStep;
-    const std::vector<Pose2> previous = graph.poses;
-    ApplyStep(equations, step, &graph);
-    const double new_cost = RobustChiSquare(graph, options.kernel, options.kernel_width);
-    if (lm) {
-      // Gain ratio: actual fall over the fall the damped quadratic model predicts, δᵀ(Dδ − b)
-      // with D the damping (the model of Σ eᵀIe is χ² + 2bᵀδ + δᵀHδ, and (H + D)δ = −b).
-      const double predicted = step.dot(equations.damping().cwiseProduct(step) - equations.gradient());
-      const double rho = predicted > 0.0 ? (cost - new_cost) / predicted : -1.0;
-      if (negligible_step && std::isfinite(new_cost) && new_cost <= cost * (1.0 + 1e-12)) {
-        result.converged = true;
-        break;
-      }
-      if (rho <= 0.0 || !std::isfinite(new_cost)) {
-        graph.poses = previous;
-        lambda *= nu;
-        nu *= 2.0;
-        if (!std::isfinite(lambda) || lambda > 1e16) {  // no step lowers the cost: a minimum
-          result.converged = true;
-          break;
-        }
-        // A rejected step that would change the cost by less than the tolerance is convergence.
-        if (std::abs(cost - new_cost) <= options.relative_chi_square_tolerance * cost &&
-            predicted <= options.relative_chi_square_tolerance * cost) {
-          result.converged = true;
-          break;
-        }
-        continue;
-      }
-      // Nielsen's update (Madsen, Nielsen & Tingleff 2004, "Methods for non-linear least squares
-      // problems", Sec. 3.2): shrink λ by up to 3 after a good step, grow it by ν, 2ν, ... on failures.
-      lambda *= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3));
-      nu = 2.0;
-    }
-    const double fall = cost - new_cost;
-    cost = equations.Linearize(graph, options);
-    if (negligible_step || std::abs(fall) <= options.relative_chi_square_tolerance * std::max(cost + fall, 0.0)) {
-      result.converged = true;
-      break;
-    }
-  }
-  return finish();
+  result.final_chi_square = ChiSquare(graph);
+  result.final_robust_chi_square = RobustChiSquare(graph, options.kernel, options.kernel_width);
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
 }
 
 }  // namespace raslam::loop_closure
