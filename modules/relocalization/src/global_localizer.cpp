@@ -72,6 +72,129 @@ bool Distinct(const Pose2& a, const Pose2& b, double meters, double radians) {
          std::abs(NormalizeAngle(a.theta() - b.theta())) > radians;
 }
 
+// Candidate positions: the centres of a lattice of free cells of `known` away from walls.
+std::vector<Eigen::Vector2d> CandidatePositions(const grid::OccupancyGrid& grid, const grid::CellBox& known,
+                                                const GlobalLocalizerOptions& options) {
+  const int step = std::max(1, static_cast<int>(std::lround(options.position_step_meters / grid.resolution_meters())));
+  std::vector<Eigen::Vector2d> positions;
+  for (int cy = known.min_cy; cy <= known.max_cy(); cy += step) {
+    for (int cx = known.min_cx; cx <= known.max_cx(); cx += step) {
+      if (grid.CellOccupancy(cx, cy) != grid::Occupancy::kFree) continue;
+      const Eigen::Vector2d center = grid.CellCenter(cx, cy);
+      if (grid.DistanceToObstacleMeters(center) < options.min_obstacle_distance_meters) continue;
+      positions.push_back(center);
+    }
+  }
+  return positions;
+}
+
+// The score of every cell, exp(−d²/2σ²) of its distance to the nearest occupied cell, in a
+// dense array over the known box (cells outside it score 0): the search's one lookup per point.
+struct ScoreField {
+  std::vector<float> score_of_cell;  ///< row-major from the box's corner
+  int width;                         ///< cells
+  int height;                        ///< cells
+  double origin_x;                   ///< metres, the box's corner
+  double origin_y;
+  double inverse_resolution;         ///< cells per metre
+};
+
+ScoreField MakeScoreField(const grid::OccupancyGrid& grid, const grid::CellBox& known, double sigma_meters) {
+  const double resolution = grid.resolution_meters();
+  ScoreField field;
+  field.inverse_resolution = 1.0 / resolution;
+  field.width = known.width;
+  field.height = known.height;
+  const int width = field.width, height = field.height;
+  field.score_of_cell.resize(static_cast<std::size_t>(width) * static_cast<std::size_t>(height));
+  const double two_sigma_squared = 2.0 * sigma_meters * sigma_meters;
+  for (int y = 0; y < height; ++y) {
+    for (int x = 0; x < width; ++x) {
+      const double d = grid.DistanceToObstacleMeters(grid.CellCenter(known.min_cx + x, known.min_cy + y));
+      field.score_of_cell[static_cast<std::size_t>(y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(x)] =
+          static_cast<float>(std::exp(-d * d / two_sigma_squared));
+    }
+  }
+  field.origin_x = known.min_cx * resolution;
+  field.origin_y = known.min_cy * resolution;
+  return field;
+}
+
+// The score of the points `rotated` (in cells, from the field's corner) placed at
+// `position_cells`, or a value <= `threshold` once they can no longer beat it (each point adds
+// at most 1) or their prefix scores too little.
+double ScorePlacement(const ScoreField& field, const std::vector<Eigen::Vector2d>& rotated,
+                      const Eigen::Vector2d& position_cells, double threshold) {
+  const int width = field.width, height = field.height;
+  double score = 0.0;
+  double remaining = static_cast<double>(rotated.size());
+  for (std::size_t i = 0; i < rotated.size(); ++i) {
+    const Eigen::Vector2d& r = rotated[i];
+    const double fx = position_cells.x() + r.x(), fy = position_cells.y() + r.y();
+    // Truncation is the floor here: negative coordinates are outside and skipped first.
+    if (fx >= 0.0 && fy >= 0.0 && fx < width && fy < height)
+      score += field.score_of_cell[static_cast<std::size_t>(fy) * static_cast<std::size_t>(width) +
+                                   static_cast<std::size_t>(fx)];
+    remaining -= 1.0;
+    if (score + remaining <= threshold) break;
+    if (i + 1 == kPrefixPoints && score < kPrefixFraction * threshold * kPrefixPoints / rotated.size()) {
+      score = -1.0;
+      break;
+    }
+  }
+  return score;
+}
+
+// The best `keep` poses of the points over the positions and a full turn of headings, best
+// first. They are kept in a min-heap; a pose that can no longer beat its smallest stops being
+// scored.
+std::vector<Candidate> BestCandidates(const Points& points, const std::vector<Eigen::Vector2d>& positions,
+                                      const ScoreField& field, std::size_t keep, double heading_step_radians) {
+  const double inverse_resolution = field.inverse_resolution;
+  std::priority_queue<Candidate> best;
+  const int headings = std::max(1, static_cast<int>(std::ceil(2.0 * M_PI / heading_step_radians)));
+  std::vector<Eigen::Vector2d> rotated(points.size());
+  for (int h = 0; h < headings; ++h) {
+    const double theta = -M_PI + 2.0 * M_PI * h / headings;
+    const double c = std::cos(theta), s = std::sin(theta);
+    for (std::size_t i = 0; i < points.size(); ++i)  // in cells, from the known box's corner
+      rotated[i] = Eigen::Vector2d(c * points[i].x() - s * points[i].y() - field.origin_x,
+                                   s * points[i].x() + c * points[i].y() - field.origin_y) * inverse_resolution;
+    for (const Eigen::Vector2d& position : positions) {
+      const double threshold = best.size() < keep ? -1.0 : best.top().score;
+      const double score = ScorePlacement(field, rotated, position * inverse_resolution, threshold);
+      if (score <= threshold) continue;
+      best.push({score, Pose2(position.x(), position.y(), theta)});
+      if (best.size() > keep) best.pop();
+    }
+  }
+  std::vector<Candidate> ranked;
+  while (!best.empty()) {
+    ranked.push_back(best.top());
+    best.pop();
+  }
+  std::reverse(ranked.begin(), ranked.end());  // best first
+  return ranked;
+}
+
+// Up to options.hypotheses of the ranked candidates, in rank order, each distinct from those
+// before it.
+std::vector<Hypothesis> DistinctHypotheses(const std::vector<Candidate>& ranked,
+                                           const GlobalLocalizerOptions& options) {
+  std::vector<Hypothesis> hypotheses;
+  for (const Candidate& candidate : ranked) {
+    if (hypotheses.size() >= options.hypotheses) break;
+    const bool distinct = std::all_of(hypotheses.begin(), hypotheses.end(), [&](const Hypothesis& h) {
+      return Distinct(h.map_from_robot, candidate.pose, options.distinct_meters, options.distinct_radians);
+    });
+    if (!distinct) continue;
+    Hypothesis h;
+    h.map_from_robot = candidate.pose;
+    hypotheses.push_back(h);
+  }
+  return hypotheses;
+}
+
 }  // namespace
 
 double Hypothesis::mean_recent_agreement() const {
@@ -102,91 +225,14 @@ std::vector<Hypothesis> GlobalLocalizer::Search(const Points& points_robot) cons
   const grid::OccupancyGrid& grid = *grid_;
   const Points points = Spread(points_robot, options_.search_points);
   if (points.size() < 3 || grid.known_bounds().empty()) return {};
-
-  // Candidate positions: the centres of a lattice of free cells away from walls.
   const grid::CellBox known = grid.known_bounds();
-  const int step = std::max(1, static_cast<int>(std::lround(options_.position_step_meters / grid.resolution_meters())));
-  std::vector<Eigen::Vector2d> positions;
-  for (int cy = known.min_cy; cy <= known.max_cy(); cy += step) {
-    for (int cx = known.min_cx; cx <= known.max_cx(); cx += step) {
-      if (grid.CellOccupancy(cx, cy) != grid::Occupancy::kFree) continue;
-      const Eigen::Vector2d center = grid.CellCenter(cx, cy);
-      if (grid.DistanceToObstacleMeters(center) < options_.min_obstacle_distance_meters) continue;
-      positions.push_back(center);
-    }
-  }
+  const std::vector<Eigen::Vector2d> positions = CandidatePositions(grid, known, options_);
   if (positions.empty()) return {};
 
-  // The score of every cell, exp(−d²/2σ²) of its distance to the nearest occupied cell, in a
-  // dense array over the known box (cells outside it score 0): the search's one lookup per point.
-  const double resolution = grid.resolution_meters();
-  const double inverse_resolution = 1.0 / resolution;
-  const int width = known.width, height = known.height;
-  std::vector<float> score_of_cell(static_cast<std::size_t>(width) * static_cast<std::size_t>(height));
-  const double two_sigma_squared = 2.0 * options_.search_sigma_meters * options_.search_sigma_meters;
-  for (int y = 0; y < height; ++y) {
-    for (int x = 0; x < width; ++x) {
-      const double d = grid.DistanceToObstacleMeters(grid.CellCenter(known.min_cx + x, known.min_cy + y));
-      score_of_cell[static_cast<std::size_t>(y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(x)] =
-          static_cast<float>(std::exp(-d * d / two_sigma_squared));
-    }
-  }
-  const double origin_x = known.min_cx * resolution, origin_y = known.min_cy * resolution;
-
-  // The best raw candidates, kept in a min-heap; a pose that can no longer beat its smallest
-  // stops being scored (each point adds at most 1).
-  const std::size_t keep = options_.hypotheses * 20;
-  std::priority_queue<Candidate> best;
-  const int headings = std::max(1, static_cast<int>(std::ceil(2.0 * M_PI / options_.heading_step_radians)));
-  std::vector<Eigen::Vector2d> rotated(points.size());
-  for (int h = 0; h < headings; ++h) {
-    const double theta = -M_PI + 2.0 * M_PI * h / headings;
-    const double c = std::cos(theta), s = std::sin(theta);
-    for (std::size_t i = 0; i < points.size(); ++i)  // in cells, from the known box's corner
-      rotated[i] = Eigen::Vector2d(c * points[i].x() - s * points[i].y() - origin_x,
-                                   s * points[i].x() + c * points[i].y() - origin_y) * inverse_resolution;
-    for (const Eigen::Vector2d& position : positions) {
-      const double threshold = best.size() < keep ? -1.0 : best.top().score;
-      const Eigen::Vector2d position_cells = position * inverse_resolution;
-      double score = 0.0;
-      double remaining = static_cast<double>(rotated.size());
-      for (std::size_t i = 0; i < rotated.size(); ++i) {
-        const Eigen::Vector2d& r = rotated[i];
-        const double fx = position_cells.x() + r.x(), fy = position_cells.y() + r.y();
-        // Truncation is the floor here: negative coordinates are outside and skipped first.
-        if (fx >= 0.0 && fy >= 0.0 && fx < width && fy < height)
-          score += score_of_cell[static_cast<std::size_t>(fy) * static_cast<std::size_t>(width) +
-                                 static_cast<std::size_t>(fx)];
-        remaining -= 1.0;
-        if (score + remaining <= threshold) break;
-        if (i + 1 == kPrefixPoints && score < kPrefixFraction * threshold * kPrefixPoints / rotated.size()) {
-          score = -1.0;
-          break;
-        }
-      }
-      if (score <= threshold) continue;
-      best.push({score, Pose2(position.x(), position.y(), theta)});
-      if (best.size() > keep) best.pop();
-    }
-  }
-
-  std::vector<Candidate> ranked;
-  while (!best.empty()) {
-    ranked.push_back(best.top());
-    best.pop();
-  }
-  std::reverse(ranked.begin(), ranked.end());  // best first
-  std::vector<Hypothesis> hypotheses;
-  for (const Candidate& candidate : ranked) {
-    if (hypotheses.size() >= options_.hypotheses) break;
-    const bool distinct = std::all_of(hypotheses.begin(), hypotheses.end(), [&](const Hypothesis& h) {
-      return Distinct(h.map_from_robot, candidate.pose, options_.distinct_meters, options_.distinct_radians);
-    });
-    if (!distinct) continue;
-    Hypothesis h;
-    h.map_from_robot = candidate.pose;
-    hypotheses.push_back(h);
-  }
+  const ScoreField field = MakeScoreField(grid, known, options_.search_sigma_meters);
+  const std::vector<Candidate> ranked =
+      BestCandidates(points, positions, field, options_.hypotheses * 20, options_.heading_step_radians);
+  std::vector<Hypothesis> hypotheses = DistinctHypotheses(ranked, options_);
   for (Hypothesis& h : hypotheses) {
     const grid::LikelihoodFieldMatch refined = refiner_.Match(grid, points_robot, h.map_from_robot);
     if (refined.accepted) h.map_from_robot = refined.map_from_robot;
