@@ -104,33 +104,37 @@ struct Result {
   double blind_max_error_meters = 0.0;  // the largest position error in the blind stretch
 };
 
-// One simulated run of mode raslam with odometry: the demo building, the same noise each time.
-Result RunOnce(bool arm, bool drop_stage, bool blind, bool fixes) {
-  // Wheels that read 3 % long and drift 1 degree per metre: harmless while the laser sees.
-  raslam::sim::SimulatorOptions robot;
-  robot.odometry.bias.translation_scale_error = 0.03;
-  robot.odometry.bias.heading_drift_radians_per_meter = 1.0 * M_PI / 180.0;
-  raslam::sim::Simulator simulator(raslam::sim::MakeDemoWorld(), raslam::sim::MakeDemoPath(), robot);
-  raslam::pipeline::RunOptions options;
-  options.mode = raslam::pipeline::Mode::kRaslam;
+// The 40 s in which the laser is blinded, in the runs that blind it.
+bool InBlindStretch(double time_seconds) {
+  return time_seconds >= kBlindFromSeconds && time_seconds < kBlindFromSeconds + kBlindSeconds;
+}
 
-  // 3. The plugins: the stage at its point, the term for the filter. The Slam owns the stage;
-  //    the program keeps plain pointers to hand them what they need.
-  raslam::pipeline::Plugins plugins;
-  DropRegionStage* region = nullptr;
+// 3. The plugins: the stage at its point, the term for the filter. The Slam owns the stage;
+//    the program keeps plain pointers to hand them what they need.
+struct ProgramPlugins {
+  raslam::pipeline::Plugins plugins;  // for the Slam
+  DropRegionStage* region = nullptr;  // the stage, when there is one
+  std::shared_ptr<PositionFixTerm> fix_term;
+};
+
+ProgramPlugins MakePlugins(bool drop_stage, bool fixes) {
+  ProgramPlugins program;
   if (drop_stage) {
     auto stage = std::make_unique<DropRegionStage>(Eigen::Vector2f(0.35f, 0.05f), Eigen::Vector2f(0.45f, 0.35f));
-    region = stage.get();
-    plugins.stages.emplace_back(raslam::pipeline::StagePoint::kAfterPreprocessing, std::move(stage));
+    program.region = stage.get();
+    program.plugins.stages.emplace_back(raslam::pipeline::StagePoint::kAfterPreprocessing, std::move(stage));
   }
-  auto fix_term = std::make_shared<PositionFixTerm>();
-  if (fixes) plugins.likelihood_terms.push_back(fix_term);
-  raslam::pipeline::Slam slam(options, std::move(plugins));
+  program.fix_term = std::make_shared<PositionFixTerm>();
+  if (fixes) program.plugins.likelihood_terms.push_back(program.fix_term);
+  return program;
+}
 
-  // 4. The program's loop: a frame from the sensors, a fix when one is due, then AddFrame. The
-  //    map frame is the first pose's; a real program would place its fixes in it through a known
-  //    transform. Here the fix is the true position with 2 cm of noise (RTK GPS, or UWB beacons
-  //    nearby), once a second.
+// 4. The program's loop: a frame from the sensors, a fix when one is due, then AddFrame. The
+//    map frame is the first pose's; a real program would place its fixes in it through a known
+//    transform. Here the fix is the true position with 2 cm of noise (RTK GPS, or UWB beacons
+//    nearby), once a second.
+void RunFrames(raslam::sim::Simulator& simulator, bool arm, bool blind, bool fixes, PositionFixTerm& fix_term,
+               raslam::pipeline::Slam& slam) {
   std::mt19937 random(7);
   std::normal_distribution<double> noise(0.0, 0.02);
   std::optional<raslam::Pose2> world_from_map;
@@ -140,51 +144,66 @@ Result RunOnce(bool arm, bool drop_stage, bool blind, bool fixes) {
     if (arm) PutTheArmInView(frame.scan);
     // A laser blinded for 40 s (fog, a cover left on): no returns, the odometry alone moves the
     // robot, and nothing of the map tells it where it went.
-    if (blind && frame.time_seconds >= kBlindFromSeconds && frame.time_seconds < kBlindFromSeconds + kBlindSeconds)
+    if (blind && InBlindStretch(frame.time_seconds))
       for (float& range : frame.scan.ranges_meters) range = static_cast<float>(frame.scan.no_return_range_meters);
     const raslam::Pose2 truth = simulator.ground_truth().back().pose;
     if (!world_from_map) world_from_map = truth;
-    fix_term->Clear();
+    fix_term.Clear();
     if (fixes && frame.time_seconds >= next_fix_time) {
       const Eigen::Vector2d position = (world_from_map->inverse() * truth).translation();
-      fix_term->SetFix(position + Eigen::Vector2d(noise(random), noise(random)), 0.02);
+      fix_term.SetFix(position + Eigen::Vector2d(noise(random), noise(random)), 0.02);
       next_fix_time = frame.time_seconds + 1.0;
     }
     slam.AddFrame(frame);
   }
+}
 
-  // 5. Scored against the truth: the relation error (the field's metric, consecutive poses 1 s
-  //    apart), and the absolute error of the positions (after the best rigid alignment).
-  const raslam::pipeline::RunSummary summary = slam.Summary();
+// 5. Scored against the truth: the relation error (the field's metric, consecutive poses 1 s
+//    apart), and the absolute error of the positions (after the best rigid alignment).
+Result Score(const raslam::Trajectory& ground_truth, const raslam::Trajectory& laser_trajectory) {
   Result result;
   result.relation_error_meters =
-      raslam::eval::EvaluateRelations(raslam::sim::RelationsFromTruth(simulator.ground_truth()), summary.laser_trajectory)
+      raslam::eval::EvaluateRelations(raslam::sim::RelationsFromTruth(ground_truth), laser_trajectory)
           .translation_meters.mean;
   std::vector<raslam::eval::PositionFix> truth;
-  for (const raslam::StampedPose& p : simulator.ground_truth()) truth.push_back({p.time_seconds, p.pose.translation()});
+  for (const raslam::StampedPose& p : ground_truth) truth.push_back({p.time_seconds, p.pose.translation()});
   raslam::eval::AbsoluteTrajectoryOptions every_pose;  // exact truth: no fix is a fault
   every_pose.max_speed_meters_per_second = 1e9;
   every_pose.residual_gate_rounds = 0;
   every_pose.residual_gate_factor = 1e9;
   result.absolute_error_meters =
-      raslam::eval::EvaluateAbsoluteTrajectory(summary.laser_trajectory, truth, every_pose).rmse_meters;
-  if (region) result.dropped = region->dropped();
+      raslam::eval::EvaluateAbsoluteTrajectory(laser_trajectory, truth, every_pose).rmse_meters;
   // Where the robot was while the laser was blind: the positions of that stretch against the
   // truth, after the rigid alignment of the rest of the run.
   std::vector<Eigen::Vector2d> seen, seen_truth;
   for (std::size_t i = 0; i < truth.size(); ++i) {
-    const double t = truth[i].time_seconds;
-    if (t >= kBlindFromSeconds && t < kBlindFromSeconds + kBlindSeconds) continue;
-    seen.push_back(summary.laser_trajectory[i].pose.translation());
+    if (InBlindStretch(truth[i].time_seconds)) continue;
+    seen.push_back(laser_trajectory[i].pose.translation());
     seen_truth.push_back(truth[i].position_meters);
   }
   const raslam::Pose2 truth_from_map = raslam::eval::AlignRigid2D(seen, seen_truth);
   for (std::size_t i = 0; i < truth.size(); ++i) {
-    const double t = truth[i].time_seconds;
-    if (t < kBlindFromSeconds || t >= kBlindFromSeconds + kBlindSeconds) continue;
-    const double error = (truth_from_map * summary.laser_trajectory[i].pose.translation() - truth[i].position_meters).norm();
+    if (!InBlindStretch(truth[i].time_seconds)) continue;
+    const double error = (truth_from_map * laser_trajectory[i].pose.translation() - truth[i].position_meters).norm();
     result.blind_max_error_meters = std::max(result.blind_max_error_meters, error);
   }
+  return result;
+}
+
+// One simulated run of mode raslam with odometry: the demo building, the same noise each time.
+Result RunOnce(bool arm, bool drop_stage, bool blind, bool fixes) {
+  // Wheels that read 3 % long and drift 1 degree per metre: harmless while the laser sees.
+  raslam::sim::SimulatorOptions robot;
+  robot.odometry.bias.translation_scale_error = 0.03;
+  robot.odometry.bias.heading_drift_radians_per_meter = 1.0 * M_PI / 180.0;
+  raslam::sim::Simulator simulator(raslam::sim::MakeDemoWorld(), raslam::sim::MakeDemoPath(), robot);
+  raslam::pipeline::RunOptions options;
+  options.mode = raslam::pipeline::Mode::kRaslam;
+  ProgramPlugins program = MakePlugins(drop_stage, fixes);
+  raslam::pipeline::Slam slam(options, std::move(program.plugins));
+  RunFrames(simulator, arm, blind, fixes, *program.fix_term, slam);
+  Result result = Score(simulator.ground_truth(), slam.Summary().laser_trajectory);
+  if (program.region) result.dropped = program.region->dropped();
   return result;
 }
 
