@@ -117,21 +117,19 @@ sim::OdometryBias ParseBias(Flags& flags, const std::string& suffix) {
   return bias;
 }
 
-}  // namespace
-
-int SimulateCommand(int argc, char** argv, int first) {
-  Flags flags(argc, argv, first);
-  const std::string out = flags.Text("--out", "");
-  if (out.empty()) throw SimulateUsageError("simulate needs --out DIR");
+sim::WorldSpec ParseWorldSpec(Flags& flags) {
   sim::WorldSpec spec;
   spec.kind = ParseKind(flags.Text("--world", ""));
   spec.seed = static_cast<std::uint32_t>(flags.Count("--seed", 1, 0, 4294967295L));
   spec.width_meters = flags.Number("--width-m", spec.width_meters, 1.0, 1000.0);
   spec.height_meters = flags.Number("--height-m", spec.height_meters, 1.0, 1000.0);
   spec.laps = static_cast<int>(flags.Count("--laps", spec.laps, 2, 20));
+  return spec;
+}
 
+sim::SimulatorOptions ParseRobot(Flags& flags, std::uint32_t seed) {
   sim::SimulatorOptions robot;
-  robot.seed = spec.seed;
+  robot.seed = seed;
   SetBeams(flags.Count("--beams", 180, 2, 4000), &robot.laser);
   robot.laser.max_range_meters = flags.Number("--range-m", 30.0, 1.0, 500.0);
   robot.laser.no_return_range_meters = robot.laser.max_range_meters;
@@ -148,9 +146,12 @@ int SimulateCommand(int argc, char** argv, int first) {
   robot.laser.short_return_probability = flags.Number("--short-returns", 0.0, 0.0, 1.0);
   robot.laser.dropout_probability = flags.Number("--dropouts", robot.laser.dropout_probability, 0.0, 1.0);
   robot.scan_period_jitter_stddev_seconds = flags.Number("--jitter-s", 0.0, 0.0, 1.0);
-  const long walkers = flags.Count("--walkers", 0, 0, 200);
-  flags.CheckAllKnown();
+  return robot;
+}
 
+// The world of `spec` with `walkers` people walking its route; a spec MakeWorld rejects is a
+// usage error.
+sim::GeneratedWorld MakePopulatedWorld(const sim::WorldSpec& spec, long walkers) {
   sim::GeneratedWorld generated;
   try {
     generated = sim::MakeWorld(spec);
@@ -158,10 +159,13 @@ int SimulateCommand(int argc, char** argv, int first) {
     throw SimulateUsageError(e.what());
   }
   generated.world.walkers = sim::MakeWalkersAlong(generated.route, static_cast<int>(walkers), spec.seed);
-  sim::Simulator simulator(generated.world, generated.route, robot);
+  return generated;
+}
 
-  io::StagedOutputs outputs(out);
-  io::CarmenLogWriter log(outputs.Stage("log.clf"), robot.laser.max_range_meters);
+// Runs the simulator to its end, writing log.clf into `outputs` (committed as a file, the
+// outputs not yet); returns the odometry of every frame.
+Trajectory WriteLog(sim::Simulator& simulator, double max_range_meters, io::StagedOutputs& outputs) {
+  io::CarmenLogWriter log(outputs.Stage("log.clf"), max_range_meters);
   Trajectory odometry;
   Frame frame;
   while (simulator.Next(frame)) {
@@ -169,12 +173,13 @@ int SimulateCommand(int argc, char** argv, int first) {
     odometry.push_back({frame.timestamp, frame.time_seconds, *frame.odom_from_robot});
   }
   log.Commit();
-  const Trajectory& truth = simulator.ground_truth();
-  const std::vector<Relation> relations = sim::RelationsBySeconds(truth);
-  const eval::RelationErrors dead_reckoning = eval::EvaluateRelations(relations, odometry);
-  const double seconds = truth.back().time_seconds - truth.front().time_seconds;
-  const Pose2 drift = Between(truth.back().pose, odometry.back().pose);
+  return odometry;
+}
 
+// The world and the robot, with the odometry's bias: world.txt's first part.
+std::string DescribeRobot(const sim::GeneratedWorld& generated, const sim::SimulatorOptions& robot,
+                          const Trajectory& truth) {
+  const double seconds = truth.back().time_seconds - truth.front().time_seconds;
   char text[1024];
   std::snprintf(text, sizeof text,
                 "%s\n"
@@ -198,6 +203,15 @@ int SimulateCommand(int argc, char** argv, int first) {
                   robot.odometry.bias_after_change.heading_drift_radians_per_meter / kDegree);
     summary += text;
   }
+  return summary;
+}
+
+// The slips, the relations and the dead reckoning's errors against them: world.txt's rest.
+std::string DescribeOdometryErrors(const sim::SimulatorOptions& robot, const std::vector<Relation>& relations,
+                                   const Trajectory& odometry, const Trajectory& truth) {
+  const eval::RelationErrors dead_reckoning = eval::EvaluateRelations(relations, odometry);
+  const Pose2 drift = Between(truth.back().pose, odometry.back().pose);
+  char text[1024];
   std::snprintf(text, sizeof text,
                 "; %.1f slips per 100 m\n"
                 "relations: %zu (%zu of them revisits at least 60 s apart within 2.5 m)\n"
@@ -210,7 +224,28 @@ int SimulateCommand(int argc, char** argv, int first) {
                                                        })),
                 dead_reckoning.translation_meters.mean, dead_reckoning.rotation_radians.mean,
                 drift.translation().norm(), std::abs(drift.theta()) / kDegree);
-  summary += text;
+  return text;
+}
+
+}  // namespace
+
+int SimulateCommand(int argc, char** argv, int first) {
+  Flags flags(argc, argv, first);
+  const std::string out = flags.Text("--out", "");
+  if (out.empty()) throw SimulateUsageError("simulate needs --out DIR");
+  const sim::WorldSpec spec = ParseWorldSpec(flags);
+  const sim::SimulatorOptions robot = ParseRobot(flags, spec.seed);
+  const long walkers = flags.Count("--walkers", 0, 0, 200);
+  flags.CheckAllKnown();
+
+  const sim::GeneratedWorld generated = MakePopulatedWorld(spec, walkers);
+  sim::Simulator simulator(generated.world, generated.route, robot);
+  io::StagedOutputs outputs(out);
+  const Trajectory odometry = WriteLog(simulator, robot.laser.max_range_meters, outputs);
+  const Trajectory& truth = simulator.ground_truth();
+  const std::vector<Relation> relations = sim::RelationsBySeconds(truth);
+  const std::string summary =
+      DescribeRobot(generated, robot, truth) + DescribeOdometryErrors(robot, relations, odometry, truth);
 
   outputs.Stage("truth.tum", [&](const std::string& path) { io::WriteTum(path, truth); });
   outputs.Stage("relations.txt", [&](const std::string& path) { io::WriteRelations(path, relations); });
