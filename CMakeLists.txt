@@ -15,6 +15,14 @@ option(RASLAM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(RASLAM_BUILD_EXAMPLES "Build the example walkthroughs" ON)
 option(RASLAM_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(RASLAM_BUILD_FUZZERS "Build the libFuzzer harnesses of fuzz/ (clang only; instruments everything)" OFF)
+option(RASLAM_WARNINGS_AS_ERRORS "Compile our code with -Werror (CI's build does)" OFF)
+# Writes build/compile_commands.json, which scripts/check_style's clang-tidy reads.
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# The warnings of every target of ours (libraries, tool, examples, tests, fuzzers).
+set(RASLAM_WARNING_FLAGS -Wall -Wextra)
+if(RASLAM_WARNINGS_AS_ERRORS)
+  list(APPEND RASLAM_WARNING_FLAGS -Werror)
+endif()
 
 include(GNUInstallDirs)
 include(cmake/RaslamSanitizers.cmake)

@@ -10,7 +10,7 @@ function(raslam_add_module name)
   target_include_directories(${target} PUBLIC
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-  target_compile_options(${target} PRIVATE -Wall -Wextra)
+  target_compile_options(${target} PRIVATE ${RASLAM_WARNING_FLAGS})
   target_link_libraries(${target} PUBLIC ${ARG_PUBLIC_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
   if(RASLAM_SANITIZER_LINK_OPTIONS)
     target_link_options(${target} INTERFACE ${RASLAM_SANITIZER_LINK_OPTIONS})

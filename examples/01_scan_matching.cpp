@@ -55,16 +55,16 @@ int main(int argc, char** argv) try {
     std::printf("4. match rejected: %s\n", result.failure.c_str());
     return 1;
   }
-  std::printf("4. match accepted after %d iterations, %.0f%% of points are inliers\n",
-              result.iterations, 100.0 * result.inlier_fraction);
+  std::printf("4. match accepted after %d iterations, %.0f%% of points are inliers\n", result.iterations,
+              100.0 * result.inlier_fraction);
 
   // 5. The answer: the motion from the first pose to the second, and how sure ICP is of it. The
   //    covariance is over (x, y, theta); its diagonal gives a standard deviation per axis.
   const raslam::Pose2& motion = result.target_from_source;
   const Eigen::Matrix3d& covariance = result.covariance;
-  std::printf("5. first_from_second: x %.4f ± %.4f m, y %.4f ± %.4f m, theta %.3f ± %.3f deg\n",
-              motion.x(), std::sqrt(covariance(0, 0)), motion.y(), std::sqrt(covariance(1, 1)),
-              Degrees(motion.theta()), Degrees(std::sqrt(covariance(2, 2))));
+  std::printf("5. first_from_second: x %.4f ± %.4f m, y %.4f ± %.4f m, theta %.3f ± %.3f deg\n", motion.x(),
+              std::sqrt(covariance(0, 0)), motion.y(), std::sqrt(covariance(1, 1)), Degrees(motion.theta()),
+              Degrees(std::sqrt(covariance(2, 2))));
 
   // 6. The scans come from a simulator, so the true motion is known ("x y theta" in a text file).
   //    The error is the motion that remains between the estimate and the truth.

@@ -37,11 +37,11 @@ int main(int argc, char** argv) try {
 
   // 3. What happened: how many scans, how many could not be matched (the prediction stood in
   //    for them), and how fast compared with the time the log covers.
-  std::printf("3. %zu scans (%zu with odometry), %zu failed matches\n", summary.frames,
-              summary.frames_with_odometry, summary.failed_matches);
+  std::printf("3. %zu scans (%zu with odometry), %zu failed matches\n", summary.frames, summary.frames_with_odometry,
+              summary.failed_matches);
   const double real_time_factor = summary.real_time_factor();
-  std::printf("   %.1f s of log in %.2f s: %.0fx real time\n", summary.log_duration_seconds,
-              summary.wall_seconds, real_time_factor);
+  std::printf("   %.1f s of log in %.2f s: %.0fx real time\n", summary.log_duration_seconds, summary.wall_seconds,
+              real_time_factor);
 
   // 4. The trajectory holds the laser's pose in the map frame for every scan, stamped with the
   //    log's own timestamp text. TUM format: `timestamp x y z qx qy qz qw` per line.
@@ -54,12 +54,11 @@ int main(int argc, char** argv) try {
   //    at every later pose. Poses are matched to relations by exact timestamp text.
   if (argc < 4) return 0;
   const auto relations = raslam::io::ReadRelations(argv[3]);
-  const raslam::eval::RelationErrors errors =
-      raslam::eval::EvaluateRelations(relations, summary.laser_trajectory);
+  const raslam::eval::RelationErrors errors = raslam::eval::EvaluateRelations(relations, summary.laser_trajectory);
   std::printf("5. %zu relations used, %zu missing\n", errors.relations_used, errors.relations_missing);
-  std::printf("   translation error %.4f ± %.4f m, rotation error %.3f ± %.3f deg\n",
-              errors.translation_meters.mean, errors.translation_meters.stddev,
-              errors.rotation_radians.mean * 180.0 / M_PI, errors.rotation_radians.stddev * 180.0 / M_PI);
+  std::printf("   translation error %.4f ± %.4f m, rotation error %.3f ± %.3f deg\n", errors.translation_meters.mean,
+              errors.translation_meters.stddev, errors.rotation_radians.mean * 180.0 / M_PI,
+              errors.rotation_radians.stddev * 180.0 / M_PI);
   return errors.relations_used > 0 ? 0 : 1;
 } catch (const std::exception& e) {
   std::fprintf(stderr, "error: %s\n", e.what());

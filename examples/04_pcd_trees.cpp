@@ -71,17 +71,15 @@ int main(int argc, char** argv) try {
   }
   std::fprintf(csv, "x,y,radius,range,bearing,sigma_x,sigma_y\n");
   for (const auto& tree : trees) {
-    std::fprintf(csv, "%.4f,%.4f,%.4f,%.4f,%.5f,%.4f,%.4f\n", tree.center_robot.x(),
-                 tree.center_robot.y(), tree.radius_meters, tree.range_meters,
-                 tree.bearing_radians, std::sqrt(tree.covariance(0, 0)),
+    std::fprintf(csv, "%.4f,%.4f,%.4f,%.4f,%.5f,%.4f,%.4f\n", tree.center_robot.x(), tree.center_robot.y(),
+                 tree.radius_meters, tree.range_meters, tree.bearing_radians, std::sqrt(tree.covariance(0, 0)),
                  std::sqrt(tree.covariance(1, 1)));
   }
   if (csv != stdout && std::fclose(csv) != 0) {
     std::fprintf(stderr, "error: %s: cannot write\n", csv_path.c_str());
     return 1;
   }
-  std::fprintf(stderr, "4. %zu trunks -> %s\n", trees.size(),
-               csv_path == "-" ? "standard output" : csv_path.c_str());
+  std::fprintf(stderr, "4. %zu trunks -> %s\n", trees.size(), csv_path == "-" ? "standard output" : csv_path.c_str());
 
   // 5. The trunk centres as a cloud, at z = 0. raslam's writer is used because it also writes a
   //    cloud without points (a scan without trunks), which PCL's savePCDFileBinary refuses.

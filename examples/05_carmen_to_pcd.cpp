@@ -57,8 +57,7 @@ bool PrepareOutputDirectory(const std::string& out_dir) {
   fs::create_directories(out_dir);
   for (const auto& entry : fs::directory_iterator(out_dir)) {
     if (entry.path().extension() == ".pcd" || entry.path().filename() == "times.txt") {
-      std::fprintf(stderr, "error: %s already holds %s\n", out_dir.c_str(),
-                   entry.path().filename().c_str());
+      std::fprintf(stderr, "error: %s already holds %s\n", out_dir.c_str(), entry.path().filename().c_str());
       return false;
     }
   }
@@ -72,8 +71,7 @@ raslam::io::Points2f ReturnsAsPoints(const raslam::LaserScan& scan) {
     const double range = scan.ranges_meters[i];
     if (!(range > 0.0 && range < scan.no_return_range_meters)) continue;
     const double angle = scan.angle_min_radians + static_cast<double>(i) * scan.angle_increment_radians;
-    points.emplace_back(static_cast<float>(range * std::cos(angle)),
-                        static_cast<float>(range * std::sin(angle)));
+    points.emplace_back(static_cast<float>(range * std::cos(angle)), static_cast<float>(range * std::sin(angle)));
   }
   return points;
 }
@@ -129,13 +127,12 @@ int main(int argc, char** argv) try {
   // 6. The reader wants odometry in time order and takes the scans in time order too. Some logs
   //    stamp a scan a little before the one preceding it (Intel); sorting keeps each scan with
   //    its own odometry.
-  std::stable_sort(odometry.begin(), odometry.end(),
-                   [](const raslam::StampedPose& a, const raslam::StampedPose& b) {
-                     return a.time_seconds < b.time_seconds;
-                   });
+  std::stable_sort(odometry.begin(), odometry.end(), [](const raslam::StampedPose& a, const raslam::StampedPose& b) {
+    return a.time_seconds < b.time_seconds;
+  });
   if (!odometry.empty()) raslam::io::WriteTum(out_dir + "/odometry.tum", odometry);
-  std::printf("%zu scans (%zu points) and %zu odometry poses -> %s\n", scans, points_written,
-              odometry.size(), out_dir.c_str());
+  std::printf("%zu scans (%zu points) and %zu odometry poses -> %s\n", scans, points_written, odometry.size(),
+              out_dir.c_str());
   return scans > 0 ? 0 : 1;
 } catch (const std::exception& e) {
   std::fprintf(stderr, "error: %s\n", e.what());

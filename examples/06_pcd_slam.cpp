@@ -34,8 +34,7 @@ int main(int argc, char** argv) try {
     }
   }
   if (usage_error || pcd_dir.empty() || out_dir.empty()) {
-    std::fprintf(stderr, "usage: %s PCD_DIR OUT_DIR [--mode icp|icp+grid|raslam|raslam+lc] [--no-odometry]\n",
-                 argv[0]);
+    std::fprintf(stderr, "usage: %s PCD_DIR OUT_DIR [--mode icp|icp+grid|raslam|raslam+lc] [--no-odometry]\n", argv[0]);
     return 2;
   }
 
@@ -47,9 +46,8 @@ int main(int argc, char** argv) try {
   raslam::io::PcdDirectoryReaderOptions reader_options;
   reader_options.use_odometry = use_odometry;
   raslam::io::PcdDirectoryReader reader(pcd_dir, reader_options);
-  std::printf("1. %s: %zu scans, times from %s, %zu odometry poses\n", pcd_dir.c_str(),
-              reader.stats().scans, reader.stats().times_from_file ? "times.txt" : "the file names",
-              reader.stats().odometry_samples);
+  std::printf("1. %s: %zu scans, times from %s, %zu odometry poses\n", pcd_dir.c_str(), reader.stats().scans,
+              reader.stats().times_from_file ? "times.txt" : "the file names", reader.stats().odometry_samples);
 
   // 2. Run the pipeline of the chosen mode. `raslam` (the default) matches each scan against
   //    a local submap, fuses the match with the odometry, and corrects the pose against the
@@ -67,16 +65,17 @@ int main(int argc, char** argv) try {
   // 4. What happened.
   double path_meters = 0.0;
   for (std::size_t i = 1; i < summary.laser_trajectory.size(); ++i) {
-    path_meters += (summary.laser_trajectory[i].pose.translation() -
-                    summary.laser_trajectory[i - 1].pose.translation()).norm();
+    path_meters +=
+        (summary.laser_trajectory[i].pose.translation() - summary.laser_trajectory[i - 1].pose.translation()).norm();
   }
   const raslam::io::PcdDirectoryStats& stats = reader.stats();
-  std::printf("4. mode %s: %zu scans (%zu with odometry, %zu outside the odometry's span), "
-              "%zu failed matches\n",
-              raslam::pipeline::ToString(options.mode).c_str(), summary.frames,
-              summary.frames_with_odometry, stats.frames_outside_odometry, summary.failed_matches);
-  std::printf("   %zu points binned into beams, %zu behind a nearer point of their beam\n",
-              stats.points, stats.points_behind_nearer);
+  std::printf(
+      "4. mode %s: %zu scans (%zu with odometry, %zu outside the odometry's span), "
+      "%zu failed matches\n",
+      raslam::pipeline::ToString(options.mode).c_str(), summary.frames, summary.frames_with_odometry,
+      stats.frames_outside_odometry, summary.failed_matches);
+  std::printf("   %zu points binned into beams, %zu behind a nearer point of their beam\n", stats.points,
+              stats.points_behind_nearer);
   if (summary.features) {
     std::printf("   %zu confirmed landmarks (tree trunks, pillars)\n", summary.features->confirmed_count());
   }

@@ -1,7 +1,7 @@
 # Narrated walkthroughs, numbered in reading order. They link the umbrella target like any user.
 foreach(example 01_scan_matching 02_run_log 03_pose_graph 04_pcd_trees 05_carmen_to_pcd 06_pcd_slam 07_custom_stage)
   add_executable(raslam_example_${example} ${example}.cpp)
-  target_compile_options(raslam_example_${example} PRIVATE -Wall -Wextra)
+  target_compile_options(raslam_example_${example} PRIVATE ${RASLAM_WARNING_FLAGS})
   target_link_libraries(raslam_example_${example} PRIVATE raslam::raslam)
   set_target_properties(raslam_example_${example} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 endforeach()

@@ -6,7 +6,7 @@ add_custom_target(fuzzers)
 # raslam_fuzz_harness(<name> <libraries...>): executable fuzz_<name> from <name>_fuzzer.cpp.
 function(raslam_fuzz_harness name)
   add_executable(fuzz_${name} ${name}_fuzzer.cpp)
-  target_compile_options(fuzz_${name} PRIVATE -Wall -Wextra)
+  target_compile_options(fuzz_${name} PRIVATE ${RASLAM_WARNING_FLAGS})
   target_link_libraries(fuzz_${name} PRIVATE ${ARGN})
   target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
   set_target_properties(fuzz_${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/fuzz)

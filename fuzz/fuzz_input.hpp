@@ -20,8 +20,8 @@ namespace raslam::fuzz {
 inline const std::string& ScratchFolder() {
   static const std::string folder = [] {
     const char* tmp = std::getenv("TMPDIR");
-    std::string pattern = std::string(tmp != nullptr && *tmp != '\0' ? tmp : "/tmp") +
-                          "/raslam-fuzz-" + std::to_string(::getpid()) + "-XXXXXX";
+    std::string pattern = std::string(tmp != nullptr && *tmp != '\0' ? tmp : "/tmp") + "/raslam-fuzz-" +
+                          std::to_string(::getpid()) + "-XXXXXX";
     std::vector<char> buffer(pattern.begin(), pattern.end());
     buffer.push_back('\0');
     if (::mkdtemp(buffer.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
@@ -45,8 +45,7 @@ inline void WriteBytes(const std::string& path, std::string_view bytes) {
 
 /// The input split at lines that read exactly "%%" into at most `parts` parts (the last part keeps
 /// any further separators); missing parts are empty.
-inline std::vector<std::string_view> SplitParts(const std::uint8_t* data, std::size_t size,
-                                                std::size_t parts) {
+inline std::vector<std::string_view> SplitParts(const std::uint8_t* data, std::size_t size, std::size_t parts) {
   std::string_view rest(reinterpret_cast<const char*>(data), size);
   std::vector<std::string_view> out;
   while (out.size() + 1 < parts) {

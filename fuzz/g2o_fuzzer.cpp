@@ -27,8 +27,7 @@ bool SameGraph(const raslam::loop_closure::PoseGraph& a, const raslam::loop_clos
   for (std::size_t e = 0; e < a.edges.size(); ++e) {
     const raslam::loop_closure::PoseEdge& x = a.edges[e];
     const raslam::loop_closure::PoseEdge& y = b.edges[e];
-    if (x.from != y.from || x.to != y.to || !SamePose(x.measurement, y.measurement) ||
-        x.information != y.information)
+    if (x.from != y.from || x.to != y.to || !SamePose(x.measurement, y.measurement) || x.information != y.information)
       return false;
   }
   return true;

@@ -43,10 +43,8 @@ void ReadAll(const std::string& directory) {
     while (reader.Next(frame)) {
       const raslam::LaserScan& scan = frame.scan;
       if (scan.ranges_meters.size() > options.max_beams) std::abort();
-      if (!std::isfinite(scan.angle_min_radians) || !std::isfinite(scan.angle_increment_radians))
-        std::abort();
-      if (!reader.stats().times_from_file && frame.index > 0 &&
-          frame.time_seconds < previous_seconds) {
+      if (!std::isfinite(scan.angle_min_radians) || !std::isfinite(scan.angle_increment_radians)) std::abort();
+      if (!reader.stats().times_from_file && frame.index > 0 && frame.time_seconds < previous_seconds) {
         std::abort();
       }
       previous_seconds = frame.time_seconds;

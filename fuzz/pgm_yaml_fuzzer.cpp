@@ -28,7 +28,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     return 0;
   }
   if (map.width <= 0 || map.height <= 0) std::abort();
-  if (map.cells.size() != static_cast<std::size_t>(map.width) * static_cast<std::size_t>(map.height))
-    std::abort();
+  if (map.cells.size() != static_cast<std::size_t>(map.width) * static_cast<std::size_t>(map.height)) std::abort();
   return 0;
 }

@@ -112,12 +112,10 @@ int main(int argc, char** argv) {
     try {
       LLVMFuzzerTestOneInput(data.get(), bytes.size());
     } catch (const std::exception& error) {
-      std::fprintf(stderr, "fuzz_replay: %s: an exception escaped the harness: %s\n", input.c_str(),
-                   error.what());
+      std::fprintf(stderr, "fuzz_replay: %s: an exception escaped the harness: %s\n", input.c_str(), error.what());
       ++failures;
     } catch (...) {
-      std::fprintf(stderr, "fuzz_replay: %s: an exception of unknown type escaped the harness\n",
-                   input.c_str());
+      std::fprintf(stderr, "fuzz_replay: %s: an exception of unknown type escaped the harness\n", input.c_str());
       ++failures;
     }
   }

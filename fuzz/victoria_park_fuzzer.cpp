@@ -33,9 +33,8 @@ const std::string& Folder() {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  static const char* const kFiles[] = {
-      "original_mat/aa3_dr.txt.gz", "derived/rfsslam_measurements.dat.gz",
-      "derived/rfsslam_inputs.dat.gz", "original_mat/aa3_gpsx.txt.gz"};
+  static const char* const kFiles[] = {"original_mat/aa3_dr.txt.gz", "derived/rfsslam_measurements.dat.gz",
+                                       "derived/rfsslam_inputs.dat.gz", "original_mat/aa3_gpsx.txt.gz"};
   const std::vector<std::string_view> parts = raslam::fuzz::SplitParts(data, size, 4);
   for (std::size_t i = 0; i < 4; ++i) raslam::fuzz::WriteBytes(Folder() + "/" + kFiles[i], parts[i]);
   try {

@@ -17,7 +17,7 @@ target_compile_definitions(raslam_test_support PRIVATE
 function(raslam_add_gtest name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBRARIES;PROPERTIES" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
-  target_compile_options(${name} PRIVATE -Wall -Wextra)
+  target_compile_options(${name} PRIVATE ${RASLAM_WARNING_FLAGS})
   target_link_libraries(${name} PRIVATE raslam_test_support GTest::gtest_main ${ARG_LIBRARIES})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
   if(ARG_PROPERTIES)

@@ -18,15 +18,12 @@
 #include <exception>
 #include <optional>
 
-int main(int argc, char** argv)
-{
-  if (argc != 3)
-  {
+int main(int argc, char** argv) {
+  if (argc != 3) {
     std::fprintf(stderr, "usage: obs_to_sf IN.rawlog OUT.rawlog\n");
     return 2;
   }
-  try
-  {
+  try {
     mrpt::io::CFileGZInputStream in(argv[1]);
     mrpt::io::CFileGZOutputStream out(argv[2]);
     auto in_archive = mrpt::serialization::archiveFrom(in);
@@ -36,28 +33,23 @@ int main(int argc, char** argv)
     std::optional<mrpt::poses::CPose2D> odometry;
     size_t frames = 0;
     size_t index = 0;
-    for (;;)
-    {
+    for (;;) {
       mrpt::obs::CActionCollection::Ptr actions;
       mrpt::obs::CSensoryFrame::Ptr frame;
       mrpt::obs::CObservation::Ptr observation;
-      if (!mrpt::obs::CRawlog::getActionObservationPairOrObservation(
-              in_archive, actions, frame, observation, index))
+      if (!mrpt::obs::CRawlog::getActionObservationPairOrObservation(in_archive, actions, frame, observation, index))
         break;
-      if (!observation)
-      {
+      if (!observation) {
         std::fprintf(stderr, "obs_to_sf: %s is not an observations-only rawlog\n", argv[1]);
         return 1;
       }
-      if (auto odo = std::dynamic_pointer_cast<mrpt::obs::CObservationOdometry>(observation))
-      {
+      if (auto odo = std::dynamic_pointer_cast<mrpt::obs::CObservationOdometry>(observation)) {
         odometry = odo->odometry;
         continue;
       }
       auto scan = std::dynamic_pointer_cast<mrpt::obs::CObservation2DRangeScan>(observation);
       if (!scan) continue;
-      if (!odometry)
-      {
+      if (!odometry) {
         std::fprintf(stderr, "obs_to_sf: scan %zu has no odometry before it\n", frames);
         return 1;
       }
@@ -77,9 +69,7 @@ int main(int argc, char** argv)
     }
     std::printf("%zu\n", frames);
     return 0;
-  }
-  catch (const std::exception& e)
-  {
+  } catch (const std::exception& e) {
     std::fprintf(stderr, "obs_to_sf: %s\n", e.what());
     return 1;
   }

@@ -34,6 +34,9 @@ run_ci() {
   mkdir -p "$tree/.ci" "$tree/scripts"
   cp "$source_dir/.ci/run" "$tree/.ci/run"
   cp "$source_dir/scripts/setup" "$source_dir/scripts/sanitize" "$tree/scripts/"
+  # The style check reads the git tree, which the scratch copy has not: a stub in its place.
+  printf '#!/usr/bin/env bash\necho "check_style" >>"$STUB_LOG"\nexit "${STUB_STYLE_STATUS:-0}"\n' \
+    >"$tree/scripts/check_style"
   : >"$work/log.$1"
   local status=0
   env -u CI -u RASLAM_DATA_REQUIRED PATH="$work/bin:$PATH" STUB_LOG="$work/log.$1" \
@@ -55,16 +58,24 @@ status=$(run_ci tests_fail 0 8)
 [ "$status" -ne 0 ] || fail "a failing suite: .ci/run exited 0"
 [ "$(count cmake "$work/log.tests_fail")" -eq 2 ] || fail "a failing suite: cmake calls: $(cat "$work/log.tests_fail")"
 [ "$(count ctest "$work/log.tests_fail")" -eq 1 ] || fail "a failing suite: ctest calls: $(cat "$work/log.tests_fail")"
+! grep -q "^check_style" "$work/log.tests_fail" || fail "a failing suite: the style check ran anyway"
 grep -q "^ctest .* RASLAM_DATA_REQUIRED=1 CI=unset" "$work/log.tests_fail" ||
   fail "the suite ran without RASLAM_DATA_REQUIRED=1: $(cat "$work/log.tests_fail")"
 
-# 3. Everything passes: setup, the suite, then the sanitizer build and suite; CI passes.
+# 3. The suite passes and the style check fails: no sanitizer run, CI fails.
+status=$(STUB_STYLE_STATUS=1 run_ci style_fails 0 0)
+[ "$status" -ne 0 ] || fail "a failing style check: .ci/run exited 0"
+grep -q "^check_style" "$work/log.style_fails" || fail "the style check did not run: $(cat "$work/log.style_fails")"
+! grep -q "^cmake .*-DRASLAM_SANITIZE=ON" "$work/log.style_fails" || fail "a failing style check: the sanitizer build ran anyway"
+
+# 4. Everything passes: setup, the suite, then the sanitizer build and suite; CI passes.
 status=$(run_ci all_pass 0 0)
 [ "$status" -eq 0 ] || fail "all steps pass: .ci/run exited $status: $(cat "$work/out.all_pass")"
 [ "$(count ctest "$work/log.all_pass")" -eq 2 ] || fail "all steps pass: ctest calls: $(cat "$work/log.all_pass")"
 grep -q "^cmake .*-DRASLAM_SANITIZE=ON" "$work/log.all_pass" || fail "all steps pass: no sanitizer build"
+grep -q "^cmake .*-DRASLAM_WARNINGS_AS_ERRORS=ON" "$work/log.all_pass" || fail "all steps pass: CI's build without -Werror"
 
-# 4. A real-data test with the data folder missing: fails where the data is required, skips where not.
+# 5. A real-data test with the data folder missing: fails where the data is required, skips where not.
 aces_test="$test_binaries/io_test"
 [ -x "$aces_test" ] || { echo "FAIL: no test binary $aces_test"; exit 1; }
 filter=--gtest_filter=CarmenReaderRealDataTest.AcesFramesMatchTheRelations

@@ -84,8 +84,7 @@ TEST(Pose2, ComposeGaussiansPropagatesCovarianceToFirstOrder) {
   const Eigen::Matrix3d la = a.covariance.llt().matrixL(), lb = b.covariance.llt().matrixL();
   for (int i = 0; i < n; ++i) {
     const Eigen::Vector3d ea(unit(rng), unit(rng), unit(rng)), eb(unit(rng), unit(rng), unit(rng));
-    const Pose2 sample = Pose2::FromVector(a.mean.vector() + la * ea) *
-                         Pose2::FromVector(b.mean.vector() + lb * eb);
+    const Pose2 sample = Pose2::FromVector(a.mean.vector() + la * ea) * Pose2::FromVector(b.mean.vector() + lb * eb);
     Eigen::Vector3d d = sample.vector() - c.mean.vector();
     d.z() = NormalizeAngle(d.z());
     sum += d * d.transpose();

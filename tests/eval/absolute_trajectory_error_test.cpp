@@ -75,8 +75,7 @@ TEST(EvaluateAbsoluteTrajectory, ExactFixesGiveZeroErrorAndTheTransform) {
   EXPECT_EQ(errors.used, fixes.size());
   EXPECT_EQ(errors.gated(), 0u);
   EXPECT_LT(errors.max_meters, 1e-9);
-  EXPECT_TRUE(testing::PosesNear(gps_from_trajectory, errors.reference_from_trajectory, 1e-9,
-                                 1e-9));
+  EXPECT_TRUE(testing::PosesNear(gps_from_trajectory, errors.reference_from_trajectory, 1e-9, 1e-9));
 }
 
 TEST(EvaluateAbsoluteTrajectory, NoisyFixesWithJumpsRecoverTheTransformAndGateTheJumps) {
@@ -91,8 +90,7 @@ TEST(EvaluateAbsoluteTrajectory, NoisyFixesWithJumpsRecoverTheTransformAndGateTh
   std::size_t faults = 0;
   int index = 0;
   for (double t = 0.05; t < duration; t += 0.2, ++index) {
-    Eigen::Vector2d p = gps_from_trajectory * DriveAt(t).translation() +
-                        Eigen::Vector2d(noise(random), noise(random));
+    Eigen::Vector2d p = gps_from_trajectory * DriveAt(t).translation() + Eigen::Vector2d(noise(random), noise(random));
     if (index % 50 == 25) {  // a single-fix jump of 15 ... 40 m
       const double a = angle(random);
       p += (15.0 + 25.0 * (index % 7) / 6.0) * Eigen::Vector2d(std::cos(a), std::sin(a));
@@ -116,11 +114,10 @@ TEST(EvaluateAbsoluteTrajectory, NoisyFixesWithJumpsRecoverTheTransformAndGateTh
   // The estimate's own spread with ~960 fixes: σ/√N = 0.016 m for the centroid and
   // σ/√Σ|p − p̄|² = 0.0005 rad, which moves the translation by another 0.015 m at the
   // trajectory's centroid, 28 m from its origin. Allowed: about 5 of those.
-  EXPECT_TRUE(testing::PosesNear(gps_from_trajectory, errors.reference_from_trajectory, 0.1,
-                                 0.003));
+  EXPECT_TRUE(testing::PosesNear(gps_from_trajectory, errors.reference_from_trajectory, 0.1, 0.003));
   EXPECT_NEAR(errors.rmse_meters, std::sqrt(2.0) * sigma, 0.05);  // its spread: 0.011 m
-  EXPECT_NEAR(errors.median_meters, 1.1774 * sigma, 0.05);  // Rayleigh median σ√(2 ln 2)
-  EXPECT_LT(errors.max_meters, 3.0);  // no fault (>= 8 m off) is in use
+  EXPECT_NEAR(errors.median_meters, 1.1774 * sigma, 0.05);        // Rayleigh median σ√(2 ln 2)
+  EXPECT_LT(errors.max_meters, 3.0);                              // no fault (>= 8 m off) is in use
 
   // Without the gates the faults dominate.
   AbsoluteTrajectoryOptions ungated;
@@ -165,8 +162,7 @@ TEST(EvaluateAbsoluteTrajectory, FixesOutsideTheTrajectoryOrInItsGapsAreNotCompa
 
 TEST(EvaluateAbsoluteTrajectory, TooFewFixesLeaveItUnaligned) {
   const Trajectory trajectory = Drive(10.0);
-  const AbsoluteTrajectoryErrors errors =
-      EvaluateAbsoluteTrajectory(trajectory, {{1.0, Eigen::Vector2d(2, 0)}});
+  const AbsoluteTrajectoryErrors errors = EvaluateAbsoluteTrajectory(trajectory, {{1.0, Eigen::Vector2d(2, 0)}});
   EXPECT_FALSE(errors.aligned);
   EXPECT_EQ(errors.used, 0u);
   EXPECT_EQ(errors.rmse_meters, 0.0);

@@ -11,9 +11,7 @@ namespace {
 
 // Three poses: at the origin, 1 m ahead, and 1 m to the left of that facing +y.
 Trajectory SmallTrajectory() {
-  return {{"1", 1.0, Pose2(0.0, 0.0, 0.0)},
-          {"2", 2.0, Pose2(1.0, 0.0, 0.0)},
-          {"3", 3.0, Pose2(1.0, 1.0, M_PI / 2.0)}};
+  return {{"1", 1.0, Pose2(0.0, 0.0, 0.0)}, {"2", 2.0, Pose2(1.0, 0.0, 0.0)}, {"3", 3.0, Pose2(1.0, 1.0, M_PI / 2.0)}};
 }
 
 TEST(EvaluateRelations, MatchesHandComputedErrors) {
@@ -63,10 +61,10 @@ TEST(EvaluateRelations, MatchesHandComputedErrors) {
 
 TEST(EvaluateRelations, CountsAndSkipsRelationsWithMissingTimestamps) {
   const std::vector<Relation> relations = {
-      {"1", "2", Pose2(1.1, 0.0, 0.0)},   // used: 0.1 m
-      {"1", "99", Pose2(0.0, 0.0, 0.0)},  // second end absent
-      {"1.0", "2", Pose2(0.0, 0.0, 0.0)}, // "1.0" is not "1": matching is by exact text
-      {"77", "78", Pose2(0.0, 0.0, 0.0)}, // both ends absent, counted once
+      {"1", "2", Pose2(1.1, 0.0, 0.0)},    // used: 0.1 m
+      {"1", "99", Pose2(0.0, 0.0, 0.0)},   // second end absent
+      {"1.0", "2", Pose2(0.0, 0.0, 0.0)},  // "1.0" is not "1": matching is by exact text
+      {"77", "78", Pose2(0.0, 0.0, 0.0)},  // both ends absent, counted once
   };
   const RelationErrors errors = EvaluateRelations(relations, SmallTrajectory());
   EXPECT_EQ(errors.relations_used, 1u);
@@ -77,8 +75,7 @@ TEST(EvaluateRelations, CountsAndSkipsRelationsWithMissingTimestamps) {
 }
 
 TEST(EvaluateRelations, NoUsableRelationGivesZeroStatistics) {
-  const RelationErrors errors =
-      EvaluateRelations({{"5", "6", Pose2(1.0, 2.0, 0.5)}}, SmallTrajectory());
+  const RelationErrors errors = EvaluateRelations({{"5", "6", Pose2(1.0, 2.0, 0.5)}}, SmallTrajectory());
   EXPECT_EQ(errors.relations_used, 0u);
   EXPECT_EQ(errors.relations_missing, 1u);
   EXPECT_TRUE(errors.translation_errors_meters.empty());

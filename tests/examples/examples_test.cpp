@@ -109,8 +109,8 @@ TEST(Examples, CarmenToPcdWritesTheReadersFormat) {
     const Frame& original = expected[i];
     EXPECT_EQ(frame.timestamp, original.timestamp);
     ASSERT_TRUE(frame.odom_from_robot.has_value());
-    EXPECT_TRUE(testing::PosesNear(*original.odom_from_robot * original.robot_from_laser,
-                                   *frame.odom_from_robot, 1e-6, 1e-6));
+    EXPECT_TRUE(
+        testing::PosesNear(*original.odom_from_robot * original.robot_from_laser, *frame.odom_from_robot, 1e-6, 1e-6));
     // The scan is rebuilt from its first to its last return.
     const LaserScan& a = original.scan;
     const LaserScan& b = frame.scan;
@@ -153,8 +153,8 @@ TEST(Examples, PcdSlamTakesModeAndNoOdometryFlags) {
   const std::string log = testing::FixtureDir() + "/carmen/aces_head.clf";
   const std::string dir = testing::MakeTempDir();
   ASSERT_EQ(RunExample("05_carmen_to_pcd", Quote(log) + " " + Quote(dir + "/scans")).status, 0);
-  const Outcome icp = RunExample("06_pcd_slam", Quote(dir + "/scans") + " " + Quote(dir + "/icp") +
-                                                    " --mode icp --no-odometry");
+  const Outcome icp =
+      RunExample("06_pcd_slam", Quote(dir + "/scans") + " " + Quote(dir + "/icp") + " --mode icp --no-odometry");
   ASSERT_EQ(icp.status, 0) << icp.err;
   EXPECT_NE(icp.out.find("mode icp: 8 scans (0 with odometry"), std::string::npos) << icp.out;
   EXPECT_EQ(io::ReadTum(dir + "/icp/trajectory.tum").size(), 8u);
@@ -185,16 +185,16 @@ TEST(Examples, PcdSlamOnFirst1000AcesScansMatchesTheCarmenRun) {
   double max_difference = 0.0;
   for (std::size_t i = 0; i < scans; ++i) {
     ASSERT_EQ(run.trajectory[i].timestamp, carmen[i].timestamp) << "pose " << i;
-    max_difference = std::max(max_difference,
-                              (run.trajectory[i].pose.translation() - carmen[i].pose.translation()).norm());
+    max_difference =
+        std::max(max_difference, (run.trajectory[i].pose.translation() - carmen[i].pose.translation()).norm());
   }
   const double pcd_length = PathLength(run.trajectory);
   const double carmen_length = PathLength(carmen);
   const auto relations = io::ReadRelations(relations_path);
   const eval::RelationErrors pcd_errors = eval::EvaluateRelations(relations, run.trajectory);
   const eval::RelationErrors carmen_errors = eval::EvaluateRelations(relations, carmen);
-  std::printf("path: PCD %.4f m, CARMEN %.4f m; largest pose difference %.4f m\n", pcd_length,
-              carmen_length, max_difference);
+  std::printf("path: PCD %.4f m, CARMEN %.4f m; largest pose difference %.4f m\n", pcd_length, carmen_length,
+              max_difference);
   std::printf("relations (%zu used): PCD %.4f m, CARMEN %.4f m\n", pcd_errors.relations_used,
               pcd_errors.translation_meters.mean, carmen_errors.translation_meters.mean);
   EXPECT_EQ(pcd_errors.relations_used, carmen_errors.relations_used);
@@ -267,8 +267,8 @@ TEST(Examples, PcdTreesFindsTheTrunksOfASimulatedParkScan) {
   const std::string dir = testing::MakeTempDir();
   io::WritePcdScan(dir + "/scan.pcd", points);
 
-  const Outcome o = RunExample("04_pcd_trees", Quote(dir + "/scan.pcd") + " " + Quote(dir + "/trees.csv") +
-                                                   " " + Quote(dir + "/centres.pcd"));
+  const Outcome o = RunExample(
+      "04_pcd_trees", Quote(dir + "/scan.pcd") + " " + Quote(dir + "/trees.csv") + " " + Quote(dir + "/centres.pcd"));
   ASSERT_EQ(o.status, 0) << o.err;
   const std::vector<CsvTree> trees = ReadTreesCsv(testing::ReadText(dir + "/trees.csv"));
 
@@ -337,8 +337,9 @@ TEST(Examples, CustomStageAndLikelihoodTermChangeWhatTheExampleSays) {
       const double value = std::strtod(word.c_str(), &end);
       if (end != word.c_str() && *end == '\0') numbers.push_back(value);
     }
-    if (numbers.size() >= 4) rows.push_back({numbers[numbers.size() - 4], numbers[numbers.size() - 3],
-                                             numbers[numbers.size() - 2], numbers[numbers.size() - 1]});
+    if (numbers.size() >= 4)
+      rows.push_back({numbers[numbers.size() - 4], numbers[numbers.size() - 3], numbers[numbers.size() - 2],
+                      numbers[numbers.size() - 1]});
   }
   ASSERT_EQ(rows.size(), 5u) << run.out;
   const Row &plain = rows[0], &arm = rows[1], &dropped = rows[2], &blind = rows[3], &fixed = rows[4];

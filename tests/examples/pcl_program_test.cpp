@@ -30,6 +30,8 @@ struct SnippetResult {
 // docs/library.md's lines, between the includes above and the return.
 SnippetResult RunSnippet(const pcl::PointCloud<pcl::PointXYZ>::Ptr& previous,
                          const pcl::PointCloud<pcl::PointXYZ>::Ptr& current) {
+  // The lines are docs/library.md's, aligned as there.
+  // clang-format off
   raslam::features::TreeExtractor extractor;          // TreeExtractorOptions{}: the defaults
   extractor.setInputCloud(current);                   // one scan: laser frame, beam order
   std::vector<raslam::FeatureObservation> trunks;     // centre, radius, covariance
@@ -40,6 +42,7 @@ SnippetResult RunSnippet(const pcl::PointCloud<pcl::PointXYZ>::Ptr& previous,
   const raslam::registration::MatchResult match = matcher.Match(current, raslam::Pose2());
   raslam::Pose2 previous_from_current;                // the identity when the match fails
   if (match.accepted) previous_from_current = match.target_from_source;  // + match.covariance
+  // clang-format on
   return {trunks, previous_from_current, match.accepted};
 }
 
@@ -50,8 +53,8 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr ToCloud(const raslam::LaserScan& scan) {
     const double range = scan.ranges_meters[i];
     if (!(range > 0.0 && range < scan.no_return_range_meters)) continue;
     const double angle = scan.angle_min_radians + i * scan.angle_increment_radians;
-    cloud->push_back(pcl::PointXYZ(static_cast<float>(range * std::cos(angle)),
-                                   static_cast<float>(range * std::sin(angle)), 0.0f));
+    cloud->push_back(
+        pcl::PointXYZ(static_cast<float>(range * std::cos(angle)), static_cast<float>(range * std::sin(angle)), 0.0f));
   }
   return cloud;
 }
@@ -73,8 +76,7 @@ TEST(PclProgram, DocSnippetFindsTrunksAndTheMotion) {
   raslam::Frame first, second;
   ASSERT_TRUE(simulator.Next(first));
   ASSERT_TRUE(simulator.Next(second));
-  const raslam::Pose2 truth =
-      raslam::Between(simulator.ground_truth()[0].pose, simulator.ground_truth()[1].pose);
+  const raslam::Pose2 truth = raslam::Between(simulator.ground_truth()[0].pose, simulator.ground_truth()[1].pose);
 
   const SnippetResult result = RunSnippet(ToCloud(first.scan), ToCloud(second.scan));
   EXPECT_GE(result.trunks.size(), 3u);
@@ -96,8 +98,8 @@ TEST(PclProgram, DocSnippetIsInThisFile) {
   for (++line; line != doc.end() && *line != "```"; ++line) {
     if (line->empty()) continue;
     const auto found = std::find(position, source.end(), *line);
-    ASSERT_NE(found, source.end()) << RASLAM_LIBRARY_DOC << " line not in " << RASLAM_THIS_FILE << " (in order): "
-                                   << *line;
+    ASSERT_NE(found, source.end()) << RASLAM_LIBRARY_DOC << " line not in " << RASLAM_THIS_FILE
+                                   << " (in order): " << *line;
     position = found + 1;
     ++checked;
   }

@@ -31,9 +31,7 @@ Eigen::Vector2d Polar(double range, double bearing_degrees) {
   return {range * std::cos(bearing), range * std::sin(bearing)};
 }
 
-void AddWall(World& world, double x0, double y0, double x1, double y1) {
-  world.walls.push_back({{x0, y0}, {x1, y1}});
-}
+void AddWall(World& world, double x0, double y0, double x1, double y1) { world.walls.push_back({{x0, y0}, {x1, y1}}); }
 
 // Three trunks among walls: a 0.2 m trunk at 5 m, a thin one near by and a thick one far off.
 World Trunks() {
@@ -56,8 +54,7 @@ World FlatWallAndBoards() {
   AddWall(world, -1, -6, 3, -6);
   AddWall(world, 2.0, 1.0, 2.0, 1.6);
   const Eigen::Vector2d middle(2.2, -1.2);
-  const Eigen::Vector2d half = 0.25 * Eigen::Vector2d(std::sin(35.0 * M_PI / 180.0),
-                                                      std::cos(35.0 * M_PI / 180.0));
+  const Eigen::Vector2d half = 0.25 * Eigen::Vector2d(std::sin(35.0 * M_PI / 180.0), std::cos(35.0 * M_PI / 180.0));
   world.walls.push_back({middle - half, middle + half});
   return world;
 }
@@ -99,8 +96,8 @@ World Doorway() {
 
 // Wall pieces of `step_degrees` along the circle (center, radius) from angle `from_degrees` to
 // `to_degrees`.
-void AddArc(World& world, const Eigen::Vector2d& center, double radius, double from_degrees,
-            double to_degrees, double step_degrees) {
+void AddArc(World& world, const Eigen::Vector2d& center, double radius, double from_degrees, double to_degrees,
+            double step_degrees) {
   const int pieces = static_cast<int>(std::lround((to_degrees - from_degrees) / step_degrees));
   for (int k = 0; k < pieces; ++k) {
     const double a0 = (from_degrees + k * step_degrees) * M_PI / 180.0;
@@ -126,8 +123,7 @@ World RoundRoom() {
   return world;
 }
 
-pcl::PointCloud<pcl::PointXYZ> Scan(const World& world, int beams, double increment_degrees,
-                                     std::uint32_t seed) {
+pcl::PointCloud<pcl::PointXYZ> Scan(const World& world, int beams, double increment_degrees, std::uint32_t seed) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> noise(0.0, kRangeNoiseMeters);
   const double increment = increment_degrees * M_PI / 180.0;
@@ -141,8 +137,8 @@ pcl::PointCloud<pcl::PointXYZ> Scan(const World& world, int beams, double increm
       continue;
     }
     const double r = *range + noise(rng);
-    cloud.push_back(pcl::PointXYZ(static_cast<float>(r * std::cos(angle)),
-                                  static_cast<float>(r * std::sin(angle)), 0.0f));
+    cloud.push_back(
+        pcl::PointXYZ(static_cast<float>(r * std::cos(angle)), static_cast<float>(r * std::sin(angle)), 0.0f));
   }
   cloud.is_dense = false;
   return cloud;
@@ -161,7 +157,7 @@ int main(int argc, char** argv) {
     World world;
   };
   const std::vector<Scene> scenes = {
-      {"trunks", Trunks()},   {"wall", FlatWallAndBoards()},      {"corner", Corners()},
+      {"trunks", Trunks()},   {"wall", FlatWallAndBoards()},     {"corner", Corners()},
       {"doorway", Doorway()}, {"concave_shell", ConcaveShell()}, {"round_room", RoundRoom()}};
   std::string truth = "# fixture center_x_meters center_y_meters radius_meters (laser frame)\n";
   std::uint32_t seed = 1;
@@ -182,8 +178,8 @@ int main(int argc, char** argv) {
       }
       for (const Pillar& pillar : scene.world.pillars) {
         char line[128];
-        std::snprintf(line, sizeof line, "%s %.6f %.6f %.6f\n", name.c_str(), pillar.center.x(),
-                      pillar.center.y(), pillar.radius_meters);
+        std::snprintf(line, sizeof line, "%s %.6f %.6f %.6f\n", name.c_str(), pillar.center.x(), pillar.center.y(),
+                      pillar.radius_meters);
         truth += line;
       }
     }

@@ -11,10 +11,10 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Cholesky>
 #include <pcl/io/pcd_io.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
+#include <Eigen/Cholesky>
 
 #include "raslam/features/tree_extractor.hpp"
 #include "raslam/sim/world.hpp"
@@ -62,9 +62,8 @@ std::string Describe(const std::vector<SegmentReport>& segments, const Cloud& cl
   for (const SegmentReport& s : segments) {
     const auto& first = cloud[s.first_index];
     const auto& last = cloud[s.last_index];
-    out << "  [" << s.first_index << ", " << s.last_index << "] " << s.point_count << " points ("
-        << first.x << ", " << first.y << ") .. (" << last.x << ", " << last.y
-        << "): " << ToString(s.verdict) << "\n";
+    out << "  [" << s.first_index << ", " << s.last_index << "] " << s.point_count << " points (" << first.x << ", "
+        << first.y << ") .. (" << last.x << ", " << last.y << "): " << ToString(s.verdict) << "\n";
   }
   return out.str();
 }
@@ -76,9 +75,8 @@ bool ReachedTheFit(SegmentVerdict verdict) {
 }
 
 // The segments whose points all lie within `radius` of `where`.
-std::vector<SegmentReport> SegmentsNear(const std::vector<SegmentReport>& segments,
-                                        const Cloud& cloud, const Eigen::Vector2d& where,
-                                        double radius) {
+std::vector<SegmentReport> SegmentsNear(const std::vector<SegmentReport>& segments, const Cloud& cloud,
+                                        const Eigen::Vector2d& where, double radius) {
   std::vector<SegmentReport> near;
   for (const SegmentReport& s : segments) {
     bool all = true;
@@ -91,12 +89,10 @@ std::vector<SegmentReport> SegmentsNear(const std::vector<SegmentReport>& segmen
   return near;
 }
 
-const FeatureObservation* Nearest(const std::vector<FeatureObservation>& trees,
-                                  const Eigen::Vector2d& center) {
+const FeatureObservation* Nearest(const std::vector<FeatureObservation>& trees, const Eigen::Vector2d& center) {
   const FeatureObservation* nearest = nullptr;
   for (const FeatureObservation& tree : trees) {
-    if (nearest == nullptr ||
-        (tree.center_robot - center).norm() < (nearest->center_robot - center).norm()) {
+    if (nearest == nullptr || (tree.center_robot - center).norm() < (nearest->center_robot - center).norm()) {
       nearest = &tree;
     }
   }
@@ -110,9 +106,8 @@ double Mahalanobis2(const Eigen::Vector2d& error, const Eigen::Matrix2d& covaria
 // A scan of `world` from the origin along +x: `beams` beams of `increment` from -90°; each
 // range gets Gaussian noise, and each beam is cast `bearing_stddev_radians` off its nominal
 // angle at random (the scan reports the nominal angle). Beams that hit nothing read 50 m.
-LaserScan SimulateScan(const sim::World& world, int beams, double increment_radians,
-                       double range_stddev_meters, double bearing_stddev_radians,
-                       std::mt19937& rng) {
+LaserScan SimulateScan(const sim::World& world, int beams, double increment_radians, double range_stddev_meters,
+                       double bearing_stddev_radians, std::mt19937& rng) {
   std::normal_distribution<double> range_noise(0.0, range_stddev_meters);
   std::normal_distribution<double> bearing_noise(0.0, bearing_stddev_radians);
   LaserScan scan;
@@ -139,8 +134,8 @@ Cloud::Ptr ToCloud(const LaserScan& scan) {
     if (r >= scan.no_return_range_meters) {
       cloud->push_back(pcl::PointXYZ(nan, nan, nan));
     } else {
-      cloud->push_back(pcl::PointXYZ(static_cast<float>(r * std::cos(angle)),
-                                     static_cast<float>(r * std::sin(angle)), 0.0f));
+      cloud->push_back(
+          pcl::PointXYZ(static_cast<float>(r * std::cos(angle)), static_cast<float>(r * std::sin(angle)), 0.0f));
     }
   }
   cloud->is_dense = false;
@@ -160,12 +155,9 @@ sim::World OneTrunk(const Eigen::Vector2d& center, double radius) {
 
 class TreeExtractorOnFixtures : public ::testing::TestWithParam<int> {
  protected:
-  std::string Name(const std::string& scene) const {
-    return scene + "_" + std::to_string(GetParam());
-  }
+  std::string Name(const std::string& scene) const { return scene + "_" + std::to_string(GetParam()); }
   // Runs the default extractor on a fixture; keeps the cloud and the segment reports.
-  std::vector<FeatureObservation> Run(const std::string& scene,
-                                      const TreeExtractorOptions& options = {}) {
+  std::vector<FeatureObservation> Run(const std::string& scene, const TreeExtractorOptions& options = {}) {
     cloud_ = LoadFixture(Name(scene));
     TreeExtractor extractor(options);
     extractor.setInputCloud(cloud_);
@@ -188,19 +180,18 @@ TEST_P(TreeExtractorOnFixtures, FindsEachTrunkWithinTwoCentimetres) {
     ASSERT_NE(tree, nullptr);
     const Eigen::Vector2d error = tree->center_robot - trunk.center;
     const double radius_error = tree->radius_meters - trunk.radius_meters;
-    std::printf("[ measured ] %s trunk r=%.2f at %.1f m: radius error %+.4f m, centre error %.4f m "
-                "(Mahalanobis %.2f, stddev x %.4f y %.4f)\n",
-                Name("trunks").c_str(), trunk.radius_meters, trunk.center.norm(), radius_error,
-                error.norm(), std::sqrt(Mahalanobis2(error, tree->covariance)),
-                std::sqrt(tree->covariance(0, 0)), std::sqrt(tree->covariance(1, 1)));
+    std::printf(
+        "[ measured ] %s trunk r=%.2f at %.1f m: radius error %+.4f m, centre error %.4f m "
+        "(Mahalanobis %.2f, stddev x %.4f y %.4f)\n",
+        Name("trunks").c_str(), trunk.radius_meters, trunk.center.norm(), radius_error, error.norm(),
+        std::sqrt(Mahalanobis2(error, tree->covariance)), std::sqrt(tree->covariance(0, 0)),
+        std::sqrt(tree->covariance(1, 1)));
     EXPECT_LT(std::abs(radius_error), 0.02) << "trunk at " << trunk.center.transpose();
     EXPECT_LT(error.norm(), 0.03) << "trunk at " << trunk.center.transpose();
     // A 99.9 % gate of the centre's reported covariance.
-    EXPECT_LT(Mahalanobis2(error, tree->covariance), 13.8)
-        << "trunk at " << trunk.center.transpose();
+    EXPECT_LT(Mahalanobis2(error, tree->covariance), 13.8) << "trunk at " << trunk.center.transpose();
     EXPECT_NEAR(tree->range_meters, tree->center_robot.norm(), 1e-9);
-    EXPECT_NEAR(tree->bearing_radians, std::atan2(tree->center_robot.y(), tree->center_robot.x()),
-                1e-9);
+    EXPECT_NEAR(tree->bearing_radians, std::atan2(tree->center_robot.y(), tree->center_robot.x()), 1e-9);
   }
 }
 
@@ -213,8 +204,7 @@ TEST_P(TreeExtractorOnFixtures, FlatWallAndBoardsAreNoTrees) {
   ASSERT_EQ(facing.size(), 1u) << Describe(segments_, *cloud_);
   ASSERT_EQ(turned.size(), 1u) << Describe(segments_, *cloud_);
   for (const SegmentReport& board : {facing[0], turned[0]}) {
-    EXPECT_TRUE(board.verdict == SegmentVerdict::kStraight ||
-                board.verdict == SegmentVerdict::kRadiusOutOfBounds)
+    EXPECT_TRUE(board.verdict == SegmentVerdict::kStraight || board.verdict == SegmentVerdict::kRadiusOutOfBounds)
         << ToString(board.verdict);
   }
 }
@@ -262,7 +252,6 @@ INSTANTIATE_TEST_SUITE_P(Beams, TreeExtractorOnFixtures, ::testing::Values(180, 
                            return std::to_string(info.param) + "Beams";
                          });
 
-
 // ---------------------------------------------------------------------------------------------
 // Scans simulated in the test, at 180 beams of 1° and 361 beams of 0.5°.
 
@@ -277,8 +266,8 @@ void PrintTo(const Resolution& resolution, std::ostream* os) {
 
 class TreeExtractorOnSimulatedScans : public ::testing::TestWithParam<Resolution> {
  protected:
-  LaserScan Simulate(const sim::World& world, double range_stddev_meters,
-                     double bearing_stddev_radians, std::mt19937& rng) const {
+  LaserScan Simulate(const sim::World& world, double range_stddev_meters, double bearing_stddev_radians,
+                     std::mt19937& rng) const {
     return SimulateScan(world, GetParam().beams, GetParam().increment_radians, range_stddev_meters,
                         bearing_stddev_radians, rng);
   }
@@ -321,11 +310,12 @@ TEST_P(TreeExtractorOnSimulatedScans, CovarianceCoversTheSpreadOfTheCentre) {
     const double bias = radius_sum / found, radius_rms = std::sqrt(radius_squares / found);
     const double center_rms = std::sqrt(center_squares / found), nees = nees_sum / found;
     const double given_rms = std::sqrt(given_squares / found), given_nees = given_nees_sum / found;
-    std::printf("[ measured ] %d beams, trunk r=0.2 at 5 m, range noise 1 cm, bearing noise %.2f "
-                "deg, %d scans: found %d, radius bias %+.4f m RMS %.4f m, centre RMS %.4f m, "
-                "mean squared Mahalanobis %.2f; given the radius: centre RMS %.4f m, %.2f\n",
-                GetParam().beams, bearing_stddev / kDegree, kScans, found, bias, radius_rms,
-                center_rms, nees, given_rms, given_nees);
+    std::printf(
+        "[ measured ] %d beams, trunk r=0.2 at 5 m, range noise 1 cm, bearing noise %.2f "
+        "deg, %d scans: found %d, radius bias %+.4f m RMS %.4f m, centre RMS %.4f m, "
+        "mean squared Mahalanobis %.2f; given the radius: centre RMS %.4f m, %.2f\n",
+        GetParam().beams, bearing_stddev / kDegree, kScans, found, bias, radius_rms, center_rms, nees, given_rms,
+        given_nees);
     // Given the radius (a landmark's, averaged over many sightings) the centre is much sharper,
     // and its conditional covariance still covers the spread.
     EXPECT_LT(given_rms, 0.6 * center_rms) << "bearing noise " << bearing_stddev;
@@ -383,16 +373,13 @@ TEST_P(TreeExtractorOnSimulatedScans, CovarianceMatchesNumericPropagation) {
         moved[sign] = center_of(copy);
       }
       // d centre / d range, or d centre / d bearing = (d centre / d across) * range.
-      const Eigen::Vector2d derivative =
-          (moved[0] - moved[1]) / (2.0 * step) * (range_direction ? 1.0 : p.norm());
-      const double stddev =
-          range_direction ? options.range_stddev_meters : options.bearing_stddev_radians;
+      const Eigen::Vector2d derivative = (moved[0] - moved[1]) / (2.0 * step) * (range_direction ? 1.0 : p.norm());
+      const double stddev = range_direction ? options.range_stddev_meters : options.bearing_stddev_radians;
       numeric += stddev * stddev * derivative * derivative.transpose();
     }
   }
   ASSERT_GE(perturbed, 8);
-  EXPECT_LT((reported - numeric).norm(), 0.02 * numeric.norm())
-      << "reported\n" << reported << "\nnumeric\n" << numeric;
+  EXPECT_LT((reported - numeric).norm(), 0.02 * numeric.norm()) << "reported\n" << reported << "\nnumeric\n" << numeric;
 }
 
 TEST_P(TreeExtractorOnSimulatedScans, ExtractAndComputeAgree) {
@@ -496,8 +483,10 @@ TEST_P(TreeExtractorOnSimulatedScans, CovarianceGrowsWithUnexpectedResiduals) {
     ++found;
     nees_sum += Mahalanobis2(tree->center_robot - center, tree->covariance);
   }
-  std::printf("[ measured ] %d beams, 3 cm noise stated as 1 cm: found %d of %d, mean squared "
-              "Mahalanobis %.2f\n", GetParam().beams, found, kScans, nees_sum / found);
+  std::printf(
+      "[ measured ] %d beams, 3 cm noise stated as 1 cm: found %d of %d, mean squared "
+      "Mahalanobis %.2f\n",
+      GetParam().beams, found, kScans, nees_sum / found);
   ASSERT_GE(found, 0.9 * kScans);
   EXPECT_LT(nees_sum / found, 4.0);  // 18 (= 9 × 2) without the inflation
 }
@@ -576,8 +565,7 @@ TEST_P(TreeExtractorOnSimulatedScans, RadiusOutsideTheBoundsIsRejected) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Beams, TreeExtractorOnSimulatedScans,
-                         ::testing::Values(Resolution{180, kDegree},
-                                           Resolution{361, 0.5 * kDegree}),
+                         ::testing::Values(Resolution{180, kDegree}, Resolution{361, 0.5 * kDegree}),
                          [](const ::testing::TestParamInfo<Resolution>& info) {
                            return std::to_string(info.param.beams) + "Beams";
                          });
@@ -618,8 +606,7 @@ TEST(TreeExtractorOptions, InvalidOptionsNameTheField) {
       TreeExtractor extractor(options);
       ADD_FAILURE() << field << ": no exception";
     } catch (const std::invalid_argument& error) {
-      EXPECT_NE(std::string(error.what()).find("TreeExtractorOptions." + field + " "),
-                std::string::npos)
+      EXPECT_NE(std::string(error.what()).find("TreeExtractorOptions." + field + " "), std::string::npos)
           << field << ": " << error.what();
     }
   }

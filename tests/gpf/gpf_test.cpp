@@ -33,8 +33,7 @@ constexpr double kSigmas = 5.0;
 constexpr double kMinEssFraction = 0.2;
 constexpr int kMonteCarloSamples = 20000;
 
-Eigen::Matrix3d Covariance(const Eigen::Vector3d& stddev, double rho_xy, double rho_xt,
-                           double rho_yt) {
+Eigen::Matrix3d Covariance(const Eigen::Vector3d& stddev, double rho_xy, double rho_xt, double rho_yt) {
   Eigen::Matrix3d correlation;
   correlation << 1.0, rho_xy, rho_xt, rho_xy, 1.0, rho_yt, rho_xt, rho_yt, 1.0;
   return stddev.asDiagonal() * correlation * stddev.asDiagonal();
@@ -53,27 +52,23 @@ PoseGaussian KalmanUpdate(const PoseGaussian& prior, const PoseGaussian& measure
   const Eigen::Matrix3d p_inv = prior.covariance.inverse();
   const Eigen::Matrix3d r_inv = measurement.covariance.inverse();
   const Eigen::Matrix3d posterior = (p_inv + r_inv).inverse();
-  return Gaussian(
-      Pose2::FromVector(posterior * (p_inv * prior.mean.vector() +
-                                     r_inv * measurement.mean.vector())),
-      posterior);
+  return Gaussian(Pose2::FromVector(posterior * (p_inv * prior.mean.vector() + r_inv * measurement.mean.vector())),
+                  posterior);
 }
 
 std::string Describe(const PoseGaussian& g) {
   std::ostringstream text;
-  text << "mean (" << g.mean.x() << ", " << g.mean.y() << ", " << g.mean.theta()
-       << ") covariance [" << g.covariance.format(Eigen::IOFormat(4, 0, ", ", "; ")) << "]";
+  text << "mean (" << g.mean.x() << ", " << g.mean.y() << ", " << g.mean.theta() << ") covariance ["
+       << g.covariance.format(Eigen::IOFormat(4, 0, ", ", "; ")) << "]";
   return text.str();
 }
 
 // Mean and covariance of `actual` within kSigmas Monte-Carlo standard errors of `expected`,
 // computed for `effective_samples` draws (see the tolerances above). Heading differences wrapped.
-::testing::AssertionResult MatchesWithinMonteCarloError(const PoseGaussian& expected,
-                                                        const PoseGaussian& actual,
+::testing::AssertionResult MatchesWithinMonteCarloError(const PoseGaussian& expected, const PoseGaussian& actual,
                                                         double effective_samples) {
   const Eigen::Matrix3d& p = expected.covariance;
-  const Eigen::Vector3d d_mean(actual.mean.x() - expected.mean.x(),
-                               actual.mean.y() - expected.mean.y(),
+  const Eigen::Vector3d d_mean(actual.mean.x() - expected.mean.x(), actual.mean.y() - expected.mean.y(),
                                NormalizeAngle(actual.mean.theta() - expected.mean.theta()));
   std::ostringstream failures;
   for (int i = 0; i < 3; ++i) {
@@ -81,8 +76,7 @@ std::string Describe(const PoseGaussian& g) {
     if (!(std::abs(d_mean(i)) <= tolerance))
       failures << " mean[" << i << "] off by " << d_mean(i) << " > " << tolerance << ";";
     for (int j = i; j < 3; ++j) {
-      const double cov_tolerance =
-          kSigmas * std::sqrt((p(i, i) * p(j, j) + p(i, j) * p(i, j)) / effective_samples);
+      const double cov_tolerance = kSigmas * std::sqrt((p(i, i) * p(j, j) + p(i, j) * p(i, j)) / effective_samples);
       const double d = actual.covariance(i, j) - p(i, j);
       if (!(std::abs(d) <= cov_tolerance))
         failures << " cov(" << i << "," << j << ") off by " << d << " > " << cov_tolerance << ";";
@@ -90,8 +84,7 @@ std::string Describe(const PoseGaussian& g) {
   }
   const std::string text = "expected " + Describe(expected) + "\n  actual " + Describe(actual);
   if (failures.str().empty()) return ::testing::AssertionSuccess() << text;
-  return ::testing::AssertionFailure() << text << "\n " << failures.str() << " (ESS "
-                                       << effective_samples << ")";
+  return ::testing::AssertionFailure() << text << "\n " << failures.str() << " (ESS " << effective_samples << ")";
 }
 
 GaussianParticleFilterOptions MonteCarloOptions(std::uint64_t seed = 1) {
@@ -109,9 +102,7 @@ class FunctionTerm : public LikelihoodTerm {
   std::string name() const override { return "function"; }
 
  protected:
-  double ComputeLogLikelihood(const Pose2& map_from_robot) const override {
-    return f_(map_from_robot);
-  }
+  double ComputeLogLikelihood(const Pose2& map_from_robot) const override { return f_(map_from_robot); }
 
  private:
   F f_;
@@ -125,10 +116,8 @@ FunctionTerm<F> MakeTerm(F f) {
 // measurement about one standard deviation away, headings near 0.1 rad.
 class LinearGaussianUpdate : public ::testing::Test {
  protected:
-  const PoseGaussian prior_ = Gaussian(Pose2(1.0, 2.0, 0.10),
-                                       Covariance({0.20, 0.15, 0.05}, 0.3, 0.1, -0.2));
-  const PoseGaussian measurement_ = Gaussian(Pose2(1.25, 1.85, 0.16),
-                                             Covariance({0.15, 0.20, 0.04}, -0.25, 0.0, 0.15));
+  const PoseGaussian prior_ = Gaussian(Pose2(1.0, 2.0, 0.10), Covariance({0.20, 0.15, 0.05}, 0.3, 0.1, -0.2));
+  const PoseGaussian measurement_ = Gaussian(Pose2(1.25, 1.85, 0.16), Covariance({0.15, 0.20, 0.04}, -0.25, 0.0, 0.15));
   const GaussianLikelihoodTerm term_{measurement_};
   const PoseGaussian expected_ = KalmanUpdate(prior_, measurement_);
 };
@@ -138,8 +127,7 @@ TEST_F(LinearGaussianUpdate, ProposalEqualToPriorGivesTheKalmanPosterior) {
   const UpdateResult result = filter.Update(prior_, prior_, {&term_});
   ASSERT_FALSE(result.degenerate);
   ASSERT_GE(result.effective_sample_size, kMinEssFraction * kMonteCarloSamples);
-  EXPECT_TRUE(
-      MatchesWithinMonteCarloError(expected_, result.posterior, result.effective_sample_size));
+  EXPECT_TRUE(MatchesWithinMonteCarloError(expected_, result.posterior, result.effective_sample_size));
 }
 
 TEST_F(LinearGaussianUpdate, ProposalAtTheMeasurementGivesTheSamePosterior) {
@@ -150,12 +138,10 @@ TEST_F(LinearGaussianUpdate, ProposalAtTheMeasurementGivesTheSamePosterior) {
   const UpdateResult result = filter.Update(prior_, measurement_, {&term_});
   ASSERT_FALSE(result.degenerate);
   ASSERT_GE(result.effective_sample_size, kMinEssFraction * kMonteCarloSamples);
-  EXPECT_TRUE(
-      MatchesWithinMonteCarloError(expected_, result.posterior, result.effective_sample_size));
+  EXPECT_TRUE(MatchesWithinMonteCarloError(expected_, result.posterior, result.effective_sample_size));
 
   const PoseGaussian uncorrected = Gaussian(measurement_.mean, 0.5 * measurement_.covariance);
-  EXPECT_FALSE(MatchesWithinMonteCarloError(expected_, uncorrected,
-                                            kMinEssFraction * kMonteCarloSamples));
+  EXPECT_FALSE(MatchesWithinMonteCarloError(expected_, uncorrected, kMinEssFraction * kMonteCarloSamples));
 }
 
 TEST_F(LinearGaussianUpdate, ScaledProposalGivesTheSamePosterior) {
@@ -165,8 +151,7 @@ TEST_F(LinearGaussianUpdate, ScaledProposalGivesTheSamePosterior) {
   const UpdateResult result = filter.Update(prior_, measurement_, {&term_});
   ASSERT_FALSE(result.degenerate);
   ASSERT_GE(result.effective_sample_size, kMinEssFraction * kMonteCarloSamples);
-  EXPECT_TRUE(
-      MatchesWithinMonteCarloError(expected_, result.posterior, result.effective_sample_size));
+  EXPECT_TRUE(MatchesWithinMonteCarloError(expected_, result.posterior, result.effective_sample_size));
 }
 
 TEST_F(LinearGaussianUpdate, TwoTermsAddInTheLogDomain) {
@@ -176,33 +161,28 @@ TEST_F(LinearGaussianUpdate, TwoTermsAddInTheLogDomain) {
   GaussianParticleFilter filter(MonteCarloOptions());
   const UpdateResult result = filter.Update(prior_, prior_, {&half_a, &half_b});
   ASSERT_GE(result.effective_sample_size, kMinEssFraction * kMonteCarloSamples);
-  EXPECT_TRUE(
-      MatchesWithinMonteCarloError(expected_, result.posterior, result.effective_sample_size));
+  EXPECT_TRUE(MatchesWithinMonteCarloError(expected_, result.posterior, result.effective_sample_size));
 }
 
 TEST(GaussianParticleFilterPredict, MatchesFirstOrderComposeForSmallUncertainty) {
   // A 2 m step with a 0.3 rad turn, so the previous heading's uncertainty swings the new
   // position (what Compose's Jacobians capture and addition would not). Second-order effects
   // are ~ |u| σθ² / 2 = 1e-4 m in the mean, well under the Monte-Carlo tolerance (~1.3e-3 m).
-  const PoseGaussian previous =
-      Gaussian(Pose2(1.0, 2.0, 0.5), Covariance({0.03, 0.02, 0.01}, 0.2, 0.1, -0.1));
-  const PoseGaussian increment =
-      Gaussian(Pose2(2.0, 0.5, 0.3), Covariance({0.02, 0.01, 0.005}, 0.0, 0.0, 0.3));
+  const PoseGaussian previous = Gaussian(Pose2(1.0, 2.0, 0.5), Covariance({0.03, 0.02, 0.01}, 0.2, 0.1, -0.1));
+  const PoseGaussian increment = Gaussian(Pose2(2.0, 0.5, 0.3), Covariance({0.02, 0.01, 0.005}, 0.0, 0.0, 0.3));
   const PoseGaussian expected = Compose(previous, increment);
   GaussianParticleFilter filter(MonteCarloOptions());
   const PoseGaussian predicted = filter.Predict(previous, increment);
   EXPECT_TRUE(MatchesWithinMonteCarloError(expected, predicted, kMonteCarloSamples));
 
-  const PoseGaussian added = Gaussian(Pose2::FromVector(previous.mean.vector() +
-                                                        increment.mean.vector()),
+  const PoseGaussian added = Gaussian(Pose2::FromVector(previous.mean.vector() + increment.mean.vector()),
                                       previous.covariance + increment.covariance);
   EXPECT_FALSE(MatchesWithinMonteCarloError(expected, added, kMonteCarloSamples));
 }
 
 TEST(GaussianParticleFilterPredict, SemiDefiniteCovarianceIsSampledInItsSubspace) {
   // A heading known exactly and an exact increment: every sample has the same heading.
-  const PoseGaussian previous =
-      Gaussian(Pose2(0.0, 0.0, 0.4), Eigen::Vector3d(0.01, 0.01, 0.0).asDiagonal());
+  const PoseGaussian previous = Gaussian(Pose2(0.0, 0.0, 0.4), Eigen::Vector3d(0.01, 0.01, 0.0).asDiagonal());
   const PoseGaussian increment = Gaussian(Pose2(0.0, 0.0, 0.2), Eigen::Matrix3d::Zero());
   GaussianParticleFilter filter(MonteCarloOptions());
   const PoseGaussian predicted = filter.Predict(previous, increment);
@@ -228,24 +208,21 @@ TEST_F(HeadingNearPi, CircularMeanStaysAtPi) {
   const UpdateResult result = filter.Update(prior_, prior_, {&term_});
   ASSERT_GE(result.effective_sample_size, kMinEssFraction * kMonteCarloSamples);
   EXPECT_TRUE(PosesNear(expected_.mean, result.posterior.mean, 0.01, 0.002));
-  EXPECT_TRUE(
-      MatchesWithinMonteCarloError(expected_, result.posterior, result.effective_sample_size));
+  EXPECT_TRUE(MatchesWithinMonteCarloError(expected_, result.posterior, result.effective_sample_size));
 }
 
 TEST_F(HeadingNearPi, ProposalAcrossTheWrapGivesTheSamePosterior) {
   GaussianParticleFilter filter(MonteCarloOptions());
   const UpdateResult result = filter.Update(prior_, measurement_, {&term_});
   ASSERT_GE(result.effective_sample_size, kMinEssFraction * kMonteCarloSamples);
-  EXPECT_TRUE(
-      MatchesWithinMonteCarloError(expected_, result.posterior, result.effective_sample_size));
+  EXPECT_TRUE(MatchesWithinMonteCarloError(expected_, result.posterior, result.effective_sample_size));
 }
 
 TEST_F(HeadingNearPi, PredictAcrossTheWrapKeepsTheHeadingVariance) {
   GaussianParticleFilter filter(MonteCarloOptions());
   const PoseGaussian increment = Gaussian(Pose2(0.0, 0.0, 0.02), 1e-6 * Eigen::Matrix3d::Identity());
   const PoseGaussian predicted = filter.Predict(prior_, increment);
-  EXPECT_TRUE(MatchesWithinMonteCarloError(Compose(prior_, increment), predicted,
-                                           kMonteCarloSamples));
+  EXPECT_TRUE(MatchesWithinMonteCarloError(Compose(prior_, increment), predicted, kMonteCarloSamples));
 }
 
 class Determinism : public ::testing::Test {
@@ -263,12 +240,9 @@ class Determinism : public ::testing::Test {
            std::memcmp(a.covariance.data(), b.covariance.data(), sizeof(double) * 9) == 0;
   }
 
-  const PoseGaussian previous_ =
-      Gaussian(Pose2(1.0, 2.0, 0.3), Covariance({0.1, 0.1, 0.05}, 0.1, 0.0, 0.0));
-  const PoseGaussian increment_ =
-      Gaussian(Pose2(0.5, 0.0, 0.1), Covariance({0.05, 0.02, 0.02}, 0.0, 0.0, 0.0));
-  const PoseGaussian measurement_ =
-      Gaussian(Pose2(1.5, 2.2, 0.4), Covariance({0.05, 0.05, 0.02}, 0.0, 0.0, 0.0));
+  const PoseGaussian previous_ = Gaussian(Pose2(1.0, 2.0, 0.3), Covariance({0.1, 0.1, 0.05}, 0.1, 0.0, 0.0));
+  const PoseGaussian increment_ = Gaussian(Pose2(0.5, 0.0, 0.1), Covariance({0.05, 0.02, 0.02}, 0.0, 0.0, 0.0));
+  const PoseGaussian measurement_ = Gaussian(Pose2(1.5, 2.2, 0.4), Covariance({0.05, 0.05, 0.02}, 0.0, 0.0, 0.0));
   const GaussianLikelihoodTerm term_{measurement_};
 };
 
@@ -291,12 +265,11 @@ TEST_F(Determinism, SequenceAdvancesWithEveryCall) {
 }
 
 TEST(GaussianParticleFilterUpdate, ImpossibleEverywhereLeavesThePriorAndSaysSo) {
-  const PoseGaussian prior =
-      Gaussian(Pose2(1.0, 2.0, 0.3), Covariance({0.1, 0.1, 0.05}, 0.1, 0.0, 0.0));
+  const PoseGaussian prior = Gaussian(Pose2(1.0, 2.0, 0.3), Covariance({0.1, 0.1, 0.05}, 0.1, 0.0, 0.0));
   const auto impossible = MakeTerm([](const Pose2&) { return -kInf; });
   const auto not_a_number = MakeTerm([](const Pose2&) { return std::nan(""); });
-  for (const LikelihoodTerm* term : {static_cast<const LikelihoodTerm*>(&impossible),
-                                     static_cast<const LikelihoodTerm*>(&not_a_number)}) {
+  for (const LikelihoodTerm* term :
+       {static_cast<const LikelihoodTerm*>(&impossible), static_cast<const LikelihoodTerm*>(&not_a_number)}) {
     GaussianParticleFilter filter;
     const UpdateResult result = filter.Update(prior, prior, {term});
     EXPECT_TRUE(result.degenerate);
@@ -322,8 +295,7 @@ TEST(GaussianParticleFilterUpdate, NanSamplesAreDroppedNotPropagated) {
 }
 
 TEST(GaussianParticleFilterUpdate, FlatTermKeepsEqualWeights) {
-  const PoseGaussian prior =
-      Gaussian(Pose2(1.0, 2.0, 0.3), Covariance({0.1, 0.1, 0.05}, 0.1, 0.0, 0.0));
+  const PoseGaussian prior = Gaussian(Pose2(1.0, 2.0, 0.3), Covariance({0.1, 0.1, 0.05}, 0.1, 0.0, 0.0));
   const auto flat = MakeTerm([](const Pose2&) { return 0.0; });
   GaussianParticleFilter filter;
   const UpdateResult result = filter.Update(prior, prior, {&flat});
@@ -394,11 +366,9 @@ TEST(GaussianLikelihoodTerm, IsTheLogDensityWithTheHeadingWrapped) {
 }
 
 TEST(GaussianLikelihoodTerm, RejectsACovarianceThatIsNotPositiveDefinite) {
-  EXPECT_THROW(GaussianLikelihoodTerm(Gaussian(Pose2(), Eigen::Matrix3d::Zero())),
+  EXPECT_THROW(GaussianLikelihoodTerm(Gaussian(Pose2(), Eigen::Matrix3d::Zero())), std::invalid_argument);
+  EXPECT_THROW(GaussianLikelihoodTerm(Gaussian(Pose2(), Eigen::Vector3d(1.0, -1.0, 1.0).asDiagonal())),
                std::invalid_argument);
-  EXPECT_THROW(
-      GaussianLikelihoodTerm(Gaussian(Pose2(), Eigen::Vector3d(1.0, -1.0, 1.0).asDiagonal())),
-      std::invalid_argument);
 }
 
 }  // namespace

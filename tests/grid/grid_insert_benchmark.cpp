@@ -45,14 +45,13 @@ void Print(const char* name, const OccupancyGrid& grid, Timing& t) {
   };
   double mean, median, p99, max;
   stats(t.insert_ms, &mean, &median, &p99, &max);
-  std::printf("%-28s %5zu scans  InsertScan ms: mean %.3f median %.3f p99 %.3f max %.3f\n", name,
-              t.insert_ms.size(), mean, median, p99, max);
+  std::printf("%-28s %5zu scans  InsertScan ms: mean %.3f median %.3f p99 %.3f max %.3f\n", name, t.insert_ms.size(),
+              mean, median, p99, max);
   stats(t.likelihood_us, &mean, &median, &p99, &max);
-  std::printf("%-28s              ScanLogLikelihood us: mean %.2f median %.2f max %.2f\n", "", mean,
-              median, max);
+  std::printf("%-28s              ScanLogLikelihood us: mean %.2f median %.2f max %.2f\n", "", mean, median, max);
   const auto& b = grid.bounds();
-  std::printf("%-28s              window %d x %d cells, %zu occupied, %zu tree nodes\n", "",
-              b.width, b.height, grid.occupied_cells(), grid.tree().size());
+  std::printf("%-28s              window %d x %d cells, %zu occupied, %zu tree nodes\n", "", b.width, b.height,
+              grid.occupied_cells(), grid.tree().size());
 }
 
 // Inserts every frame at `pose_of(frame)`, timing each call.
@@ -68,35 +67,31 @@ Timing Run(raslam::FrameSource& source, OccupancyGrid& grid, PoseOf pose_of) {
       const float r = frame.scan.ranges_meters[i];
       if (!(r > 0.0f) || r >= frame.scan.no_return_range_meters) continue;
       const double a = frame.scan.angle_min_radians + i * frame.scan.angle_increment_radians;
-      const Eigen::Vector2d p =
-          frame.robot_from_laser * Eigen::Vector2d(r * std::cos(a), r * std::sin(a));
+      const Eigen::Vector2d p = frame.robot_from_laser * Eigen::Vector2d(r * std::cos(a), r * std::sin(a));
       points.push_back(p.cast<float>());
     }
     if (grid.scans_inserted() > 0) {
       const auto start = Clock::now();
       volatile double l = grid.ScanLogLikelihood(points, map_from_robot, 0.1);
       (void)l;
-      timing.likelihood_us.push_back(
-          std::chrono::duration<double, std::micro>(Clock::now() - start).count());
+      timing.likelihood_us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - start).count());
     }
     const auto start = Clock::now();
     const raslam::grid::CellBox before = grid.bounds();
     grid.InsertScan(frame.scan, map_from_laser);
-    timing.insert_ms.push_back(
-        std::chrono::duration<double, std::milli>(Clock::now() - start).count());
+    timing.insert_ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - start).count());
     const bool grew = grid.bounds().width != before.width || grid.bounds().height != before.height;
     timing.growths += grew ? 1 : 0;
     if (timing.insert_ms.back() > 2.0) {
-      std::printf("  slow scan %zu: %.2f ms%s\n", timing.insert_ms.size() - 1,
-                  timing.insert_ms.back(), grew ? " (window grew)" : "");
+      std::printf("  slow scan %zu: %.2f ms%s\n", timing.insert_ms.size() - 1, timing.insert_ms.back(),
+                  grew ? " (window grew)" : "");
     }
     timing.trajectory.push_back(map_from_robot);
   }
   return timing;
 }
 
-void Write(const std::string& folder, const std::string& name, const OccupancyGrid& grid,
-           const Timing& timing) {
+void Write(const std::string& folder, const std::string& name, const OccupancyGrid& grid, const Timing& timing) {
   if (folder.empty()) return;
   const auto start = Clock::now();
   raslam::map_io::WritePng(folder + "/" + name + ".png", grid, timing.trajectory);
@@ -113,8 +108,7 @@ int main(int argc, char** argv) {
   {
     raslam::sim::Simulator simulator(raslam::sim::MakeDemoWorld(), raslam::sim::MakeDemoPath());
     OccupancyGrid grid;
-    Timing timing =
-        Run(simulator, grid, [&](const Frame&) { return simulator.ground_truth().back().pose; });
+    Timing timing = Run(simulator, grid, [&](const Frame&) { return simulator.ground_truth().back().pose; });
     Print("simulator (demo, truth)", grid, timing);
     Write(folder, "sim", grid, timing);
   }
@@ -128,10 +122,8 @@ int main(int argc, char** argv) {
     OccupancyGrid grid;
     Timing timing = Run(reader, grid, [](const Frame& frame) { return *frame.odom_from_robot; });
     Print(log, grid, timing);
-    Write(folder,
-          std::string(log).find("corrected") != std::string::npos ? "aces_corrected"
-                                                                  : "aces_odometry",
-          grid, timing);
+    Write(folder, std::string(log).find("corrected") != std::string::npos ? "aces_corrected" : "aces_odometry", grid,
+          timing);
   }
   return 0;
 }

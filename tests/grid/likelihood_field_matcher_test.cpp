@@ -119,9 +119,9 @@ TEST(LikelihoodFieldMatcher, APriorHoldsTheDirectionTheMapDoesNotConstrain) {
   // Along the axis the information is the prior's, across it far more.
   EXPECT_NEAR(match.information(0, 0), 1.0 / (0.05 * 0.05), 0.1 / (0.05 * 0.05));
   EXPECT_GT(match.information(1, 1), 20.0 * match.information(0, 0));
-  EXPECT_THROW(matcher.Match(*corridor.grid, corridor.points, prior.mean,
-                             &static_cast<const PoseGaussian&>(PoseGaussian{})),
-               std::invalid_argument);
+  EXPECT_THROW(
+      matcher.Match(*corridor.grid, corridor.points, prior.mean, &static_cast<const PoseGaussian&>(PoseGaussian{})),
+      std::invalid_argument);
 }
 
 TEST(LikelihoodFieldMatcher, EmptyMapGivesTooFewPoints) {

@@ -23,16 +23,15 @@ constexpr double kResolution = 0.05;
 
 // A scan ray cast in `world` from the laser at `map_from_laser`: beam i at angle_min + i·step;
 // beams that hit nothing within max_range read `no_return`.
-LaserScan CastScan(const sim::World& world, const Pose2& map_from_laser, int beams,
-                   double angle_min, double step, double max_range = 30.0,
-                   float no_return = 50.0f) {
+LaserScan CastScan(const sim::World& world, const Pose2& map_from_laser, int beams, double angle_min, double step,
+                   double max_range = 30.0, float no_return = 50.0f) {
   LaserScan scan;
   scan.angle_min_radians = angle_min;
   scan.angle_increment_radians = step;
   scan.no_return_range_meters = no_return;
   for (int i = 0; i < beams; ++i) {
-    const auto range = world.CastRay(map_from_laser.translation(),
-                                     map_from_laser.theta() + angle_min + i * step, max_range);
+    const auto range =
+        world.CastRay(map_from_laser.translation(), map_from_laser.theta() + angle_min + i * step, max_range);
     scan.ranges_meters.push_back(range ? static_cast<float>(*range) : no_return);
   }
   return scan;
@@ -45,19 +44,15 @@ LaserScan FullCircleScan(const sim::World& world, const Pose2& map_from_laser) {
 // A closed room of 12 m x 9 m around the origin.
 sim::World Room() {
   sim::World world;
-  world.walls = {{{-4.0, -4.0}, {8.0, -4.0}},
-                 {{8.0, -4.0}, {8.0, 5.0}},
-                 {{8.0, 5.0}, {-4.0, 5.0}},
-                 {{-4.0, 5.0}, {-4.0, -4.0}}};
+  world.walls = {
+      {{-4.0, -4.0}, {8.0, -4.0}}, {{8.0, -4.0}, {8.0, 5.0}}, {{8.0, 5.0}, {-4.0, 5.0}}, {{-4.0, 5.0}, {-4.0, -4.0}}};
   return world;
 }
 
 // The endpoint of beam i as InsertScan computes it.
 Eigen::Vector2d Endpoint(const LaserScan& scan, const Pose2& map_from_laser, int i) {
-  const double angle =
-      map_from_laser.theta() + scan.angle_min_radians + i * scan.angle_increment_radians;
-  return map_from_laser.translation() +
-         scan.ranges_meters[i] * Eigen::Vector2d(std::cos(angle), std::sin(angle));
+  const double angle = map_from_laser.theta() + scan.angle_min_radians + i * scan.angle_increment_radians;
+  return map_from_laser.translation() + scan.ranges_meters[i] * Eigen::Vector2d(std::cos(angle), std::sin(angle));
 }
 
 // Runs `frames` frames of the demo simulator and inserts each scan at its true pose.
@@ -74,8 +69,7 @@ std::vector<Pose2> InsertDemoFrames(OccupancyGrid& grid, int frames) {
 }
 
 // Every cell of the window: the slice holds the leaf's log-odds, or 0 where the tree has no leaf.
-::testing::AssertionResult SliceMatchesTree(const OccupancyGrid& grid,
-                                            std::size_t* observed_cells) {
+::testing::AssertionResult SliceMatchesTree(const OccupancyGrid& grid, std::size_t* observed_cells) {
   const CellBox& box = grid.bounds();
   std::size_t observed = 0;
   for (int cy = box.min_cy; cy <= box.max_cy(); ++cy) {
@@ -127,8 +121,7 @@ int FieldMismatches(const OccupancyGrid& grid, const std::vector<Eigen::Vector2d
     const double actual = grid.DistanceToObstacleMeters(p);
     if (std::abs(expected - actual) > 1e-6) {
       if (mismatches < 5) {
-        ADD_FAILURE() << "at (" << p.x() << ", " << p.y() << "): field " << actual
-                      << ", brute force " << expected;
+        ADD_FAILURE() << "at (" << p.x() << ", " << p.y() << "): field " << actual << ", brute force " << expected;
       }
       ++mismatches;
     }
@@ -149,8 +142,7 @@ std::vector<Eigen::Vector2d> QueryPoints(const OccupancyGrid& grid, int count, u
   std::uniform_real_distribution<double> offset(-0.6, 0.6);
   for (int i = 0; i < count / 4 && !occupied.empty(); ++i) {
     const Eigen::Vector2i& cell = occupied[rng() % occupied.size()];
-    points.push_back(grid.CellCenter(cell.x(), cell.y()) +
-                     Eigen::Vector2d(offset(rng), offset(rng)));
+    points.push_back(grid.CellCenter(cell.x(), cell.y()) + Eigen::Vector2d(offset(rng), offset(rng)));
   }
   return points;
 }
@@ -231,14 +223,12 @@ TEST(OccupancyGrid, RayCastingMarksFreeCellsBeforeAWallAndTheEndpointOccupied) {
     EXPECT_EQ(grid.At(end), Occupancy::kOccupied) << "beam " << i;
     const double range = scan.ranges_meters[i];
     for (double t = 0.0; t < range - 0.08; t += 0.02) {
-      const Eigen::Vector2d p =
-          map_from_laser.translation() + t / range * (end - map_from_laser.translation());
+      const Eigen::Vector2d p = map_from_laser.translation() + t / range * (end - map_from_laser.translation());
       ASSERT_EQ(grid.At(p), Occupancy::kFree) << "beam " << i << " at " << t << " m";
     }
   }
-  std::sort(endpoints.begin(), endpoints.end(), [](const auto& a, const auto& b) {
-    return a.x() != b.x() ? a.x() < b.x() : a.y() < b.y();
-  });
+  std::sort(endpoints.begin(), endpoints.end(),
+            [](const auto& a, const auto& b) { return a.x() != b.x() ? a.x() < b.x() : a.y() < b.y(); });
   endpoints.erase(std::unique(endpoints.begin(), endpoints.end()), endpoints.end());
   EXPECT_EQ(grid.occupied_cells(), endpoints.size());
   EXPECT_EQ(OccupiedCells(grid).size(), endpoints.size());
@@ -259,8 +249,7 @@ TEST(OccupancyGrid, AHitWinsOverAMissOfTheSameScan) {
     scan.angle_min_radians = 0.0;
     scan.angle_increment_radians = 1e-4;
     scan.no_return_range_meters = 50.0;
-    scan.ranges_meters =
-        short_first ? std::vector<float>{2.0f, 4.0f} : std::vector<float>{4.0f, 2.0f};
+    scan.ranges_meters = short_first ? std::vector<float>{2.0f, 4.0f} : std::vector<float>{4.0f, 2.0f};
     OccupancyGrid grid;
     grid.InsertScan(scan, map_from_laser);
     const Eigen::Vector2i end = grid.CellOf(Endpoint(scan, map_from_laser, short_first ? 0 : 1));
@@ -302,8 +291,7 @@ TEST(OccupancyGrid, NoReturnBeamsClearOnlyUpToTheSetRangeAndMarkNothingOccupied)
   scan.angle_min_radians = -M_PI;
   scan.angle_increment_radians = M_PI / 90.0;
   scan.no_return_range_meters = 50.0;
-  const float kinds[] = {std::numeric_limits<float>::quiet_NaN(), 50.0f, 35.0f,
-                         std::numeric_limits<float>::infinity()};
+  const float kinds[] = {std::numeric_limits<float>::quiet_NaN(), 50.0f, 35.0f, std::numeric_limits<float>::infinity()};
   for (int i = 0; i < 180; ++i) scan.ranges_meters.push_back(kinds[i % 4]);
 
   OccupancyGrid grid(options);
@@ -317,16 +305,14 @@ TEST(OccupancyGrid, NoReturnBeamsClearOnlyUpToTheSetRangeAndMarkNothingOccupied)
     for (int cx = box.min_cx; cx <= box.max_cx(); ++cx) {
       if (!grid.Observed(cx, cy)) continue;
       EXPECT_EQ(grid.CellOccupancy(cx, cy), Occupancy::kFree);
-      farthest =
-          std::max(farthest, (grid.CellCenter(cx, cy) - map_from_laser.translation()).norm());
+      farthest = std::max(farthest, (grid.CellCenter(cx, cy) - map_from_laser.translation()).norm());
     }
   }
   // Cleared to 4 m: no cell centre beyond 4 m + half a cell diagonal, and cells out to 3.9 m free.
   EXPECT_LE(farthest, 4.0 + kResolution * std::sqrt(0.5));
   EXPECT_GT(farthest, 3.9);
   for (int i = 0; i < 180; ++i) {
-    const double angle =
-        map_from_laser.theta() + scan.angle_min_radians + i * scan.angle_increment_radians;
+    const double angle = map_from_laser.theta() + scan.angle_min_radians + i * scan.angle_increment_radians;
     const Eigen::Vector2d direction(std::cos(angle), std::sin(angle));
     EXPECT_EQ(grid.At(map_from_laser.translation() + 3.9 * direction), Occupancy::kFree) << i;
     EXPECT_EQ(grid.At(map_from_laser.translation() + 4.1 * direction), Occupancy::kUnknown) << i;
@@ -382,9 +368,8 @@ TEST(OccupancyGrid, SliceAndInnerNodesMatchTheTreeAfterManyInserts) {
     ++nodes;
     if (other == nullptr || other->getLogOdds() != it->getLogOdds()) {
       ++mismatches;
-      ADD_FAILURE() << "node at depth " << it.getDepth() << " key (" << it.getKey()[0] << ", "
-                    << it.getKey()[1] << ", " << it.getKey()[2] << "): " << it->getLogOdds()
-                    << " vs updateInnerOccupancy "
+      ADD_FAILURE() << "node at depth " << it.getDepth() << " key (" << it.getKey()[0] << ", " << it.getKey()[1] << ", "
+                    << it.getKey()[2] << "): " << it->getLogOdds() << " vs updateInnerOccupancy "
                     << (other != nullptr ? std::to_string(other->getLogOdds()) : "none");
     }
   }
@@ -531,8 +516,7 @@ TEST(OccupancyGrid, ScanLogLikelihoodSumsTheEndpointModel) {
   OccupancyGrid::Points points;
   for (int i = 0; i < 360; i += 3) {
     const double angle = scan.angle_min_radians + i * scan.angle_increment_radians;
-    points.emplace_back(scan.ranges_meters[i] * std::cos(angle),
-                        scan.ranges_meters[i] * std::sin(angle));
+    points.emplace_back(scan.ranges_meters[i] * std::cos(angle), scan.ranges_meters[i] * std::sin(angle));
   }
   points.emplace_back(30.0f, 30.0f);  // far outside the window: the truncation
   const double sigma = 0.1, huber = 0.05;
@@ -549,11 +533,9 @@ TEST(OccupancyGrid, ScanLogLikelihoodSumsTheEndpointModel) {
   EXPECT_GE(truncated, 1);
   EXPECT_GE(beyond_huber, 1);
   EXPECT_NEAR(grid.ScanLogLikelihood(points, robot, sigma), expected, 1e-9 * std::abs(expected));
-  EXPECT_NEAR(grid.ScanLogLikelihood(points, robot, sigma, huber), expected_huber,
-              1e-9 * std::abs(expected_huber));
+  EXPECT_NEAR(grid.ScanLogLikelihood(points, robot, sigma, huber), expected_huber, 1e-9 * std::abs(expected_huber));
   const Pose2 shifted(1.45, 0.7, 0.25);
-  EXPECT_GT(grid.ScanLogLikelihood(points, robot, sigma),
-            grid.ScanLogLikelihood(points, shifted, sigma) + 10.0);
+  EXPECT_GT(grid.ScanLogLikelihood(points, robot, sigma), grid.ScanLogLikelihood(points, shifted, sigma) + 10.0);
   EXPECT_THROW(grid.ScanLogLikelihood(points, robot, 0.0), std::invalid_argument);
   EXPECT_THROW(grid.ScanLogLikelihood(points, robot, sigma, 0.0), std::invalid_argument);
 }
@@ -579,9 +561,11 @@ TEST(OccupancyGrid, EndpointDistanceInterpolatesTheFieldWithItsGradient) {
       grid.EndpointDistanceMeters(inside, &gradient);
       const double h = 1e-5;
       const double gx = (grid.EndpointDistanceMeters(inside + Eigen::Vector2d(h, 0)) -
-                         grid.EndpointDistanceMeters(inside - Eigen::Vector2d(h, 0))) / (2 * h);
+                         grid.EndpointDistanceMeters(inside - Eigen::Vector2d(h, 0))) /
+                        (2 * h);
       const double gy = (grid.EndpointDistanceMeters(inside + Eigen::Vector2d(0, h)) -
-                         grid.EndpointDistanceMeters(inside - Eigen::Vector2d(0, h))) / (2 * h);
+                         grid.EndpointDistanceMeters(inside - Eigen::Vector2d(0, h))) /
+                        (2 * h);
       EXPECT_NEAR(gradient.x(), gx, 1e-4);
       EXPECT_NEAR(gradient.y(), gy, 1e-4);
       ++compared;
@@ -609,10 +593,10 @@ TEST(OccupancyGrid, IsSeenFreeNeedsManyMissesAndAMarginFromWalls) {
     grid.InsertScan(FullCircleScan(room, along), along);
   }
   EXPECT_TRUE(grid.IsSeenFree({2.0, 1.0}, threshold, 2));
-  EXPECT_FALSE(grid.IsSeenFree({8.0, 1.0}, threshold, 2));    // on the wall
-  EXPECT_FALSE(grid.IsSeenFree({7.93, 1.0}, threshold, 2));   // one cell in front of it
-  EXPECT_TRUE(grid.IsSeenFree({7.8, 1.0}, threshold, 2));     // three cells in front
-  EXPECT_FALSE(grid.IsSeenFree({20.0, 1.0}, threshold, 2));   // never seen
+  EXPECT_FALSE(grid.IsSeenFree({8.0, 1.0}, threshold, 2));   // on the wall
+  EXPECT_FALSE(grid.IsSeenFree({7.93, 1.0}, threshold, 2));  // one cell in front of it
+  EXPECT_TRUE(grid.IsSeenFree({7.8, 1.0}, threshold, 2));    // three cells in front
+  EXPECT_FALSE(grid.IsSeenFree({20.0, 1.0}, threshold, 2));  // never seen
   EXPECT_FALSE(grid.IsSeenFree({std::nan(""), 1.0}, threshold, 2));
 }
 

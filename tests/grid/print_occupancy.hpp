@@ -8,9 +8,7 @@ namespace raslam::grid {
 
 // For GoogleTest's messages.
 inline void PrintTo(Occupancy occupancy, std::ostream* os) {
-  *os << (occupancy == Occupancy::kFree       ? "kFree"
-          : occupancy == Occupancy::kOccupied ? "kOccupied"
-                                              : "kUnknown");
+  *os << (occupancy == Occupancy::kFree ? "kFree" : occupancy == Occupancy::kOccupied ? "kOccupied" : "kUnknown");
 }
 
 }  // namespace raslam::grid

@@ -119,8 +119,7 @@ TEST(AtomicFileTest, FailedStreamIsDetectedAtCommit) {
 TEST(AtomicFileDeathTest, FailedWriteIsAnOutputErrorAndLeavesNoFile) {
   GTEST_FLAG_SET(death_test_style, "threadsafe");
   const std::string dir = testing::MakeTempDir();
-  EXPECT_EXIT(WriteOverTheSizeLimit(dir), ::testing::ExitedWithCode(0),
-              "cannot write: File too large");
+  EXPECT_EXIT(WriteOverTheSizeLimit(dir), ::testing::ExitedWithCode(0), "cannot write: File too large");
   EXPECT_TRUE(std::filesystem::is_empty(dir));
 }
 

@@ -45,8 +45,8 @@ std::string WriteGzip(const std::string& name, const std::string& text) {
 }
 
 // "FLASER n r ... r <poses> <timestamp> nohost <logger>", all n ranges equal to `range`.
-std::string Flaser(const std::string& name, int n, const std::string& range,
-                   const std::string& poses, const std::string& timestamp) {
+std::string Flaser(const std::string& name, int n, const std::string& range, const std::string& poses,
+                   const std::string& timestamp) {
   std::ostringstream line;
   line << name << ' ' << n;
   for (int i = 0; i < n; ++i) line << ' ' << range;
@@ -73,8 +73,7 @@ ReadResult ReadAll(const std::string& path, const CarmenReaderOptions& options =
 }
 
 // Reads the whole file expecting an InputError at `line` whose message contains `text`.
-::testing::AssertionResult FailsAt(const std::string& path, std::size_t line,
-                                   const std::string& text,
+::testing::AssertionResult FailsAt(const std::string& path, std::size_t line, const std::string& text,
                                    const CarmenReaderOptions& options = {}) {
   try {
     ReadAll(path, options);
@@ -92,13 +91,11 @@ ReadResult ReadAll(const std::string& path, const CarmenReaderOptions& options =
 }
 
 // Builds a ROBOTLASERk/RAWLASERk line: the header fields, the ranges, `remissions`, then `tail`.
-std::string LaserLine(const std::string& name, const std::string& start_angle,
-                      const std::string& resolution, const std::string& max_range,
-                      const std::vector<std::string>& ranges,
+std::string LaserLine(const std::string& name, const std::string& start_angle, const std::string& resolution,
+                      const std::string& max_range, const std::vector<std::string>& ranges,
                       const std::vector<std::string>& remissions, const std::string& tail) {
   std::ostringstream line;
-  line << name << " 0 " << start_angle << " 3.141593 " << resolution << ' ' << max_range
-       << " 0.01 0 " << ranges.size();
+  line << name << " 0 " << start_angle << " 3.141593 " << resolution << ' ' << max_range << " 0.01 0 " << ranges.size();
   for (const auto& r : ranges) line << ' ' << r;
   line << ' ' << remissions.size();
   for (const auto& r : remissions) line << ' ' << r;
@@ -145,9 +142,10 @@ TEST(CarmenReaderTest, NoReturnRangeOptionAppliesToFlaser) {
 }
 
 TEST(CarmenReaderTest, FrontLaserOffsetParamMountsTheLaser) {
-  const std::string text = "PARAM robot_frontlaser_offset 0.25 nohost 0\n"
-                           "PARAM robot_use_laser on nohost 0\n" +
-                           Flaser(5, "1.0");
+  const std::string text =
+      "PARAM robot_frontlaser_offset 0.25 nohost 0\n"
+      "PARAM robot_use_laser on nohost 0\n" +
+      Flaser(5, "1.0");
   const auto result = ReadAll(WriteText("log.clf", text));
   EXPECT_EQ(result.stats.params, 2u);
   EXPECT_TRUE(testing::PosesNear(Pose2(0.25, 0, 0), result.frames[0].robot_from_laser, 1e-12, 0));
@@ -177,11 +175,10 @@ TEST(CarmenReaderTest, RobotLaserStatesItsAnglesRangeAndMounting) {
   const Pose2 laser = robot * robot_from_laser;
   std::ostringstream tail;
   tail.precision(17);
-  tail << laser.x() << ' ' << laser.y() << ' ' << laser.theta() << ' ' << robot.x() << ' '
-       << robot.y() << ' ' << robot.theta() << " 0.3 0.1 0.5 0.4 1000000.0 100.25 host 0.1";
+  tail << laser.x() << ' ' << laser.y() << ' ' << laser.theta() << ' ' << robot.x() << ' ' << robot.y() << ' '
+       << robot.theta() << " 0.3 0.1 0.5 0.4 1000000.0 100.25 host 0.1";
   const std::string text =
-      LaserLine("ROBOTLASER1", "-1.5", "0.25", "30.0", {"1.0", "2.0", "30.0"},
-                {"0.1", "0.2", "0.3"}, tail.str());
+      LaserLine("ROBOTLASER1", "-1.5", "0.25", "30.0", {"1.0", "2.0", "30.0"}, {"0.1", "0.2", "0.3"}, tail.str());
   const auto result = ReadAll(WriteText("log.clf", text));
   ASSERT_EQ(result.frames.size(), 1u);
   const Frame& frame = result.frames[0];
@@ -207,34 +204,30 @@ TEST(CarmenReaderTest, RobotLaserTwoIsTheRearLaser) {
 }
 
 TEST(CarmenReaderTest, RawLaserTakesOdometryFromTheLatestOdom) {
-  const std::string text =
-      LaserLine("RAWLASER1", "-1.57", "0.0174", "0.0", {"1", "2"}, {}, "10.0 host 0") +
-      "ODOM 1.0 2.0 0.3 0.1 0.0 0.0 10.05 host 0\n" +
-      LaserLine("RAWLASER1", "-1.57", "0.0174", "20.0", {"1", "2"}, {}, "10.1 host 0") +
-      "ODOM 1.5 2.5 0.4 0.1 0.0 0.0 10.15 host 0\n" +
-      LaserLine("RAWLASER1", "-1.57", "0.0174", "20.0", {"1", "2"}, {"7", "8"}, "10.2 host 0");
+  const std::string text = LaserLine("RAWLASER1", "-1.57", "0.0174", "0.0", {"1", "2"}, {}, "10.0 host 0") +
+                           "ODOM 1.0 2.0 0.3 0.1 0.0 0.0 10.05 host 0\n" +
+                           LaserLine("RAWLASER1", "-1.57", "0.0174", "20.0", {"1", "2"}, {}, "10.1 host 0") +
+                           "ODOM 1.5 2.5 0.4 0.1 0.0 0.0 10.15 host 0\n" +
+                           LaserLine("RAWLASER1", "-1.57", "0.0174", "20.0", {"1", "2"}, {"7", "8"}, "10.2 host 0");
   CarmenReaderOptions options;
   options.no_return_range_meters = 60.0;
   const auto result = ReadAll(WriteText("log.clf", text), options);
   ASSERT_EQ(result.frames.size(), 3u);
   EXPECT_EQ(result.stats.odometry_messages, 2u);
-  EXPECT_FALSE(result.frames[0].odom_from_robot.has_value());  // no ODOM seen yet
+  EXPECT_FALSE(result.frames[0].odom_from_robot.has_value());            // no ODOM seen yet
   EXPECT_DOUBLE_EQ(result.frames[0].scan.no_return_range_meters, 60.0);  // maximum_range 0
   EXPECT_DOUBLE_EQ(result.frames[0].scan.angle_min_radians, -1.57);
   EXPECT_DOUBLE_EQ(result.frames[0].scan.angle_increment_radians, 0.0174);
-  EXPECT_TRUE(testing::PosesNear(Pose2(1.0, 2.0, 0.3), *result.frames[1].odom_from_robot, 1e-12,
-                                 1e-12));
+  EXPECT_TRUE(testing::PosesNear(Pose2(1.0, 2.0, 0.3), *result.frames[1].odom_from_robot, 1e-12, 1e-12));
   EXPECT_DOUBLE_EQ(result.frames[1].scan.no_return_range_meters, 20.0);
-  EXPECT_TRUE(testing::PosesNear(Pose2(1.5, 2.5, 0.4), *result.frames[2].odom_from_robot, 1e-12,
-                                 1e-12));
+  EXPECT_TRUE(testing::PosesNear(Pose2(1.5, 2.5, 0.4), *result.frames[2].odom_from_robot, 1e-12, 1e-12));
   EXPECT_EQ(result.frames[2].index, 2u);
 }
 
 TEST(CarmenReaderTest, RawLaserThreeAndFourAreSelectable) {
-  const std::string text =
-      LaserLine("RAWLASER3", "-1", "0.5", "10", {"1"}, {}, "1.0 host 0") +
-      LaserLine("RAWLASER4", "-1", "0.5", "10", {"2", "3"}, {}, "1.1 host 0") +
-      LaserLine("RAWLASER1", "-1", "0.5", "10", {"4"}, {}, "1.2 host 0");
+  const std::string text = LaserLine("RAWLASER3", "-1", "0.5", "10", {"1"}, {}, "1.0 host 0") +
+                           LaserLine("RAWLASER4", "-1", "0.5", "10", {"2", "3"}, {}, "1.1 host 0") +
+                           LaserLine("RAWLASER1", "-1", "0.5", "10", {"4"}, {}, "1.2 host 0");
   CarmenReaderOptions options;
   options.laser_id = 4;
   const auto result = ReadAll(WriteText("log.clf", text), options);
@@ -244,8 +237,7 @@ TEST(CarmenReaderTest, RawLaserThreeAndFourAreSelectable) {
 }
 
 TEST(CarmenReaderTest, WithoutOdometryOdomLinesAndFieldsAreIgnored) {
-  const std::string text = "ODOM not even a valid line\n" +
-                           Flaser("FLASER", 3, "1.0", "0 0 0 bad odom fields", "1.0") +
+  const std::string text = "ODOM not even a valid line\n" + Flaser("FLASER", 3, "1.0", "0 0 0 bad odom fields", "1.0") +
                            "ODOM 1 2 3 0 0 0 1.05 host 0\n" +
                            LaserLine("RAWLASER1", "-1", "1", "10", {"1"}, {}, "1.1 host 0");
   CarmenReaderOptions options;
@@ -260,32 +252,32 @@ TEST(CarmenReaderTest, WithoutOdometryOdomLinesAndFieldsAreIgnored) {
 }
 
 TEST(CarmenReaderTest, CommentsBlankLinesAndUnknownTypesAreCounted) {
-  const std::string text = "# a comment\n"
-                           "\n"
-                           "   \t \n"
-                           "#FLASER 3 not parsed\n"
-                           "SYNC tag1\n"
-                           "TRUEPOS 1 2 3 1 2 3 1.0 host 0\n" +
-                           Flaser(3, "1.0") +
-                           "NMEA-GGA whatever\n"
-                           "SYNC tag2\n"
-                           "message hello\n";
+  const std::string text =
+      "# a comment\n"
+      "\n"
+      "   \t \n"
+      "#FLASER 3 not parsed\n"
+      "SYNC tag1\n"
+      "TRUEPOS 1 2 3 1 2 3 1.0 host 0\n" +
+      Flaser(3, "1.0") +
+      "NMEA-GGA whatever\n"
+      "SYNC tag2\n"
+      "message hello\n";
   const auto result = ReadAll(WriteText("log.clf", text));
   EXPECT_EQ(result.frames.size(), 1u);
   EXPECT_EQ(result.stats.lines, 10u);
   EXPECT_EQ(result.stats.comments, 4u);
   EXPECT_EQ(result.stats.skipped_unknown, 5u);
   EXPECT_EQ(result.stats.unknown_types,
-            (std::map<std::string, std::size_t>{
-                {"NMEA-GGA", 1}, {"SYNC", 2}, {"TRUEPOS", 1}, {"message", 1}}));
+            (std::map<std::string, std::size_t>{{"NMEA-GGA", 1}, {"SYNC", 2}, {"TRUEPOS", 1}, {"message", 1}}));
 }
 
 TEST(CarmenReaderTest, GzipAndPlainTextReadTheSame) {
   std::string text = "PARAM robot_frontlaser_offset 0.1 nohost 0\n";
   for (int i = 0; i < 50; ++i) {
     text += "ODOM " + std::to_string(i) + " 0 0 0 0 0 " + std::to_string(i) + ".05 host 0\n";
-    text += Flaser("FLASER", 181, std::to_string(i % 9) + ".5",
-                   "0 0 0 " + std::to_string(i) + " 1 0.5", std::to_string(i) + ".1");
+    text += Flaser("FLASER", 181, std::to_string(i % 9) + ".5", "0 0 0 " + std::to_string(i) + " 1 0.5",
+                   std::to_string(i) + ".1");
   }
   const auto plain = ReadAll(WriteText("log.clf", text));
   const auto gzip = ReadAll(WriteGzip("log.clf.gz", text));
@@ -296,8 +288,7 @@ TEST(CarmenReaderTest, GzipAndPlainTextReadTheSame) {
     EXPECT_EQ(gzip.frames[i].index, i);
     EXPECT_EQ(gzip.frames[i].timestamp, plain.frames[i].timestamp);
     EXPECT_EQ(gzip.frames[i].scan.ranges_meters, plain.frames[i].scan.ranges_meters);
-    EXPECT_TRUE(testing::PosesNear(*plain.frames[i].odom_from_robot,
-                                   *gzip.frames[i].odom_from_robot, 0, 0));
+    EXPECT_TRUE(testing::PosesNear(*plain.frames[i].odom_from_robot, *gzip.frames[i].odom_from_robot, 0, 0));
   }
   EXPECT_EQ(gzip.frames[7].timestamp, "7.1");
   EXPECT_FLOAT_EQ(gzip.frames[7].scan.ranges_meters[0], 7.5f);
@@ -343,25 +334,23 @@ TEST(CarmenReaderTest, SmallTimeRegressionsAreKeptAndCounted) {
   EXPECT_EQ(result.stats.time_regressions, 1u);  // 12.5 after 13.0; RLASER has its own clock
   CarmenReaderOptions strict;
   strict.max_time_regression_seconds = 0.0;
-  EXPECT_TRUE(FailsAt(WriteText("log.clf", text), 2,
-                      "FLASER: time goes backwards: 12.5 after 13.0", strict));
+  EXPECT_TRUE(FailsAt(WriteText("log.clf", text), 2, "FLASER: time goes backwards: 12.5 after 13.0", strict));
 }
 
 // ---- Malformed input: every error names the line.
 
 TEST(CarmenReaderTest, TimeGoingBackwardsIsAnError) {
-  const std::string text = Flaser(3, "13.0") + "ODOM 0 0 0 0 0 0 1.0 host 0\n" +
-                           Flaser(3, "14.0") + Flaser(3, "8.5");
+  const std::string text = Flaser(3, "13.0") + "ODOM 0 0 0 0 0 0 1.0 host 0\n" + Flaser(3, "14.0") + Flaser(3, "8.5");
   EXPECT_TRUE(FailsAt(WriteText("log.clf", text), 4, "time goes backwards: 8.5 after 14.0"));
 }
 
 TEST(CarmenReaderTest, FlaserFieldCountErrors) {
   std::string short_line = Flaser(180, "1.0");
   short_line.erase(short_line.find(" nohost"), 7);  // drop the host: 190 fields
-  EXPECT_TRUE(FailsAt(WriteText("a.clf", "# c\n" + short_line), 2,
-                      "FLASER: expected 191 fields for 180 beams, found 190"));
-  EXPECT_TRUE(FailsAt(WriteText("b.clf", Flaser(3, "1.0") + "FLASER 3 1 1 1 1 0 0 0 0 0 0 2.0 h 0\n"),
-                      2, "FLASER: expected 14 fields for 3 beams, found 15"));
+  EXPECT_TRUE(
+      FailsAt(WriteText("a.clf", "# c\n" + short_line), 2, "FLASER: expected 191 fields for 180 beams, found 190"));
+  EXPECT_TRUE(FailsAt(WriteText("b.clf", Flaser(3, "1.0") + "FLASER 3 1 1 1 1 0 0 0 0 0 0 2.0 h 0\n"), 2,
+                      "FLASER: expected 14 fields for 3 beams, found 15"));
   EXPECT_TRUE(FailsAt(WriteText("c.clf", "FLASER\n"), 1, "FLASER: missing beam count"));
   // The declared count disagrees with the ranges given.
   EXPECT_TRUE(FailsAt(WriteText("d.clf", "FLASER 5 1 1 1 1 0 0 0 0 0 0 2.0 h 0\n"), 1,
@@ -369,18 +358,15 @@ TEST(CarmenReaderTest, FlaserFieldCountErrors) {
 }
 
 TEST(CarmenReaderTest, BadBeamCounts) {
-  EXPECT_TRUE(FailsAt(WriteText("a.clf", "FLASER -2 0 0 0 0 0 0 1.0 h 0\n"), 1,
-                      "FLASER: negative beam count -2"));
-  EXPECT_TRUE(FailsAt(WriteText("b.clf", "FLASER 200000 1\n"), 1,
-                      "FLASER: beam count 200000 is absurd"));
+  EXPECT_TRUE(FailsAt(WriteText("a.clf", "FLASER -2 0 0 0 0 0 0 1.0 h 0\n"), 1, "FLASER: negative beam count -2"));
+  EXPECT_TRUE(FailsAt(WriteText("b.clf", "FLASER 200000 1\n"), 1, "FLASER: beam count 200000 is absurd"));
   EXPECT_TRUE(FailsAt(WriteText("c.clf", "FLASER 3.0 1 1 1 0 0 0 0 0 0 1.0 h 0\n"), 1,
                       "FLASER: beam count is not an integer: '3.0'"));
 }
 
 TEST(CarmenReaderTest, BadNumbers) {
-  EXPECT_TRUE(FailsAt(WriteText("a.clf", Flaser(3, "1.0") +
-                                             Flaser("FLASER", 3, "1.5x", "0 0 0 0 0 0", "2.0")),
-                      2, "FLASER: range 0 is not a number: '1.5x'"));
+  EXPECT_TRUE(FailsAt(WriteText("a.clf", Flaser(3, "1.0") + Flaser("FLASER", 3, "1.5x", "0 0 0 0 0 0", "2.0")), 2,
+                      "FLASER: range 0 is not a number: '1.5x'"));
   EXPECT_TRUE(FailsAt(WriteText("b.clf", Flaser("FLASER", 3, "nan", "0 0 0 0 0 0", "2.0")), 1,
                       "FLASER: range 0 is not finite: 'nan'"));
   EXPECT_TRUE(FailsAt(WriteText("d.clf", Flaser("FLASER", 3, "1", "0 0 0 0 0 0", "2.0s")), 1,
@@ -389,17 +375,18 @@ TEST(CarmenReaderTest, BadNumbers) {
                       "FLASER: odom_y is out of range: '1e999'"));
   EXPECT_TRUE(FailsAt(WriteText("f.clf", "FLASER 2 1 1 0 0 0 0 0 0 2.0 host zero\n"), 1,
                       "FLASER: logger_timestamp is not a number: 'zero'"));
-  EXPECT_TRUE(FailsAt(WriteText("g.clf", "FLASER 2 1 1 0 0 0 0 0 0 2.0 host 0\n"
-                                         "ODOM 1 2 x 0 0 0 3.0 host 0\n"),
+  EXPECT_TRUE(FailsAt(WriteText("g.clf",
+                                "FLASER 2 1 1 0 0 0 0 0 0 2.0 host 0\n"
+                                "ODOM 1 2 x 0 0 0 3.0 host 0\n"),
                       2, "ODOM: theta is not a number: 'x'"));
 }
 
 // A failed odometry reading ("nan", "inf") is a fault of the robot, not of the file: the frame
 // carries a pose of NaNs, which the pipeline ignores and counts (Faults.AllNanOdometry).
 TEST(CarmenReaderTest, NonFiniteOdometryIsPassedOnAsNan) {
-  const ReadResult result = ReadAll(WriteText("odom.clf", Flaser("FLASER", 3, "1", "0 0 0 inf 0 0", "2.0") +
-                                                        "ODOM nan 0 0 0 0 0 3.0 host 0\n" +
-                                                        LaserLine("RAWLASER1", "-1.57", "0.0174", "20.0", {"1", "2"}, {}, "3.5 host 0")));
+  const ReadResult result = ReadAll(
+      WriteText("odom.clf", Flaser("FLASER", 3, "1", "0 0 0 inf 0 0", "2.0") + "ODOM nan 0 0 0 0 0 3.0 host 0\n" +
+                                LaserLine("RAWLASER1", "-1.57", "0.0174", "20.0", {"1", "2"}, {}, "3.5 host 0")));
   ASSERT_EQ(result.frames.size(), 2u);
   ASSERT_TRUE(result.frames[0].odom_from_robot);
   EXPECT_TRUE(std::isnan(result.frames[0].odom_from_robot->x()));
@@ -424,27 +411,23 @@ TEST(CarmenReaderTest, RobotLaserAndRawLaserFieldCountErrors) {
   EXPECT_TRUE(FailsAt(WriteText("c.clf", "ROBOTLASER1 0 -1.5 3.1 0.5 8 0.01 0 300000 0\n"), 1,
                       "ROBOTLASER1: num_readings 300000 is absurd"));
   // Ranges cut short: not even room for num_remissions and the trailer.
-  EXPECT_TRUE(FailsAt(WriteText("d.clf", "ROBOTLASER1 0 -1.5 3.1 0.5 8 0.01 0 5 1 2 3 " + tail +
-                                             "\n"),
-                      1, "ROBOTLASER1: expected at least 29 fields for 5 readings, found 26"));
+  EXPECT_TRUE(FailsAt(WriteText("d.clf", "ROBOTLASER1 0 -1.5 3.1 0.5 8 0.01 0 5 1 2 3 " + tail + "\n"), 1,
+                      "ROBOTLASER1: expected at least 29 fields for 5 readings, found 26"));
   // Claims 2 remissions, gives 1.
-  EXPECT_TRUE(FailsAt(WriteText("e.clf", "ROBOTLASER1 0 -1.5 3.1 0.5 8 0.01 0 2 1 2 2 1 " + tail +
-                                             "\n"),
-                      1, "ROBOTLASER1: expected 28 fields for 2 readings and 2 remissions, found 27"));
-  EXPECT_TRUE(FailsAt(WriteText("f.clf", LaserLine("RAWLASER2", "-1.5", "0.5", "8", {"1"}, {},
-                                                   "5.0 host 0 extra")),
-                      1, "RAWLASER2: expected 14 fields for 1 readings and 0 remissions, found 15"));
-  EXPECT_TRUE(FailsAt(WriteText("g.clf", LaserLine("RAWLASER1", "-1.5", "0.5", "8", {"1", "-2"},
-                                                   {}, "5.0 host 0")),
-                      1, "RAWLASER1: negative range -2 at beam 1"));
+  EXPECT_TRUE(FailsAt(WriteText("e.clf", "ROBOTLASER1 0 -1.5 3.1 0.5 8 0.01 0 2 1 2 2 1 " + tail + "\n"), 1,
+                      "ROBOTLASER1: expected 28 fields for 2 readings and 2 remissions, found 27"));
+  EXPECT_TRUE(FailsAt(WriteText("f.clf", LaserLine("RAWLASER2", "-1.5", "0.5", "8", {"1"}, {}, "5.0 host 0 extra")), 1,
+                      "RAWLASER2: expected 14 fields for 1 readings and 0 remissions, found 15"));
+  EXPECT_TRUE(FailsAt(WriteText("g.clf", LaserLine("RAWLASER1", "-1.5", "0.5", "8", {"1", "-2"}, {}, "5.0 host 0")), 1,
+                      "RAWLASER1: negative range -2 at beam 1"));
   EXPECT_TRUE(FailsAt(WriteText("h.clf", LaserLine("ROBOTLASER1", "-1.5", "0.5", "8", {"1"}, {},
                                                    "0 0 0 0 0 0 0 0 0 0 turn 5.0 host 0.1")),
                       1, "ROBOTLASER1: turn_axis is not a number: 'turn'"));
 }
 
 TEST(CarmenReaderTest, OdomAndParamErrors) {
-  EXPECT_TRUE(FailsAt(WriteText("a.clf", "ODOM 1 2 3 0 0 0 1.0 host 0 extra\n"), 1,
-                      "ODOM: expected 10 fields, found 11"));
+  EXPECT_TRUE(
+      FailsAt(WriteText("a.clf", "ODOM 1 2 3 0 0 0 1.0 host 0 extra\n"), 1, "ODOM: expected 10 fields, found 11"));
   EXPECT_TRUE(FailsAt(WriteText("b.clf", "PARAM robot_frontlaser_offset\n"), 1,
                       "PARAM: expected a name and a value, found 2 fields"));
   EXPECT_TRUE(FailsAt(WriteText("c.clf", "# x\nPARAM robot_rearlaser_offset far nohost 0\n"), 2,
@@ -455,8 +438,7 @@ TEST(CarmenReaderTest, BinaryGarbageIsAnError) {
   std::string text = Flaser(3, "1.0") + Flaser(3, "2.0");
   text[text.size() - 5] = '\0';  // a NUL in line 2
   EXPECT_TRUE(FailsAt(WriteText("a.clf", text), 2, "binary data: byte 0x00"));
-  EXPECT_TRUE(FailsAt(WriteGzip("b.clf.gz", "FLASER 3 1 1 1\x01\x02\x03\n"), 1,
-                      "binary data: byte 0x01"));
+  EXPECT_TRUE(FailsAt(WriteGzip("b.clf.gz", "FLASER 3 1 1 1\x01\x02\x03\n"), 1, "binary data: byte 0x01"));
 }
 
 TEST(CarmenReaderTest, OverlongLineIsAnError) {
@@ -466,8 +448,7 @@ TEST(CarmenReaderTest, OverlongLineIsAnError) {
   EXPECT_TRUE(FailsAt(WriteText("log.clf", text), 2, "line longer than 100 bytes", options));
   // Longer than one read buffer too, with the default limit lowered below the line.
   options.max_line_bytes = 9000;
-  EXPECT_TRUE(FailsAt(WriteText("log.clf", Flaser(3000, "1.0")), 1, "line longer than 9000 bytes",
-                      options));
+  EXPECT_TRUE(FailsAt(WriteText("log.clf", Flaser(3000, "1.0")), 1, "line longer than 9000 bytes", options));
 }
 
 TEST(CarmenReaderTest, UnreadableEmptyAndScanlessFilesAreErrors) {
@@ -482,10 +463,8 @@ TEST(CarmenReaderTest, UnreadableEmptyAndScanlessFilesAreErrors) {
   EXPECT_TRUE(FailsAt(testing::MakeTempDir(), 0, "cannot read"));  // a directory
   EXPECT_TRUE(FailsAt(WriteText("empty.clf", ""), 0, "empty file"));
   EXPECT_TRUE(FailsAt(WriteGzip("empty.clf.gz", ""), 0, "empty file"));
-  EXPECT_TRUE(FailsAt(WriteText("comments.clf", "# only\n\nPARAM a b\n"), 0,
-                      "no laser scans of laser 1"));
-  EXPECT_TRUE(FailsAt(WriteText("rear.clf", Flaser("RLASER", 3, "1", "0 0 0 0 0 0", "1.0")), 0,
-                      "no laser scans"));
+  EXPECT_TRUE(FailsAt(WriteText("comments.clf", "# only\n\nPARAM a b\n"), 0, "no laser scans of laser 1"));
+  EXPECT_TRUE(FailsAt(WriteText("rear.clf", Flaser("RLASER", 3, "1", "0 0 0 0 0 0", "1.0")), 0, "no laser scans"));
 }
 
 TEST(CarmenReaderTest, TruncatedGzipIsAnError) {
@@ -529,8 +508,7 @@ TEST(CarmenReaderTest, ReadsTheHeadOfTheAcesLog) {
   ASSERT_EQ(first.scan.ranges_meters.size(), 180u);
   EXPECT_FLOAT_EQ(first.scan.ranges_meters[0], 46.56f);
   EXPECT_FLOAT_EQ(first.scan.ranges_meters[179], 6.36f);
-  EXPECT_TRUE(testing::PosesNear(Pose2(-0.000602, 0.012727, -1.570796), *first.odom_from_robot,
-                                 1e-12, 1e-12));
+  EXPECT_TRUE(testing::PosesNear(Pose2(-0.000602, 0.012727, -1.570796), *first.odom_from_robot, 1e-12, 1e-12));
   EXPECT_TRUE(testing::PosesNear(Pose2(), first.robot_from_laser, 0, 0));  // offset 0.0
   EXPECT_EQ(result.frames[7].timestamp, "71.240099");
 }

@@ -42,8 +42,7 @@ Points2f ToPoints(const LaserScan& scan) {
     const double range = scan.ranges_meters[i];
     if (range >= scan.no_return_range_meters) continue;
     const double angle = scan.angle_min_radians + static_cast<double>(i) * scan.angle_increment_radians;
-    points.emplace_back(static_cast<float>(range * std::cos(angle)),
-                        static_cast<float>(range * std::sin(angle)));
+    points.emplace_back(static_cast<float>(range * std::cos(angle)), static_cast<float>(range * std::sin(angle)));
   }
   return points;
 }
@@ -51,14 +50,11 @@ Points2f ToPoints(const LaserScan& scan) {
 Points2f PointsAt(const std::vector<std::pair<double, double>>& range_bearing) {
   Points2f points;
   for (const auto& [range, bearing] : range_bearing)
-    points.emplace_back(static_cast<float>(range * std::cos(bearing)),
-                        static_cast<float>(range * std::sin(bearing)));
+    points.emplace_back(static_cast<float>(range * std::cos(bearing)), static_cast<float>(range * std::sin(bearing)));
   return points;
 }
 
-void WriteFile(const std::string& path, const std::string& text) {
-  std::ofstream(path, std::ios::binary) << text;
-}
+void WriteFile(const std::string& path, const std::string& text) { std::ofstream(path, std::ios::binary) << text; }
 
 // Checks that `call` throws an InputError about `file` at `line` whose message contains `text`.
 void ExpectInputError(const std::function<void()>& call, const std::string& file, std::size_t line,
@@ -124,8 +120,7 @@ TEST(PointsToLaserScanTest, NearestPointOfABeamGivesItsRange) {
   // Beams at 0°, 1°, 2°, 3°; beam 1 holds a far and a near echo.
   std::size_t behind = 99;
   const LaserScan scan = PointsToLaserScan(
-      PointsAt({{5.0, 0.0}, {7.0, kDegree}, {2.0, kDegree}, {5.0, 2 * kDegree}, {5.0, 3 * kDegree}}),
-      {}, &behind);
+      PointsAt({{5.0, 0.0}, {7.0, kDegree}, {2.0, kDegree}, {5.0, 2 * kDegree}, {5.0, 3 * kDegree}}), {}, &behind);
   ASSERT_EQ(scan.ranges_meters.size(), 4u);
   EXPECT_NEAR(scan.ranges_meters[1], 2.0, 1e-5);
   EXPECT_EQ(behind, 1u);
@@ -220,8 +215,8 @@ TEST(PcdDirectoryReaderTest, ScanThroughAFileIsTheOriginalScan) {
   EXPECT_NEAR(frame.scan.angle_increment_radians, original.angle_increment_radians, 1e-8);
   for (std::size_t i = 0; i < 180; ++i) {
     const bool no_return = original.ranges_meters[i] >= original.no_return_range_meters;
-    EXPECT_NEAR(frame.scan.ranges_meters[i],
-                no_return ? frame.scan.no_return_range_meters : original.ranges_meters[i], 1e-5)
+    EXPECT_NEAR(frame.scan.ranges_meters[i], no_return ? frame.scan.no_return_range_meters : original.ranges_meters[i],
+                1e-5)
         << "beam " << i;
   }
   EXPECT_FALSE(reader.Next(frame));
@@ -235,8 +230,7 @@ TEST(PcdDirectoryReaderTest, TimesFileGivesTheTimesAndTheOrder) {
   WritePcdScan(dir + "/unlisted.pcd", points);
   WriteFile(dir + "/times.txt", "# file seconds\n\nb.pcd 100.25\na.pcd\t100.5  # c\n");
   // The trailing "# c" is a third field: an error. Without it the file is valid.
-  ExpectInputError([&] { PcdDirectoryReader reader(dir); }, dir + "/times.txt", 4,
-                   "expected 2 fields");
+  ExpectInputError([&] { PcdDirectoryReader reader(dir); }, dir + "/times.txt", 4, "expected 2 fields");
   WriteFile(dir + "/times.txt", "# file seconds\n\nb.pcd 100.25\na.pcd\t100.5\n");
   PcdDirectoryReader reader(dir);
   EXPECT_TRUE(reader.stats().times_from_file);
@@ -257,9 +251,9 @@ TEST(PcdDirectoryReaderTest, OdometryIsInterpolatedAtTheScanTimes) {
   const double q2 = std::sin(-170.0 * kDegree / 2.0), w2 = std::cos(-170.0 * kDegree / 2.0);
   WriteFile(dir + "/odometry.tum",
             "# t x y z qx qy qz qw\n"
-            "1.0 0 0 0 0 0 " + std::to_string(q1) + " " + std::to_string(w1) + "\n" +
-            "2.0 1 2 0 0 0 " + std::to_string(q2) + " " + std::to_string(w2) + "\n" +
-            "3.0 3 2 0 0 0 0 1\n");
+            "1.0 0 0 0 0 0 " +
+                std::to_string(q1) + " " + std::to_string(w1) + "\n" + "2.0 1 2 0 0 0 " + std::to_string(q2) + " " +
+                std::to_string(w2) + "\n" + "3.0 3 2 0 0 0 0 1\n");
   PcdDirectoryReader reader(dir);
   EXPECT_EQ(reader.stats().odometry_samples, 3u);
   const std::vector<Frame> frames = ReadAll(reader);
@@ -332,8 +326,7 @@ TEST(PcdDirectoryReaderTest, FileNameThatIsNotATimeIsAnErrorWithoutTimesFile) {
   const std::string dir = testing::MakeTempDir();
   WritePcdScan(dir + "/1.0.pcd", ToPoints(RegularScan()));
   WritePcdScan(dir + "/scan_0002.pcd", ToPoints(RegularScan()));
-  ExpectInputError([&] { PcdDirectoryReader reader(dir); }, dir + "/scan_0002.pcd", 0,
-                   "not a time in seconds");
+  ExpectInputError([&] { PcdDirectoryReader reader(dir); }, dir + "/scan_0002.pcd", 0, "not a time in seconds");
   WritePcdScan(dir + "/nan.pcd", ToPoints(RegularScan()));
   std::remove((dir + "/scan_0002.pcd").c_str());
   ExpectInputError([&] { PcdDirectoryReader reader(dir); }, dir + "/nan.pcd", 0, "not a time");

@@ -24,18 +24,16 @@ using ::testing::HasSubstr;
 constexpr double kPi = 3.14159265358979323846;
 
 template <typename Read>
-::testing::AssertionResult FailsAt(Read read, const std::string& text, std::size_t line,
-                                   const std::string& message) {
+::testing::AssertionResult FailsAt(Read read, const std::string& text, std::size_t line, const std::string& message) {
   const std::string path = WriteText("file.txt", text);
   try {
     read(path);
   } catch (const InputError& error) {
-    if (error.file() == path && error.line() == line &&
-        error.message().find(message) != std::string::npos) {
+    if (error.file() == path && error.line() == line && error.message().find(message) != std::string::npos) {
       return ::testing::AssertionSuccess();
     }
-    return ::testing::AssertionFailure()
-           << "expected line " << line << " with '" << message << "', got: " << error.what();
+    return ::testing::AssertionFailure() << "expected line " << line << " with '" << message
+                                         << "', got: " << error.what();
   }
   return ::testing::AssertionFailure() << "no InputError";
 }
@@ -83,8 +81,7 @@ TEST(TrajectoryIoTest, ReadTumErrorsNameTheLine) {
   EXPECT_TRUE(FailsAt(ReadTum, "1 0 0 0 0 0 0 1\n# c\n2 0 0 0 0 0 1\n", 3,
                       "expected 8 fields (timestamp x y z qx qy qz qw), found 7"));
   EXPECT_TRUE(FailsAt(ReadTum, "1 0 0 0 0 0 0 1 9\n", 1, "expected 8 fields"));
-  EXPECT_TRUE(FailsAt(ReadTum, "1 0 0 0 0 0 0 1\n2 0 y 0 0 0 0 1\n", 2,
-                      "y is not a number: 'y'"));
+  EXPECT_TRUE(FailsAt(ReadTum, "1 0 0 0 0 0 0 1\n2 0 y 0 0 0 0 1\n", 2, "y is not a number: 'y'"));
   EXPECT_TRUE(FailsAt(ReadTum, "t 0 0 0 0 0 0 1\n", 1, "timestamp is not a number: 't'"));
   EXPECT_TRUE(FailsAt(ReadTum, "1 nan 0 0 0 0 0 1\n", 1, "x is not finite: 'nan'"));
   EXPECT_TRUE(FailsAt(ReadTum, "1 0 0 0 0 0 0 0\n", 1, "zero quaternion"));
@@ -118,35 +115,31 @@ TEST(TrajectoryIoTest, TumRoundTripKeepsTheLargestPoses) {
 }
 
 TEST(TrajectoryIoTest, ReadRelationsKeepsTimestampText) {
-  const auto relations = ReadRelations(WriteText("file.txt", 
-      "# t1 t2 x y z roll pitch yaw\n"
-      "90.239599 90.719599 0.422330 -0.000750 0.000000 0.000000 0.000000 0.017260\n"
-      "\n"
-      "90.719599 91.321399 0.213430 -0.014750 0.000000 -0.000000 0.000000 -0.405780\n"));
+  const auto relations =
+      ReadRelations(WriteText("file.txt",
+                              "# t1 t2 x y z roll pitch yaw\n"
+                              "90.239599 90.719599 0.422330 -0.000750 0.000000 0.000000 0.000000 0.017260\n"
+                              "\n"
+                              "90.719599 91.321399 0.213430 -0.014750 0.000000 -0.000000 0.000000 -0.405780\n"));
   ASSERT_EQ(relations.size(), 2u);
   EXPECT_EQ(relations[0].timestamp1, "90.239599");
   EXPECT_EQ(relations[0].timestamp2, "90.719599");
-  EXPECT_TRUE(testing::PosesNear(Pose2(0.422330, -0.000750, 0.017260),
-                                 relations[0].first_from_second, 1e-12, 1e-12));
+  EXPECT_TRUE(testing::PosesNear(Pose2(0.422330, -0.000750, 0.017260), relations[0].first_from_second, 1e-12, 1e-12));
   EXPECT_EQ(relations[1].timestamp1, "90.719599");
-  EXPECT_TRUE(testing::PosesNear(Pose2(0.213430, -0.014750, -0.405780),
-                                 relations[1].first_from_second, 1e-12, 1e-12));
+  EXPECT_TRUE(testing::PosesNear(Pose2(0.213430, -0.014750, -0.405780), relations[1].first_from_second, 1e-12, 1e-12));
 }
 
 TEST(TrajectoryIoTest, ReadRelationsErrorsNameTheLine) {
   const std::string good = "1 2 0.1 0.2 0 0 0 0.3\n";
   EXPECT_TRUE(FailsAt(ReadRelations, good + "1 2 0.1 0.2 0 0 0\n", 2,
                       "expected 8 fields (t1 t2 x y z roll pitch yaw), found 7"));
-  EXPECT_TRUE(FailsAt(ReadRelations, good + good + "1 2 0.1 0.2 0 0 0 0.3 4\n", 3,
-                      "expected 8 fields"));
+  EXPECT_TRUE(FailsAt(ReadRelations, good + good + "1 2 0.1 0.2 0 0 0 0.3 4\n", 3, "expected 8 fields"));
   EXPECT_TRUE(FailsAt(ReadRelations, "1 2 0.1 abc 0 0 0 0.3\n", 1, "y is not a number: 'abc'"));
   EXPECT_TRUE(FailsAt(ReadRelations, "1 x2 0.1 0.2 0 0 0 0.3\n", 1, "t2 is not a number"));
-  EXPECT_TRUE(FailsAt(ReadRelations, good + "1 2 0.1 0.2 0 0 0 nan\n", 2,
-                      "yaw is not finite: 'nan'"));
+  EXPECT_TRUE(FailsAt(ReadRelations, good + "1 2 0.1 0.2 0 0 0 nan\n", 2, "yaw is not finite: 'nan'"));
   EXPECT_TRUE(FailsAt(ReadRelations, "1 2 0.1 0.2 0.5 0 0 0.3\n", 1, "not a planar relation"));
   EXPECT_TRUE(FailsAt(ReadRelations, "1 2 0.1 0.2 0 0.01 0 0.3\n", 1, "not a planar relation"));
-  EXPECT_TRUE(FailsAt(ReadRelations, "# x\n1 2 0.1 0.2 0 0 -0.2 0.3\n", 2,
-                      "not a planar relation"));
+  EXPECT_TRUE(FailsAt(ReadRelations, "# x\n1 2 0.1 0.2 0 0 -0.2 0.3\n", 2, "not a planar relation"));
   EXPECT_TRUE(FailsAt(ReadRelations, "", 0, "no relations"));
   EXPECT_TRUE(FailsAt(ReadRelations, "\n# nothing\n", 0, "no relations"));
   try {

@@ -56,14 +56,13 @@ std::string WriteFolder(const std::vector<Sample>& samples, const std::vector<Tr
   for (const Sample& s : samples) {
     std::snprintf(line, sizeof line, "%lld %.17g %.17g\n", s.time_ms, s.speed, s.steering);
     dr += line;
-    std::snprintf(line, sizeof line, "%10.3f %10.3f %10.4f\n",
-                  static_cast<double>(s.time_ms - offset_ms) / 1000.0, s.speed, s.steering);
+    std::snprintf(line, sizeof line, "%10.3f %10.3f %10.4f\n", static_cast<double>(s.time_ms - offset_ms) / 1000.0,
+                  s.speed, s.steering);
     inputs += line;
   }
   std::string measurements;
   for (const Tree& t : trees) {
-    std::snprintf(line, sizeof line, "%10.3f %10.5f %10.5f %10.5f\n", t.time_s, t.range,
-                  t.bearing, t.diameter);
+    std::snprintf(line, sizeof line, "%10.3f %10.5f %10.5f %10.5f\n", t.time_s, t.range, t.bearing, t.diameter);
     measurements += line;
   }
   WriteFile(folder + "/original_mat/aa3_dr.txt.gz", dr);
@@ -73,8 +72,7 @@ std::string WriteFolder(const std::vector<Sample>& samples, const std::vector<Tr
 }
 
 // 40 Hz samples from `first_ms` to `last_ms` at constant speed and steering.
-std::vector<Sample> Constant(long long first_ms, long long last_ms, double speed,
-                             double steering) {
+std::vector<Sample> Constant(long long first_ms, long long last_ms, double speed, double steering) {
   std::vector<Sample> samples;
   for (long long t = first_ms; t <= last_ms; t += 25) samples.push_back({t, speed, steering});
   return samples;
@@ -87,22 +85,21 @@ std::vector<Frame> ReadAll(VictoriaParkReader& reader) {
   return frames;
 }
 
-std::vector<Frame> ReadAll(const std::string& folder,
-                           const VictoriaParkReaderOptions& options = {}) {
+std::vector<Frame> ReadAll(const std::string& folder, const VictoriaParkReaderOptions& options = {}) {
   VictoriaParkReader reader(folder, options);
   return ReadAll(reader);
 }
 
 // Reads the whole folder expecting an InputError in `file` at `line` whose message has `text`.
-::testing::AssertionResult FailsAt(const std::string& folder, const std::string& file,
-                                   std::size_t line, const std::string& text) {
+::testing::AssertionResult FailsAt(const std::string& folder, const std::string& file, std::size_t line,
+                                   const std::string& text) {
   try {
     ReadAll(folder);
   } catch (const InputError& error) {
     if (error.file() != folder + "/" + file || error.line() != line ||
         error.message().find(text) == std::string::npos) {
-      return ::testing::AssertionFailure() << "expected " << file << ":" << line << " with '"
-                                           << text << "', got: " << error.what();
+      return ::testing::AssertionFailure()
+             << "expected " << file << ":" << line << " with '" << text << "', got: " << error.what();
     }
     return ::testing::AssertionSuccess() << error.what();
   }
@@ -112,10 +109,9 @@ std::vector<Frame> ReadAll(const std::string& folder,
 TEST(VictoriaParkReaderTest, StampsFramesInAa3TimeFromTheInputsOffset) {
   // The real files' first lines: aa3_dr starts at 21940 ms, inputs.dat at 0.973 s, the first
   // scan at 0.852 s: aa3 21.819 s, before the first dead-reckoning sample.
-  const std::string folder = WriteFolder(Constant(21940, 22990, 0.0, 0.0),
-                                         {{0.852, 10.0, kPi / 2, 0.2},
-                                          {0.852, 12.0, kPi / 3, 0.3},
-                                          {1.066, 10.0, kPi / 2, 0.2}});
+  const std::string folder =
+      WriteFolder(Constant(21940, 22990, 0.0, 0.0),
+                  {{0.852, 10.0, kPi / 2, 0.2}, {0.852, 12.0, kPi / 3, 0.3}, {1.066, 10.0, kPi / 2, 0.2}});
   VictoriaParkReader reader(folder);
   EXPECT_DOUBLE_EQ(reader.stats().time_offset_seconds, 20.967);
   const std::vector<Frame> frames = ReadAll(reader);
@@ -137,8 +133,7 @@ TEST(VictoriaParkReaderTest, StampsFramesInAa3TimeFromTheInputsOffset) {
 
   // The offset is the data's, not a constant: inputs written as aa3 time − 5 s (from 16.940 s)
   // put the scan of 0.852 s at 5.852 s.
-  VictoriaParkReader shifted(
-      WriteFolder(Constant(21940, 22990, 0.0, 0.0), {{0.852, 10.0, kPi / 2, 0.2}}, 5000));
+  VictoriaParkReader shifted(WriteFolder(Constant(21940, 22990, 0.0, 0.0), {{0.852, 10.0, kPi / 2, 0.2}}, 5000));
   EXPECT_DOUBLE_EQ(shifted.stats().time_offset_seconds, 5.0);
   const std::vector<Frame> shifted_frames = ReadAll(shifted);
   ASSERT_EQ(shifted_frames.size(), 1u);
@@ -147,9 +142,8 @@ TEST(VictoriaParkReaderTest, StampsFramesInAa3TimeFromTheInputsOffset) {
 
 TEST(VictoriaParkReaderTest, TreeStraightAheadIsAheadOfTheLaser) {
   // Raw bearing π/2 is straight ahead; 0 is to the right, π to the left.
-  const std::string folder = WriteFolder(
-      Constant(21940, 22000, 0.0, 0.0),
-      {{1.0, 10.0, kPi / 2, 0.4}, {1.0, 5.0, 0.0, 0.2}, {1.0, 6.0, kPi, 0.2}});
+  const std::string folder = WriteFolder(Constant(21940, 22000, 0.0, 0.0),
+                                         {{1.0, 10.0, kPi / 2, 0.4}, {1.0, 5.0, 0.0, 0.2}, {1.0, 6.0, kPi, 0.2}});
   const std::vector<Frame> frames = ReadAll(folder);
   ASSERT_EQ(frames.size(), 1u);
   ASSERT_EQ(frames[0].features.size(), 3u);
@@ -177,8 +171,7 @@ TEST(VictoriaParkReaderTest, FeatureCovarianceIsThePolarNoiseThroughTheNumericJa
   options.bearing_stddev_radians = 0.02;
   const double range = 20.0;
   const double raw_bearing = 2.1;
-  const std::string folder =
-      WriteFolder(Constant(21940, 22000, 0.0, 0.0), {{1.0, range, raw_bearing, 0.3}});
+  const std::string folder = WriteFolder(Constant(21940, 22000, 0.0, 0.0), {{1.0, range, raw_bearing, 0.3}});
   const std::vector<Frame> frames = ReadAll(folder, options);
   ASSERT_EQ(frames.size(), 1u);
   const FeatureObservation& feature = frames[0].features.at(0);
@@ -196,8 +189,8 @@ TEST(VictoriaParkReaderTest, FeatureCovarianceIsThePolarNoiseThroughTheNumericJa
   jacobian.col(1) = (center(range, b + h) - center(range, b - h)) / (2 * h);
   const Eigen::Matrix2d expected =
       jacobian * Eigen::Vector2d(0.3 * 0.3, 0.02 * 0.02).asDiagonal() * jacobian.transpose();
-  EXPECT_LT((feature.covariance - expected).norm(), 1e-7 * expected.norm())
-      << feature.covariance << "\nvs\n" << expected;
+  EXPECT_LT((feature.covariance - expected).norm(), 1e-7 * expected.norm()) << feature.covariance << "\nvs\n"
+                                                                            << expected;
   // Along the beam the variance is σr², across it (r σβ)².
   const Eigen::Vector2d along(std::cos(b), std::sin(b));
   const Eigen::Vector2d across(-std::sin(b), std::cos(b));
@@ -208,8 +201,7 @@ TEST(VictoriaParkReaderTest, FeatureCovarianceIsThePolarNoiseThroughTheNumericJa
 TEST(VictoriaParkReaderTest, StraightDriveAdvancesBySpeedTimesTime) {
   // 2 m/s from aa3 22.000 s, no steering: at a frame at 23.010 s the car has driven 1.01 s
   // (the last 10 ms a partial step) = 2.02 m.
-  const std::string folder = WriteFolder(Constant(22000, 24000, 2.0, 0.0),
-                                         {{23.010 - 20.967, 10.0, kPi / 2, 0.2}});
+  const std::string folder = WriteFolder(Constant(22000, 24000, 2.0, 0.0), {{23.010 - 20.967, 10.0, kPi / 2, 0.2}});
   VictoriaParkReader reader(folder);
   const std::vector<Frame> frames = ReadAll(reader);
   ASSERT_EQ(frames.size(), 1u);
@@ -229,8 +221,8 @@ TEST(VictoriaParkReaderTest, ConstantSteeringDrivesTheAckermannArc) {
   const double v = 3.0 / (1.0 - std::tan(alpha) * 0.76 / 2.83);
   const double t = 2.007;
   const double phi = v * t * kappa;
-  const std::string folder = WriteFolder(
-      Constant(22000, 25000, 3.0, alpha), {{(24007 - kOffsetMillis) / 1000.0, 10.0, 1.0, 0.2}});
+  const std::string folder =
+      WriteFolder(Constant(22000, 25000, 3.0, alpha), {{(24007 - kOffsetMillis) / 1000.0, 10.0, 1.0, 0.2}});
   VictoriaParkReader reader(folder);
   const std::vector<Frame> frames = ReadAll(reader);
   ASSERT_EQ(frames.size(), 1u);
@@ -249,8 +241,8 @@ TEST(VictoriaParkReaderTest, EncoderOnTheRightWheelTurnsTheOtherFactor) {
   options.encoder_left_of_center_meters = -0.76;
   const double alpha = 0.2;
   const double v = 3.0 / (1.0 + std::tan(alpha) * 0.76 / 2.83);
-  const std::string folder = WriteFolder(Constant(22000, 25000, 3.0, alpha),
-                                         {{(23000 - kOffsetMillis) / 1000.0, 10.0, 1.0, 0.2}});
+  const std::string folder =
+      WriteFolder(Constant(22000, 25000, 3.0, alpha), {{(23000 - kOffsetMillis) / 1000.0, 10.0, 1.0, 0.2}});
   VictoriaParkReader reader(folder, options);
   ReadAll(reader);
   EXPECT_NEAR(reader.stats().odometry_path_meters, v * 1.0, 1e-9);
@@ -260,9 +252,8 @@ TEST(VictoriaParkReaderTest, EncoderOnTheRightWheelTurnsTheOtherFactor) {
 TEST(VictoriaParkReaderTest, ControlsHoldUntilTheNextSample) {
   // 1 m/s for one step, then 3 m/s: at 22.035 s the car has driven 0.025 + 0.030 m.
   std::vector<Sample> samples = {{22000, 1.0, 0.0}, {22025, 3.0, 0.0}, {22050, 0.0, 0.0}};
-  const std::string folder =
-      WriteFolder(samples, {{(22035 - kOffsetMillis) / 1000.0, 9.0, 1.5, 0.1},
-                            {(22100 - kOffsetMillis) / 1000.0, 9.0, 1.5, 0.1}});
+  const std::string folder = WriteFolder(
+      samples, {{(22035 - kOffsetMillis) / 1000.0, 9.0, 1.5, 0.1}, {(22100 - kOffsetMillis) / 1000.0, 9.0, 1.5, 0.1}});
   VictoriaParkReader reader(folder);
   const std::vector<Frame> frames = ReadAll(reader);
   ASSERT_EQ(frames.size(), 2u);
@@ -275,8 +266,7 @@ TEST(VictoriaParkReaderTest, ControlsHoldUntilTheNextSample) {
 TEST(VictoriaParkReaderTest, NoOdometryLeavesOdomEmpty) {
   VictoriaParkReaderOptions options;
   options.use_odometry = false;
-  const std::string folder =
-      WriteFolder(Constant(22000, 23000, 2.0, 0.1), {{1.5, 10.0, 1.0, 0.2}});
+  const std::string folder = WriteFolder(Constant(22000, 23000, 2.0, 0.1), {{1.5, 10.0, 1.0, 0.2}});
   const std::vector<Frame> frames = ReadAll(folder, options);
   ASSERT_EQ(frames.size(), 1u);
   EXPECT_FALSE(frames[0].odom_from_robot.has_value());
@@ -284,18 +274,14 @@ TEST(VictoriaParkReaderTest, NoOdometryLeavesOdomEmpty) {
 }
 
 TEST(VictoriaParkReaderTest, MalformedMeasurementLineNamesFileAndLine) {
-  const std::string folder =
-      WriteFolder(Constant(22000, 23000, 0.0, 0.0),
-                  {{1.0, 10.0, 1.0, 0.2}, {1.2, 10.0, 1.0, 0.2}, {1.2, 11.0, 1.1, 0.2}});
-  std::ofstream(folder + "/derived/rfsslam_measurements.dat.gz", std::ios::app)
-      << "1.4 12.0 nonsense 0.2\n";
-  EXPECT_TRUE(FailsAt(folder, "derived/rfsslam_measurements.dat.gz", 4,
-                      "bearing_rad is not a number: 'nonsense'"));
+  const std::string folder = WriteFolder(Constant(22000, 23000, 0.0, 0.0),
+                                         {{1.0, 10.0, 1.0, 0.2}, {1.2, 10.0, 1.0, 0.2}, {1.2, 11.0, 1.1, 0.2}});
+  std::ofstream(folder + "/derived/rfsslam_measurements.dat.gz", std::ios::app) << "1.4 12.0 nonsense 0.2\n";
+  EXPECT_TRUE(FailsAt(folder, "derived/rfsslam_measurements.dat.gz", 4, "bearing_rad is not a number: 'nonsense'"));
 }
 
 TEST(VictoriaParkReaderTest, MalformedDeadReckoningLineNamesFileAndLine) {
-  const std::string folder =
-      WriteFolder(Constant(22000, 22100, 0.0, 0.0), {{1.0, 10.0, 1.0, 0.2}});
+  const std::string folder = WriteFolder(Constant(22000, 22100, 0.0, 0.0), {{1.0, 10.0, 1.0, 0.2}});
   std::ofstream(folder + "/original_mat/aa3_dr.txt.gz", std::ios::app) << "22125 0.5\n";
   // Line 1 is the comment, 2 ... 6 the five samples.
   EXPECT_TRUE(FailsAt(folder, "original_mat/aa3_dr.txt.gz", 7, "expected 3 fields"));
@@ -304,8 +290,7 @@ TEST(VictoriaParkReaderTest, MalformedDeadReckoningLineNamesFileAndLine) {
 TEST(VictoriaParkReaderTest, OutOfRangeDetectionsAreErrors) {
   // A good first line, then `line` as line 2.
   const auto folder_with = [](const std::string& line) {
-    const std::string folder =
-        WriteFolder(Constant(22000, 22100, 0.0, 0.0), {{1.0, 10.0, 1.0, 0.2}});
+    const std::string folder = WriteFolder(Constant(22000, 22100, 0.0, 0.0), {{1.0, 10.0, 1.0, 0.2}});
     std::ofstream(folder + "/derived/rfsslam_measurements.dat.gz", std::ios::app) << line;
     return folder;
   };
@@ -319,9 +304,8 @@ TEST(VictoriaParkReaderTest, OutOfRangeDetectionsAreErrors) {
 }
 
 TEST(VictoriaParkReaderTest, MeasurementTimeGoingBackwardsIsAnError) {
-  const std::string folder = WriteFolder(
-      Constant(22000, 23000, 0.0, 0.0),
-      {{1.0, 10.0, 1.0, 0.2}, {1.2, 10.0, 1.0, 0.2}, {1.1, 10.0, 1.0, 0.2}});
+  const std::string folder = WriteFolder(Constant(22000, 23000, 0.0, 0.0),
+                                         {{1.0, 10.0, 1.0, 0.2}, {1.2, 10.0, 1.0, 0.2}, {1.1, 10.0, 1.0, 0.2}});
   EXPECT_TRUE(FailsAt(folder, "derived/rfsslam_measurements.dat.gz", 3, "time goes backwards"));
 }
 
@@ -333,8 +317,7 @@ TEST(VictoriaParkReaderTest, DeadReckoningTimeGoingBackwardsIsAnError) {
 }
 
 TEST(VictoriaParkReaderTest, InputsThatDisagreeWithDeadReckoningAreAnError) {
-  const std::string folder =
-      WriteFolder(Constant(22000, 22100, 1.0, 0.0), {{1.0, 10.0, 1.0, 0.2}});
+  const std::string folder = WriteFolder(Constant(22000, 22100, 1.0, 0.0), {{1.0, 10.0, 1.0, 0.2}});
   // Line 3 of inputs.dat claims another speed than aa3_dr's third sample.
   std::string inputs = testing::ReadText(folder + "/derived/rfsslam_inputs.dat.gz");
   const std::size_t third = inputs.find('\n', inputs.find('\n') + 1) + 1;
@@ -346,8 +329,7 @@ TEST(VictoriaParkReaderTest, InputsThatDisagreeWithDeadReckoningAreAnError) {
 // Found by fuzz/victoria_park_fuzzer.cpp: a first inputs time beyond the long long range made
 // the time offset a signed overflow (undefined behaviour) instead of an error.
 TEST(VictoriaParkReaderTest, InputsTimeOutOfRangeIsAnError) {
-  const std::string folder =
-      WriteFolder(Constant(22000, 22100, 1.0, 0.0), {{1.0, 10.0, 1.0, 0.2}});
+  const std::string folder = WriteFolder(Constant(22000, 22100, 1.0, 0.0), {{1.0, 10.0, 1.0, 0.2}});
   std::string inputs = testing::ReadText(folder + "/derived/rfsslam_inputs.dat.gz");
   inputs.replace(0, inputs.find(' ', inputs.find_first_not_of(' ')), "1e17");
   WriteFile(folder + "/derived/rfsslam_inputs.dat.gz", inputs);
@@ -355,10 +337,8 @@ TEST(VictoriaParkReaderTest, InputsTimeOutOfRangeIsAnError) {
 }
 
 TEST(VictoriaParkReaderTest, InputsOfAnotherLengthAreAnError) {
-  const std::string folder =
-      WriteFolder(Constant(22000, 22100, 1.0, 0.0), {{1.0, 10.0, 1.0, 0.2}});
-  std::ofstream(folder + "/derived/rfsslam_inputs.dat.gz", std::ios::app)
-      << "     1.158      1.000     0.0000\n";
+  const std::string folder = WriteFolder(Constant(22000, 22100, 1.0, 0.0), {{1.0, 10.0, 1.0, 0.2}});
+  std::ofstream(folder + "/derived/rfsslam_inputs.dat.gz", std::ios::app) << "     1.158      1.000     0.0000\n";
   EXPECT_TRUE(FailsAt(folder, "derived/rfsslam_inputs.dat.gz", 6, "more lines than"));
 }
 
@@ -401,8 +381,7 @@ TEST(VictoriaParkReaderTest, FixtureFolderReadsAsTheRealFilesBegin) {
 }
 
 TEST(ReadVictoriaParkGpsTest, FixtureHoldsTheFirstFixes) {
-  const auto fixes = ReadVictoriaParkGps(testing::FixtureDir() +
-                                         "/victoria_park/original_mat/aa3_gpsx.txt.gz");
+  const auto fixes = ReadVictoriaParkGps(testing::FixtureDir() + "/victoria_park/original_mat/aa3_gpsx.txt.gz");
   ASSERT_EQ(fixes.size(), 10u);
   EXPECT_EQ(fixes[0].timestamp, "20.967");
   EXPECT_DOUBLE_EQ(fixes[0].position_meters.x(), -67.64927093982358);
@@ -410,8 +389,8 @@ TEST(ReadVictoriaParkGpsTest, FixtureHoldsTheFirstFixes) {
 }
 
 TEST(ReadVictoriaParkGpsTest, ReadsFixesStampedInSeconds) {
-  const std::string path = testing::WriteText(
-      "gps.txt", "# timeGps_ms Lo_m La_m\n20967 -67.5 -41.7\n21968 -67.7 -41.6\n");
+  const std::string path =
+      testing::WriteText("gps.txt", "# timeGps_ms Lo_m La_m\n20967 -67.5 -41.7\n21968 -67.7 -41.6\n");
   const auto fixes = ReadVictoriaParkGps(path);
   ASSERT_EQ(fixes.size(), 2u);
   EXPECT_EQ(fixes[0].timestamp, "20.967");

@@ -75,9 +75,10 @@ TEST(LoopCloser, ClosesTheSimulatedLoopAndRemovesTheDrift) {
   ASSERT_EQ(run.corrected.size(), run.truth.size());
   const double drifted = MaxError(run.drifted, run.truth);
   const double corrected = MaxError(run.corrected, run.truth);
-  std::printf("[ measured ] %zu frames, %zu keyframes: loop candidates %zu, loop edges kept %zu; "
-              "max error %.3f m drifted, %.3f m after loop closure\n",
-              run.truth.size(), closer.keyframes().size(), run.proposed, run.accepted, drifted, corrected);
+  std::printf(
+      "[ measured ] %zu frames, %zu keyframes: loop candidates %zu, loop edges kept %zu; "
+      "max error %.3f m drifted, %.3f m after loop closure\n",
+      run.truth.size(), closer.keyframes().size(), run.proposed, run.accepted, drifted, corrected);
   EXPECT_GT(drifted, 1.0) << "the test needs drift to remove";
   EXPECT_GE(run.accepted, 1u);
   EXPECT_LT(corrected, 0.3 * drifted);
@@ -116,8 +117,10 @@ TEST(LoopCloser, DropsAnInjectedFalseLoopEdge) {
 // frame.
 std::vector<Eigen::Vector2f, Eigen::aligned_allocator<Eigen::Vector2f>> RepeatedDoorsScan(const Pose2& pose) {
   sim::World world;
-  world.walls = {{{-10.0, -1.0}, {30.0, -1.0}}, {{-10.0, 3.0}, {30.0, 3.0}},
-                 {{-10.0, 1.0}, {0.0, 1.0}}, {{24.0, 1.0}, {30.0, 1.0}}};
+  world.walls = {{{-10.0, -1.0}, {30.0, -1.0}},
+                 {{-10.0, 3.0}, {30.0, 3.0}},
+                 {{-10.0, 1.0}, {0.0, 1.0}},
+                 {{24.0, 1.0}, {30.0, 1.0}}};
   for (int k = 0; k < 12; ++k) {
     world.walls.push_back({{2.0 * k + 0.8, 1.0}, {2.0 * k + 2.0, 1.0}});  // the wall between two doorways
     world.walls.push_back({{2.0 * k, 1.0}, {2.0 * k, 3.0}});              // the partition between two rooms
@@ -126,7 +129,8 @@ std::vector<Eigen::Vector2f, Eigen::aligned_allocator<Eigen::Vector2f>> Repeated
   for (int beam = 0; beam < 360; ++beam) {
     const double bearing = beam * M_PI / 180.0;
     if (const auto range = world.CastRay(pose.translation(), pose.theta() + bearing, 6.0))
-      points.emplace_back(static_cast<float>(*range * std::cos(bearing)), static_cast<float>(*range * std::sin(bearing)));
+      points.emplace_back(static_cast<float>(*range * std::cos(bearing)),
+                          static_cast<float>(*range * std::sin(bearing)));
   }
   return points;
 }
@@ -137,9 +141,9 @@ std::vector<Eigen::Vector2f, Eigen::aligned_allocator<Eigen::Vector2f>> Repeated
 std::size_t FalseLoopsAlongRepeatedDoors(const LoopCloserOptions& options, std::size_t* kept) {
   LoopCloser closer(options);
   std::vector<Pose2> truth_path, estimate_path;
-  for (int i = 0; i <= 200; ++i) truth_path.emplace_back(0.1 * i, 0.0, 0.0);            // east, 20 m
-  for (int i = 1; i <= 10; ++i) truth_path.emplace_back(20.0, 0.0, M_PI * i / 10.0);    // turn round
-  for (int i = 1; i <= 160; ++i) truth_path.emplace_back(20.0 - 0.1 * i, 0.0, M_PI);   // west, 16 m
+  for (int i = 0; i <= 200; ++i) truth_path.emplace_back(0.1 * i, 0.0, 0.0);          // east, 20 m
+  for (int i = 1; i <= 10; ++i) truth_path.emplace_back(20.0, 0.0, M_PI * i / 10.0);  // turn round
+  for (int i = 1; i <= 160; ++i) truth_path.emplace_back(20.0 - 0.1 * i, 0.0, M_PI);  // west, 16 m
   for (std::size_t i = 0; i < truth_path.size(); ++i) {
     // During the turn the estimate slides 2 m east, and stays that far off.
     const double slid = i <= 200 ? 0.0 : std::min(1.0, static_cast<double>(i - 200) / 10.0) * 2.0;
@@ -176,8 +180,8 @@ TEST(LoopCloser, WideStartsRejectAMatchOneDoorOff) {
   const std::size_t wrong_without = FalseLoopsAlongRepeatedDoors(options, &kept_without);
   options.wide_position_offsets_meters = 1.0;
   const std::size_t wrong_with = FalseLoopsAlongRepeatedDoors(options, &kept_with);
-  std::printf("[ measured ] loop edges kept %zu (%zu a room off) without wide starts, %zu (%zu) with\n",
-              kept_without, wrong_without, kept_with, wrong_with);
+  std::printf("[ measured ] loop edges kept %zu (%zu a room off) without wide starts, %zu (%zu) with\n", kept_without,
+              wrong_without, kept_with, wrong_with);
   EXPECT_GE(wrong_without, 1u) << "the corridor should fool the near starts";
   EXPECT_EQ(wrong_with, 0u);
 }

@@ -44,15 +44,16 @@ TEST_P(PoseGraphBenchmark, ReachesTheReferenceChiSquareFromTheLagoStart) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    SeSync, PoseGraphBenchmark,
-    ::testing::Values(Benchmark{"intel.g2o", 1728, 2512, 45.0047}, Benchmark{"MIT.g2o", 808, 827, 41.1633},
-                      Benchmark{"CSAIL.g2o", 1045, 1172, 40.5551}, Benchmark{"manhattan.g2o", 3500, 5453, 3549.04},
-                      Benchmark{"city10000.g2o.gz", 10000, 20687, 511.985}),
-    [](const ::testing::TestParamInfo<Benchmark>& info) {
-      std::string name = info.param.file;
-      return name.substr(0, name.find('.'));
-    });
+INSTANTIATE_TEST_SUITE_P(SeSync, PoseGraphBenchmark,
+                         ::testing::Values(Benchmark{"intel.g2o", 1728, 2512, 45.0047},
+                                           Benchmark{"MIT.g2o", 808, 827, 41.1633},
+                                           Benchmark{"CSAIL.g2o", 1045, 1172, 40.5551},
+                                           Benchmark{"manhattan.g2o", 3500, 5453, 3549.04},
+                                           Benchmark{"city10000.g2o.gz", 10000, 20687, 511.985}),
+                         [](const ::testing::TestParamInfo<Benchmark>& info) {
+                           std::string name = info.param.file;
+                           return name.substr(0, name.find('.'));
+                         });
 
 // Why LAGO is the default: MIT's odometry (the file's poses) has drifted so far in heading that the
 // loop edges start with rotation errors wrapped past ±π, and the optimizer settles in a local

@@ -91,8 +91,7 @@ TEST(SeenWalls, TheLasersMountingMovesTheBeamsOrigin) {
   for (const Eigen::Vector2f& p : Scan(world, laser)) robot_points.emplace_back(p.x() + 0.5f, p.y());
   const Pose2 robot = laser * robot_from_laser.inverse();
   EXPECT_LT(walls.ThroughFraction(robot_points, Between(first, robot), robot_from_laser), 0.02);
-  EXPECT_GT(walls.ThroughFraction(robot_points, Between(first, robot * Pose2(2.0, 0.0, 0.0)), robot_from_laser),
-            0.1);
+  EXPECT_GT(walls.ThroughFraction(robot_points, Between(first, robot * Pose2(2.0, 0.0, 0.0)), robot_from_laser), 0.1);
 }
 
 }  // namespace

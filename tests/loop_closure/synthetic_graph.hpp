@@ -45,8 +45,7 @@ inline SyntheticGraph MakeSquareLaps(const SyntheticOptions& options = {}) {
   }
   std::mt19937 random(options.seed);
   std::normal_distribution<double> normal(0.0, 1.0);
-  const Eigen::Matrix3d information =
-      InformationOf(options.translation_stddev_meters, options.rotation_stddev_radians);
+  const Eigen::Matrix3d information = InformationOf(options.translation_stddev_meters, options.rotation_stddev_radians);
   auto measure = [&](std::size_t i, std::size_t j) {
     const Pose2 exact = Between(out.truth[i], out.truth[j]);
     const Pose2 noisy(exact.x() + options.translation_stddev_meters * normal(random),

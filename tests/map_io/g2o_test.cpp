@@ -130,9 +130,7 @@ INSTANTIATE_TEST_SUITE_P(
         Malformed{"empty", "# nothing\n\n", 0, "no VERTEX_SE2 or EDGE_SE2"}),
     [](const ::testing::TestParamInfo<Malformed>& info) { return std::string(info.param.name); });
 
-TEST(G2o, MissingFileIsAnInputError) {
-  EXPECT_THROW(ReadG2o(MakeTempDir() + "/absent.g2o"), InputError);
-}
+TEST(G2o, MissingFileIsAnInputError) { EXPECT_THROW(ReadG2o(MakeTempDir() + "/absent.g2o"), InputError); }
 
 TEST(G2o, WriteIntoAMissingDirectoryIsAnOutputError) {
   PoseGraph graph;

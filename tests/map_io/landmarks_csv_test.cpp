@@ -127,7 +127,8 @@ TEST(LandmarksCsv, MalformedLinesNameTheFileAndLine) {
 // underflows to 0, and the largest long as an id made AddSaved's next id overflow.
 TEST(LandmarksCsv, WhatAddSavedWouldRefuseIsAnInputError) {
   const auto expect_error = [](const std::string& rows, std::size_t line, const std::string& words) {
-    const std::string path = raslam::testing::WriteText("landmarks.csv", "id,x,y,radius,sigma_x,sigma_y,times_seen\n" + rows);
+    const std::string path =
+        raslam::testing::WriteText("landmarks.csv", "id,x,y,radius,sigma_x,sigma_y,times_seen\n" + rows);
     try {
       ReadLandmarksCsv(path);
       ADD_FAILURE() << "no error for " << rows;
@@ -141,8 +142,8 @@ TEST(LandmarksCsv, WhatAddSavedWouldRefuseIsAnInputError) {
   expect_error("1,2,3,0.1,1e-200,0.1,4\n", 2, "positive finite squares");
   expect_error("1,2,3,0.1,0.1,1e200,4\n", 2, "positive finite squares");
   expect_error("9223372036854775807,2,3,0.1,0.1,0.1,4\n", 2, "leaves no id for a new landmark");
-  const std::string path = raslam::testing::WriteText("landmarks.csv",
-                                              "id,x,y,radius,sigma_x,sigma_y,times_seen\n9223372036854775806,2,3,0.1,0.1,0.1,4\n");
+  const std::string path = raslam::testing::WriteText(
+      "landmarks.csv", "id,x,y,radius,sigma_x,sigma_y,times_seen\n9223372036854775806,2,3,0.1,0.1,0.1,4\n");
   FeatureMap map;
   for (const Landmark& l : ReadLandmarksCsv(path)) map.AddSaved(l);
   EXPECT_EQ(map.landmarks().size(), 1u);

@@ -82,20 +82,17 @@ std::uint32_t BigEndian32(const std::string& bytes, std::size_t at) {
   const std::size_t stride = png->width * 3;
   std::vector<std::uint8_t> filtered((stride + 1) * png->height);
   uLongf size = filtered.size();
-  if (uncompress(filtered.data(), &size, reinterpret_cast<const Bytef*>(idat.data()),
-                 idat.size()) != Z_OK ||
+  if (uncompress(filtered.data(), &size, reinterpret_cast<const Bytef*>(idat.data()), idat.size()) != Z_OK ||
       size != filtered.size()) {
     return ::testing::AssertionFailure() << "IDAT does not inflate to the image size";
   }
   png->rgb.assign(stride * png->height, 0);
   for (std::size_t y = 0; y < png->height; ++y) {
     const std::uint8_t filter = filtered[y * (stride + 1)];
-    if (filter != 0 && filter != 2)
-      return ::testing::AssertionFailure() << "filter " << int(filter);
+    if (filter != 0 && filter != 2) return ::testing::AssertionFailure() << "filter " << int(filter);
     for (std::size_t i = 0; i < stride; ++i) {
       const std::uint8_t above = (filter == 2 && y > 0) ? png->rgb[(y - 1) * stride + i] : 0;
-      png->rgb[y * stride + i] =
-          static_cast<std::uint8_t>(filtered[y * (stride + 1) + 1 + i] + above);
+      png->rgb[y * stride + i] = static_cast<std::uint8_t>(filtered[y * (stride + 1) + 1 + i] + above);
     }
   }
   return ::testing::AssertionSuccess();
@@ -115,7 +112,7 @@ TEST(Png, HasTheSignatureIhdrAndPixelsExpected) {
   const PngWindow window = ComputePngWindow(grid, trajectory);
   EXPECT_EQ(window.width_pixels, known.width + 2 * margin);
   EXPECT_EQ(window.height_pixels, known.height + 2 * margin);
-  EXPECT_EQ(png.width, static_cast<std::uint32_t>(window.width_pixels));  // the band fits
+  EXPECT_EQ(png.width, static_cast<std::uint32_t>(window.width_pixels));    // the band fits
   EXPECT_GT(png.height, static_cast<std::uint32_t>(window.height_pixels));  // the band below
   EXPECT_EQ(png.bit_depth, 8);
   EXPECT_EQ(png.color_type, 2);
@@ -133,11 +130,8 @@ TEST(Png, HasTheSignatureIhdrAndPixelsExpected) {
       }
       const Occupancy cell = grid.CellOccupancy(known.min_cx - margin + static_cast<int>(col),
                                                 known.max_cy() + margin - static_cast<int>(row));
-      const std::uint8_t expected = cell == Occupancy::kFree       ? 255
-                                    : cell == Occupancy::kOccupied ? 0
-                                                                   : 128;
-      ASSERT_TRUE(p[0] == expected && p[1] == expected && p[2] == expected)
-          << "pixel (" << col << ", " << row << ")";
+      const std::uint8_t expected = cell == Occupancy::kFree ? 255 : cell == Occupancy::kOccupied ? 0 : 128;
+      ASSERT_TRUE(p[0] == expected && p[1] == expected && p[2] == expected) << "pixel (" << col << ", " << row << ")";
       ++checked;
     }
   }
@@ -146,8 +140,7 @@ TEST(Png, HasTheSignatureIhdrAndPixelsExpected) {
   // The trajectory's first and last poses are red.
   for (const Pose2& pose : {trajectory.front(), trajectory.back()}) {
     const Eigen::Vector2i cell = grid.CellOf(pose.translation());
-    const std::uint8_t* p =
-        png.Pixel(cell.x() - known.min_cx + margin, known.max_cy() + margin - cell.y());
+    const std::uint8_t* p = png.Pixel(cell.x() - known.min_cx + margin, known.max_cy() + margin - cell.y());
     EXPECT_TRUE(p[0] == 255 && p[1] == 0 && p[2] == 0);
   }
 }
@@ -219,8 +212,7 @@ int CountColor(const DecodedPng& png, std::uint32_t first_row, std::uint32_t las
   return count;
 }
 
-constexpr std::array<std::uint8_t, 3> kRed{255, 0, 0}, kGreen{0, 160, 0}, kBlue{0, 90, 255},
-    kBlack{0, 0, 0};
+constexpr std::array<std::uint8_t, 3> kRed{255, 0, 0}, kGreen{0, 160, 0}, kBlue{0, 90, 255}, kBlack{0, 0, 0};
 
 // Without a grid: a white field around path and landmarks with 5 m of margin, at 0.2 m a pixel,
 // and the band under it with the scale bar and a legend of the path and the landmarks.
@@ -252,8 +244,10 @@ TEST(Png, ScaleBarIsTheLargestRoundLengthUpToAQuarterOfTheWidth) {
 // a pavilion: a short wall of no thickness, one cell thick in the grid. Returns the robot's path.
 std::vector<Pose2> HundredMeterHall(OccupancyGrid& grid) {
   sim::World world;
-  world.walls = {{{-0.5, 0.0}, {-0.5, 20.0}}, {{100.5, 0.0}, {100.5, 20.0}},
-                 {{-0.5, 0.0}, {100.5, 0.0}}, {{-0.5, 20.0}, {100.5, 20.0}},
+  world.walls = {{{-0.5, 0.0}, {-0.5, 20.0}},
+                 {{100.5, 0.0}, {100.5, 20.0}},
+                 {{-0.5, 0.0}, {100.5, 0.0}},
+                 {{-0.5, 20.0}, {100.5, 20.0}},
                  {{50.025, 8.0}, {50.025, 12.0}}};
   LaserScan scan;
   scan.angle_min_radians = -M_PI;

@@ -37,8 +37,8 @@ TEST(PgmYaml, RoundTripKeepsCellsOriginAndResolution) {
   EXPECT_EQ(FilesIn(dir), (std::vector<std::string>{"map.pgm", "map.yaml"}));
 
   const std::string yaml = ReadText(dir + "/map.yaml");
-  for (const char* line : {"image: map.pgm\n", "resolution: 0.05\n", "negate: 0\n",
-                           "occupied_thresh: 0.65\n", "free_thresh: 0.196\n", "mode: trinary\n"}) {
+  for (const char* line : {"image: map.pgm\n", "resolution: 0.05\n", "negate: 0\n", "occupied_thresh: 0.65\n",
+                           "free_thresh: 0.196\n", "mode: trinary\n"}) {
     EXPECT_NE(yaml.find(line), std::string::npos) << line << " in\n" << yaml;
   }
 
@@ -68,8 +68,7 @@ TEST(PgmYaml, RoundTripKeepsCellsOriginAndResolution) {
 
   // The raw image, independently of the reader: P5, row 0 at the top (max y), map_saver's values.
   const std::string pgm = ReadText(dir + "/map.pgm");
-  const std::string header =
-      "P5\n" + std::to_string(known.width) + " " + std::to_string(known.height) + "\n255\n";
+  const std::string header = "P5\n" + std::to_string(known.width) + " " + std::to_string(known.height) + "\n255\n";
   ASSERT_EQ(pgm.substr(0, header.size()), header);
   ASSERT_EQ(pgm.size(), header.size() + static_cast<std::size_t>(known.width) * known.height);
   for (int row = 0; row < known.height; ++row) {
@@ -109,8 +108,7 @@ TEST(PgmYaml, AnEmptyGridIsOneUnknownCell) {
 InputError ReadError(const std::string& yaml, const std::string& pgm = "") {
   const std::string yaml_path = WriteText("map.yaml", yaml);
   if (!pgm.empty()) {
-    std::ofstream(std::filesystem::path(yaml_path).parent_path() / "map.pgm", std::ios::binary)
-        << pgm;
+    std::ofstream(std::filesystem::path(yaml_path).parent_path() / "map.pgm", std::ios::binary) << pgm;
   }
   try {
     ReadPgmYaml(yaml_path);
@@ -125,10 +123,9 @@ const char kGoodYaml[] = "image: map.pgm\nresolution: 0.05\norigin: [1.5, -2.0, 
 const std::string kGoodPgm = std::string("P5\n2 1\n255\n") + '\xfe' + '\x00';
 
 TEST(PgmYaml, ReadsAValidMapWithCommentsAndQuotes) {
-  const std::string yaml_path =
-      WriteText("map.yaml",
-                "# map\nimage: 'map.pgm'   # the image\nresolution: 0.1\n"
-                "origin: [ -1.0 , 2.5, 0.0 ]\nnegate: 0\nextra_key: ignored\n");
+  const std::string yaml_path = WriteText("map.yaml",
+                                          "# map\nimage: 'map.pgm'   # the image\nresolution: 0.1\n"
+                                          "origin: [ -1.0 , 2.5, 0.0 ]\nnegate: 0\nextra_key: ignored\n");
   std::ofstream(std::filesystem::path(yaml_path).parent_path() / "map.pgm", std::ios::binary)
       << std::string("P5\n# comment\n2 1\n255\n") + '\xfe' + '\x00';
   const PgmYamlMap map = ReadPgmYaml(yaml_path);

@@ -149,15 +149,13 @@ TEST(Bt, ResolutionReadsBackExactly) {
 // Found by fuzz/bt_fuzzer.cpp: a resolution the grid options cannot take ('res 0.0005': 30 m of
 // range would leave the key range) escaped ReadBt as the options' std::invalid_argument.
 TEST(Bt, ResolutionTheOptionsCannotTakeIsAnInputErrorOnItsLine) {
-  const std::string path = WriteText("fine.bt",
-                                     "# Octomap OcTree binary file\nid OcTree\nsize 0\nres 0.0005\ndata\n");
+  const std::string path = WriteText("fine.bt", "# Octomap OcTree binary file\nid OcTree\nsize 0\nres 0.0005\ndata\n");
   try {
     ReadBt(path);
     FAIL() << "expected InputError";
   } catch (const InputError& e) {
     EXPECT_EQ(e.line(), 4u);
-    EXPECT_NE(std::string(e.what()).find("'res' 0.0005 does not suit the grid options"), std::string::npos)
-        << e.what();
+    EXPECT_NE(std::string(e.what()).find("'res' 0.0005 does not suit the grid options"), std::string::npos) << e.what();
   }
   OccupancyGridOptions invalid;
   invalid.hit_probability = 2.0;

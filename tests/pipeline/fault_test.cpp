@@ -22,8 +22,7 @@ namespace {
 /// stays. Keeps the truth of the frames it lets through.
 class FaultySource : public FrameSource {
  public:
-  FaultySource(sim::Simulator& simulator, std::function<bool(const Frame&)> drop,
-               std::function<void(Frame&)> change)
+  FaultySource(sim::Simulator& simulator, std::function<bool(const Frame&)> drop, std::function<void(Frame&)> change)
       : simulator_(simulator), drop_(std::move(drop)), change_(std::move(change)) {}
 
   bool Next(Frame& frame) override {
@@ -60,7 +59,8 @@ double LocalErrorMeters(const FaultRun& run, double max_interval_seconds) {
   std::vector<Relation> relations;
   for (const Relation& r : sim::RelationsFromTruth(run.truth, 1, 0.0)) {
     const auto at = [&](const std::string& stamp) {
-      return std::find_if(run.truth.begin(), run.truth.end(), [&](const StampedPose& p) { return p.timestamp == stamp; });
+      return std::find_if(run.truth.begin(), run.truth.end(),
+                          [&](const StampedPose& p) { return p.timestamp == stamp; });
     };
     if (at(r.timestamp2)->time_seconds - at(r.timestamp1)->time_seconds <= max_interval_seconds) relations.push_back(r);
   }
@@ -89,15 +89,16 @@ FaultRun RunWithFaults(sim::World world, std::vector<Eigen::Vector2d> path, sim:
   // The map frame is the first pose: truth = truth[0] * estimate.
   for (std::size_t i = 0; i < truth.size(); ++i) {
     const Pose2 estimate = truth.front().pose * run.summary.laser_trajectory[i].pose;
-    run.max_position_error_meters = std::max(
-        run.max_position_error_meters, (estimate.translation() - truth[i].pose.translation()).norm());
+    run.max_position_error_meters =
+        std::max(run.max_position_error_meters, (estimate.translation() - truth[i].pose.translation()).norm());
   }
-  std::printf("  %s, %s odometry: relation error %.4f m, max position error %.3f m, %zu degenerate matches, faults: "
-              "%zu gaps, %zu blind scans, %zu NaN odometry, %zu odometry jumps\n",
-              ToString(mode).c_str(), sim_options.with_odometry ? "with" : "without", run.relation_error_meters, run.max_position_error_meters,
-              run.summary.degenerate_matches, run.summary.faults.time_gaps,
-              run.summary.faults.scans_without_returns, run.summary.faults.non_finite_odometry,
-              run.summary.faults.odometry_jumps);
+  std::printf(
+      "  %s, %s odometry: relation error %.4f m, max position error %.3f m, %zu degenerate matches, faults: "
+      "%zu gaps, %zu blind scans, %zu NaN odometry, %zu odometry jumps\n",
+      ToString(mode).c_str(), sim_options.with_odometry ? "with" : "without", run.relation_error_meters,
+      run.max_position_error_meters, run.summary.degenerate_matches, run.summary.faults.time_gaps,
+      run.summary.faults.scans_without_returns, run.summary.faults.non_finite_odometry,
+      run.summary.faults.odometry_jumps);
   return run;
 }
 
@@ -133,9 +134,8 @@ TEST(Faults, DroppedScans) {
   for (const bool with_odometry : {true, false}) {
     std::mt19937 rng(7);
     std::bernoulli_distribution lost(1.0 / 3.0);
-    const FaultRun run = RunDemoWithFaults(with_odometry, Mode::kRaslam, [&](const Frame& frame) {
-      return frame.index > 0 && lost(rng);
-    });
+    const FaultRun run = RunDemoWithFaults(with_odometry, Mode::kRaslam,
+                                           [&](const Frame& frame) { return frame.index > 0 && lost(rng); });
     SCOPED_TRACE(OdometryName(with_odometry));
     EXPECT_EQ(run.summary.faults.time_gaps, IntervalsLongerThan(run.truth, RunOptions{}.scan_match.gap_seconds));
     EXPECT_GT(run.summary.faults.time_gaps, 0u);
@@ -225,9 +225,8 @@ void Blind(Frame& frame, std::size_t first, std::size_t count) {
 TEST(Faults, ScansOfOnlyNoReturns) {
   for (const bool with_odometry : {true, false}) {
     const std::size_t count = with_odometry ? 60 : 10;
-    const FaultRun run = RunDemoWithFaults(with_odometry, Mode::kRaslam, {}, [&](Frame& frame) {
-      Blind(frame, 200, count);
-    });
+    const FaultRun run =
+        RunDemoWithFaults(with_odometry, Mode::kRaslam, {}, [&](Frame& frame) { Blind(frame, 200, count); });
     SCOPED_TRACE(OdometryName(with_odometry));
     EXPECT_EQ(run.summary.faults.scans_without_returns, count);
     EXPECT_GE(run.summary.failed_matches, count);
@@ -239,9 +238,8 @@ TEST(Faults, ScansOfOnlyNoReturns) {
 // Every odometry reading NaN: ignored, and the run is exactly the one without odometry.
 TEST(Faults, AllNanOdometry) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  const FaultRun run = RunDemoWithFaults(true, Mode::kRaslam, {}, [&](Frame& frame) {
-    frame.odom_from_robot = Pose2(nan, nan, nan);
-  });
+  const FaultRun run =
+      RunDemoWithFaults(true, Mode::kRaslam, {}, [&](Frame& frame) { frame.odom_from_robot = Pose2(nan, nan, nan); });
   EXPECT_EQ(run.summary.faults.non_finite_odometry, run.summary.frames);
   EXPECT_EQ(run.summary.frames_with_odometry, 0u);
   EXPECT_EQ(run.relation_error_meters, Unbroken(false).relation_error_meters);

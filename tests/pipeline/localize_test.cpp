@@ -180,7 +180,8 @@ TEST(Resume, ASecondSessionFindsItselfInTheSavedMapAndExtendsIt) {
   }
   const std::size_t cut = total / 2;
   sim::Simulator first(sim::MakeDemoWorld(), sim::MakeDemoPath());
-  SkippingSource head(first, [&](std::size_t i) { return i >= cut; }, &first);
+  SkippingSource head(
+      first, [&](std::size_t i) { return i >= cut; }, &first);
   RunOptions options;
   options.mode = Mode::kRaslam;
   const RunSummary session1 = pipeline::Run(head, options);
@@ -191,7 +192,8 @@ TEST(Resume, ASecondSessionFindsItselfInTheSavedMapAndExtendsIt) {
   sim::SimulatorOptions sim_options;
   sim_options.seed = 7;
   sim::Simulator second(sim::MakeDemoWorld(), sim::MakeDemoPath(), sim_options);
-  SkippingSource tail(second, [&](std::size_t i) { return i + 30 < cut; }, &second);  // 30 scans of overlap
+  SkippingSource tail(
+      second, [&](std::size_t i) { return i + 30 < cut; }, &second);  // 30 scans of overlap
   const RunSummary session2 = pipeline::Run(tail, options, {}, &map);
   const auto& events = session2.localization.events;
   ASSERT_FALSE(events.empty());
@@ -201,10 +203,11 @@ TEST(Resume, ASecondSessionFindsItselfInTheSavedMapAndExtendsIt) {
     const Pose2 truth = map_from_world * tail.truth()[i].pose;
     max_error = std::max(max_error, (session2.laser_trajectory[i].pose.translation() - truth.translation()).norm());
   }
-  std::printf("  session 1: %zu scans, %zu occupied cells; session 2: %zu scans, found at %zu, max error after %.3f m, "
-              "%zu occupied cells now\n",
-              session1.frames, occupied_before, session2.frames, events.front().frame_index, max_error,
-              map.grid->occupied_cells());
+  std::printf(
+      "  session 1: %zu scans, %zu occupied cells; session 2: %zu scans, found at %zu, max error after %.3f m, "
+      "%zu occupied cells now\n",
+      session1.frames, occupied_before, session2.frames, events.front().frame_index, max_error,
+      map.grid->occupied_cells());
   EXPECT_EQ(events.front().frame_index, EarliestFix());
   EXPECT_LE(max_error, kSlack * 0.045);
   EXPECT_GE(static_cast<double>(map.grid->occupied_cells()), 1.49 / kSlack * static_cast<double>(occupied_before));

@@ -102,7 +102,8 @@ TEST(GridModes, RaslamBeatsIcpOnTheSameSimulatedRun) {
     const SimulatedRun raslam = RunDemo(with_odometry, raslam_options);
     const auto relations = sim::RelationsFromTruth(icp.truth);
     const double icp_error = eval::EvaluateRelations(relations, icp.summary.laser_trajectory).translation_meters.mean;
-    const double raslam_error = eval::EvaluateRelations(relations, raslam.summary.laser_trajectory).translation_meters.mean;
+    const double raslam_error =
+        eval::EvaluateRelations(relations, raslam.summary.laser_trajectory).translation_meters.mean;
     EXPECT_LT(raslam_error, icp_error) << (with_odometry ? "with" : "without") << " odometry";
     // The proposal covers the posterior: the weights stay nearly even.
     EXPECT_GT(raslam.summary.median_effective_sample_size, 0.5 * RunOptions{}.localization.filter.sample_count);
@@ -146,14 +147,16 @@ TEST(LoopClosureMode, OnTheSimulatedBuildingClosesLoopsAndStaysAsAccurate) {
     const SimulatedRun raslam = RunDemo(with_odometry, raslam_options);
     const SimulatedRun lc = RunDemo(with_odometry, lc_options);
     const auto relations = sim::RelationsFromTruth(lc.truth);
-    const double raslam_error = eval::EvaluateRelations(relations, raslam.summary.laser_trajectory).translation_meters.mean;
+    const double raslam_error =
+        eval::EvaluateRelations(relations, raslam.summary.laser_trajectory).translation_meters.mean;
     const double lc_error = eval::EvaluateRelations(relations, lc.summary.laser_trajectory).translation_meters.mean;
     ASSERT_TRUE(lc.summary.loop_closer);
     const loop_closure::LoopCloser& closer = *lc.summary.loop_closer;
-    std::printf("[ measured ] demo %s odometry: raslam %.5f m, raslam+lc %.5f m; %zu keyframes, %zu candidates, "
-                "%zu loop edges kept\n",
-                with_odometry ? "with" : "without", raslam_error, lc_error, closer.keyframes().size(),
-                closer.proposed(), closer.loop_edges().size());
+    std::printf(
+        "[ measured ] demo %s odometry: raslam %.5f m, raslam+lc %.5f m; %zu keyframes, %zu candidates, "
+        "%zu loop edges kept\n",
+        with_odometry ? "with" : "without", raslam_error, lc_error, closer.keyframes().size(), closer.proposed(),
+        closer.loop_edges().size());
     EXPECT_GE(closer.loop_edges().size(), 10u);
     EXPECT_EQ(lc.summary.laser_trajectory.size(), lc.summary.frames);
     EXPECT_LT(lc_error, 1.1 * raslam_error) << (with_odometry ? "with" : "without") << " odometry";
@@ -186,8 +189,8 @@ TEST(FeatureModes, TreesFromRawScansImproveRaslamOnTheSimulatedPark) {
         error[features] = eval::EvaluateRelations(relations, summary.laser_trajectory).translation_meters.mean;
         if (features) landmarks = summary.features ? summary.features->confirmed_count() : 0;
       }
-      std::printf("[ measured ] park, seed %u, %s odometry: features off %.5f m, on %.5f m, %zu landmarks\n",
-                  seed, with_odometry ? "with" : "without", error[0], error[1], landmarks);
+      std::printf("[ measured ] park, seed %u, %s odometry: features off %.5f m, on %.5f m, %zu landmarks\n", seed,
+                  with_odometry ? "with" : "without", error[0], error[1], landmarks);
       EXPECT_LT(error[1], error[0]) << "seed " << seed << (with_odometry ? " with" : " without") << " odometry";
       EXPECT_GT(landmarks, 60u) << "of the park's 90 trunks";
     }

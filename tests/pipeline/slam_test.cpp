@@ -5,14 +5,14 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
-#include <string>
 #include <stdexcept>
+#include <string>
 #include <utility>
 #include <vector>
 
+#include "raslam/core/errors.hpp"
 #include "raslam/pipeline/runner.hpp"
 #include "raslam/pipeline/slam.hpp"
-#include "raslam/core/errors.hpp"
 #include "raslam/sim/simulator.hpp"
 #include "test_support.hpp"
 
@@ -204,16 +204,14 @@ TEST(Slam, PluginStagesRunAtTheirPointsAndTermsInTheFilter) {
 
   EXPECT_EQ(after_preprocessing->frames, frames.size());
   EXPECT_EQ(after_preprocessing->with_points, frames.size());
-  EXPECT_EQ(after_preprocessing->with_motion, 0u);  // nothing estimated yet
+  EXPECT_EQ(after_preprocessing->with_motion, 0u);                // nothing estimated yet
   EXPECT_EQ(after_localization->with_motion, frames.size() - 1);  // the first frame is the origin
   EXPECT_EQ(after_localization->corrected, frames.size() - 1);    // the filter ran before it
   EXPECT_EQ(after_mapping->frames, frames.size());
   EXPECT_GT(term->calls, 0u);
   std::vector<std::string> names;
   for (const StageTiming& t : slam.Summary().timings) names.push_back(t.name);
-  const auto at = [&](const std::string& name) {
-    return std::find(names.begin(), names.end(), name) - names.begin();
-  };
+  const auto at = [&](const std::string& name) { return std::find(names.begin(), names.end(), name) - names.begin(); };
   EXPECT_EQ(at("mine_after_preprocessing"), at("preprocess") + 1);
   EXPECT_GT(at("mine_after_localization"), at("gpf"));
   EXPECT_LT(at("mine_after_localization"), at("grid_update"));
@@ -239,8 +237,8 @@ TEST(Slam, SaveWritesTheRunsFolder) {
   for (Frame& frame : frames) slam.AddFrame(frame);
   const std::filesystem::path dir = std::filesystem::path(testing::MakeTempDir()) / "run";
   slam.Save(dir.string());
-  for (const char* name : {"trajectory.tum", "options.yaml", "map.pgm", "map.yaml", "map.bt", "map.png",
-                           "landmarks.csv", "graph.g2o"})
+  for (const char* name :
+       {"trajectory.tum", "options.yaml", "map.pgm", "map.yaml", "map.bt", "map.png", "landmarks.csv", "graph.g2o"})
     EXPECT_TRUE(std::filesystem::is_regular_file(dir / name)) << name;
   EXPECT_FALSE(std::filesystem::exists(dir / "report.json"));
   std::ifstream trajectory(dir / "trajectory.tum");

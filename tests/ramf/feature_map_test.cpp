@@ -54,8 +54,7 @@ TEST(FeatureMap, AbsoluteFilterIsTheKalmanUpdate) {
 
 // A detection whose radius variance and centre-radius covariance are given, as the tree
 // extractor reports them.
-FeatureObservation ObserveWithRadius(double x, double radius, double radius_variance,
-                                     double center_radius_covariance) {
+FeatureObservation ObserveWithRadius(double x, double radius, double radius_variance, double center_radius_covariance) {
   FeatureObservation o = Observe(x, 0.0, 0.02, radius);
   o.radius_variance = radius_variance;
   o.center_radius_covariance = Eigen::Vector2d(center_radius_covariance, 0.0);
@@ -187,8 +186,7 @@ TEST(FeatureMap, RepeatedlyMissedLandmarksAreRemoved) {
   FeatureMapOptions options = NoFusion();
   options.max_excess_misses = 3;
   FeatureMap map(options);
-  map.Update({Observe(5.0, 0.0), Observe(-5.0, 0.0), Observe(25.0, 0.0)}, {-1, -1, -1},
-             ExactPose(), Pose2());
+  map.Update({Observe(5.0, 0.0), Observe(-5.0, 0.0), Observe(25.0, 0.0)}, {-1, -1, -1}, ExactPose(), Pose2());
   for (int i = 0; i < 3; ++i) map.Update({}, {}, ExactPose(), Pose2());
   ASSERT_EQ(map.landmarks().size(), 3u);
   map.Update({}, {}, ExactPose(), Pose2());
@@ -201,8 +199,7 @@ TEST(FeatureMap, OptionsAreValidated) {
   FeatureMapOptions options;
   options.gate_chi_square = 0.0;
   EXPECT_THROW(FeatureMap{options}, std::invalid_argument);
-  EXPECT_THROW(FeatureMap(NoFusion()).Update({Observe(1, 1)}, {}, ExactPose(), Pose2()),
-               std::invalid_argument);
+  EXPECT_THROW(FeatureMap(NoFusion()).Update({Observe(1, 1)}, {}, ExactPose(), Pose2()), std::invalid_argument);
 }
 
 }  // namespace

@@ -13,8 +13,8 @@ namespace {
 TEST(FeatureLikelihoodTerm, ModeAndFilterRecoverThePose) {
   const Pose2 truth(2.0, 1.0, 0.3);
   FeatureLikelihoodTerm::Matches matches;
-  for (const Eigen::Vector2d& landmark : {Eigen::Vector2d(8.0, 1.0), Eigen::Vector2d(4.0, 7.0),
-                                         Eigen::Vector2d(-3.0, 4.0)}) {
+  for (const Eigen::Vector2d& landmark :
+       {Eigen::Vector2d(8.0, 1.0), Eigen::Vector2d(4.0, 7.0), Eigen::Vector2d(-3.0, 4.0)}) {
     FeatureMatch m;
     m.landmark_map = landmark;
     m.landmark_covariance = Eigen::Matrix2d::Identity() * 1e-4;

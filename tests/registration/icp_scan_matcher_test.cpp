@@ -143,7 +143,8 @@ TEST(IcpScanMatcher, CorridorGivesLongEllipseAlongItsAxis) {
   ASSERT_TRUE(result.accepted) << result.failure;
   EXPECT_NEAR(result.target_from_source.y(), 0.0, 0.01);
   EXPECT_GT(result.covariance(0, 0), 10.0 * result.covariance(1, 1))
-      << "covariance\n" << result.covariance << "\nat " << ::testing::PrintToString(result.target_from_source);
+      << "covariance\n"
+      << result.covariance << "\nat " << ::testing::PrintToString(result.target_from_source);
 }
 
 // A 180-beam laser (1 degree apart, 30 m range, 1 cm noise) at x = x0 in a bare corridor 2 m
@@ -217,8 +218,8 @@ TEST(IcpScanMatcher, DiscriminateNamesThePointsThatTellTwoPosesApart) {
   std::size_t person_points = 0;
   for (int k = 0; k <= 20; ++k) {  // the near half of a 0.25 m circle, centred at (3.25, 0)
     const double a = M_PI / 2.0 + M_PI * k / 20.0;
-    scene->points.emplace_back(static_cast<float>(3.25 + 0.25 * std::cos(a)),
-                               static_cast<float>(0.25 * std::sin(a)), 0.0f);
+    scene->points.emplace_back(static_cast<float>(3.25 + 0.25 * std::cos(a)), static_cast<float>(0.25 * std::sin(a)),
+                               0.0f);
     ++person_points;
   }
   scene->width = static_cast<std::uint32_t>(scene->size());

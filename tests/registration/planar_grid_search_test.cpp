@@ -70,8 +70,7 @@ TEST_F(PlanarGridSearchTest, RadiusSearchEqualsBruteForce) {
   std::vector<float> sq_distances;
   for (const auto& q : queries_) {
     const auto expected = BruteForce(*cloud_, q);
-    const auto inside = std::count_if(expected.begin(), expected.end(),
-                                      [](const auto& e) { return e.first <= 0.49f; });
+    const auto inside = std::count_if(expected.begin(), expected.end(), [](const auto& e) { return e.first <= 0.49f; });
     search.radiusSearch(q, 0.7, indices, sq_distances);
     ASSERT_EQ(static_cast<long>(indices.size()), inside);
     for (std::size_t j = 0; j < indices.size(); ++j) EXPECT_FLOAT_EQ(sq_distances[j], expected[j].first);

@@ -112,9 +112,8 @@ TEST(GlobalLocalizer, SymmetricRoomIsNeverAccepted) {
   };
   wall(-5, -5, 5, -5), wall(5, -5, 5, 5), wall(5, 5, -5, 5), wall(-5, 5, -5, -5);
   // Spins in place at the centre: every scan is symmetric under quarter turns.
-  const Recorded spin = Record(room, {Eigen::Vector2d(0.0, 0.0), Eigen::Vector2d(0.01, 0.0),
-                                      Eigen::Vector2d(0.0, 0.01), Eigen::Vector2d(-0.01, 0.0),
-                                      Eigen::Vector2d(0.0, 0.0)});
+  const Recorded spin = Record(room, {Eigen::Vector2d(0.0, 0.0), Eigen::Vector2d(0.01, 0.0), Eigen::Vector2d(0.0, 0.01),
+                                      Eigen::Vector2d(-0.01, 0.0), Eigen::Vector2d(0.0, 0.0)});
   ASSERT_GT(spin.truth.size(), 12u);
   GlobalLocalizer localizer(spin.map);
   for (std::size_t k = 0; k < spin.truth.size(); ++k) {

@@ -158,8 +158,7 @@ TEST(DemoPath, KeepsSixtyCentimetresFromEverySurface) {
 TEST_F(DemoRun, TrueTrajectoryStaysClearOfWallsAndPillars) {
   ASSERT_EQ(truth().size(), frames_->size());
   for (const StampedPose& stamped : truth()) {
-    ASSERT_GE(Clearance(simulator_->world(), stamped.pose.translation()), 0.5)
-        << "at " << stamped.timestamp;
+    ASSERT_GE(Clearance(simulator_->world(), stamped.pose.translation()), 0.5) << "at " << stamped.timestamp;
   }
 }
 
@@ -177,8 +176,7 @@ TEST_F(DemoRun, SimulatesWellUnderASecond) {
   // An optimised build takes about 70 ms; the bound leaves room for a loaded machine.
   EXPECT_LT(seconds_, 1.0) << frames_->size() << " frames took " << seconds_ << " s";
 #else
-  GTEST_SKIP() << "timing is only checked in optimised builds (this run took " << seconds_
-               << " s)";
+  GTEST_SKIP() << "timing is only checked in optimised builds (this run took " << seconds_ << " s)";
 #endif
 }
 
@@ -247,8 +245,7 @@ TEST(Simulator, NoiseFreeScansAreTheRayCastAtTheTruePose) {
   for (std::size_t k = 0; k < frames.size(); k += 37) {
     const Pose2& pose = simulator.ground_truth()[k].pose;
     for (int i = 0; i < options.laser.beam_count; ++i) {
-      const double angle = pose.theta() + options.laser.angle_min_radians +
-                           i * options.laser.angle_increment_radians;
+      const double angle = pose.theta() + options.laser.angle_min_radians + i * options.laser.angle_increment_radians;
       const auto hit = simulator.world().CastRay(pose.translation(), angle, 8.0);
       const float range = frames[k].scan.ranges_meters[static_cast<std::size_t>(i)];
       if (hit) {
@@ -322,8 +319,7 @@ TEST_F(DemoRun, OdometryDriftsButStaysPlausible) {
   for (std::size_t k = 1; k < frames.size(); ++k) {
     const Pose2 odometry = Between(*frames[k - 1].odom_from_robot, *frames[k].odom_from_robot);
     const Pose2 exact = Between(truth()[k - 1].pose, truth()[k].pose);
-    largest_step_error =
-        std::max(largest_step_error, (odometry.translation() - exact.translation()).norm());
+    largest_step_error = std::max(largest_step_error, (odometry.translation() - exact.translation()).norm());
   }
   EXPECT_GT(largest_step_error, 0.0);
   EXPECT_LT(largest_step_error, 0.05);
@@ -368,8 +364,7 @@ TEST_F(DemoRun, RelationsFromTruthAreTheExactRelativePoses) {
     const auto first = find(relation.timestamp1), second = find(relation.timestamp2);
     ASSERT_NE(first, truth().end());
     ASSERT_NE(second, truth().end());
-    EXPECT_TRUE(PosesNear(Between(first->pose, second->pose), relation.first_from_second, 1e-12,
-                          1e-12));
+    EXPECT_TRUE(PosesNear(Between(first->pose, second->pose), relation.first_from_second, 1e-12, 1e-12));
     const auto gap = second - first;
     if (gap == 3) {
       ++consecutive;
@@ -393,8 +388,10 @@ TEST_F(DemoRun, RelationsFromTruthAreTheExactRelativePoses) {
 // `with_turn`, a quarter turn to the left at x = 50 on the way.
 World LongRoom() {
   World world;
-  world.walls = {{{-5.0, -5.0}, {105.0, -5.0}}, {{105.0, -5.0}, {105.0, 5.0}},
-                 {{105.0, 5.0}, {-5.0, 5.0}}, {{-5.0, 5.0}, {-5.0, -5.0}}};
+  world.walls = {{{-5.0, -5.0}, {105.0, -5.0}},
+                 {{105.0, -5.0}, {105.0, 5.0}},
+                 {{105.0, 5.0}, {-5.0, 5.0}},
+                 {{-5.0, 5.0}, {-5.0, -5.0}}};
   return world;
 }
 
@@ -613,7 +610,9 @@ TEST_F(DemoRun, RelationsBySecondsPairPosesOneSecondApartAndRevisitsAMinuteApart
     EXPECT_TRUE(PosesNear(Between(truth[i].pose, truth[j].pose), relation.first_from_second, 1e-12, 1e-12));
     if (seconds < 60.0) {
       ++consecutive;
-      EXPECT_NEAR(seconds, 1.0, 1e-6);  // at 0.2 s per scan, 1 s later exactly  // the first pose at least 1 s later: within a scan period
+      EXPECT_NEAR(
+          seconds, 1.0,
+          1e-6);  // at 0.2 s per scan, 1 s later exactly  // the first pose at least 1 s later: within a scan period
     } else {
       ++loops;
       EXPECT_LE((truth[j].pose.translation() - truth[i].pose.translation()).norm(), 2.5);

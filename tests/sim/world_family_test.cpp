@@ -51,8 +51,7 @@ double DistanceToSegment(const Vector2d& p, const Vector2d& a, const Vector2d& b
 
 double DistanceToWalls(const World& world, const Vector2d& p) {
   double nearest = std::numeric_limits<double>::infinity();
-  for (const Wall& wall : world.walls)
-    nearest = std::min(nearest, DistanceToSegment(p, wall.from, wall.to));
+  for (const Wall& wall : world.walls) nearest = std::min(nearest, DistanceToSegment(p, wall.from, wall.to));
   return nearest;
 }
 
@@ -64,9 +63,7 @@ double Clearance(const World& world, const Vector2d& p) {
   return nearest;
 }
 
-bool OnWall(const World& world, const Vector2d& p) {
-  return DistanceToWalls(world, p) < kOnWallMeters;
-}
+bool OnWall(const World& world, const Vector2d& p) { return DistanceToWalls(world, p) < kOnWallMeters; }
 
 // Points every `step` metres along each leg, both ends included.
 std::vector<Vector2d> Sample(const std::vector<Vector2d>& path, double step) {
@@ -74,8 +71,7 @@ std::vector<Vector2d> Sample(const std::vector<Vector2d>& path, double step) {
   for (std::size_t k = 0; k + 1 < path.size(); ++k) {
     const Vector2d leg = path[k + 1] - path[k];
     const int count = std::max(1, static_cast<int>(std::ceil(leg.norm() / step)));
-    for (int i = 0; i < count; ++i)
-      samples.push_back(path[k] + leg * (static_cast<double>(i) / count));
+    for (int i = 0; i < count; ++i) samples.push_back(path[k] + leg * (static_cast<double>(i) / count));
   }
   if (!path.empty()) samples.push_back(path.back());
   return samples;
@@ -141,15 +137,14 @@ bool ThroughTwoOpenings(const World& world, const Box& box, const Passage& passa
 double WalledFraction(const World& world, const Box& box) {
   const Vector2d a = box.min(), c = box.max(), b(c.x(), a.y()), d(a.x(), c.y());
   const std::vector<Vector2d> outline = Sample({a, b, c, d, a}, 0.05);
-  const auto walled = std::count_if(outline.begin(), outline.end(),
-                                    [&world](const Vector2d& p) { return OnWall(world, p); });
+  const auto walled =
+      std::count_if(outline.begin(), outline.end(), [&world](const Vector2d& p) { return OnWall(world, p); });
   return static_cast<double>(walled) / outline.size();
 }
 
 // Boxes the first lap goes into by one opening and out by another, in a walled outline
 // (at least 60 % of it wall).
-int BoxesPassedThroughTwoOpenings(const World& world, const std::vector<Box>& boxes,
-                                  const std::vector<Vector2d>& lap) {
+int BoxesPassedThroughTwoOpenings(const World& world, const std::vector<Box>& boxes, const std::vector<Vector2d>& lap) {
   int count = 0;
   for (const Box& box : boxes) {
     if (WalledFraction(world, box) < 0.6) continue;
@@ -168,8 +163,7 @@ TEST(WorldFamily, RoutesKeepFortyCentimetresFromEverySurface) {
   for (const WorldSpec& spec : AllSpecs()) {
     const GeneratedWorld generated = MakeWorld(spec);
     double nearest = std::numeric_limits<double>::infinity();
-    for (const Vector2d& p : Sample(generated.route, 0.1))
-      nearest = std::min(nearest, Clearance(generated.world, p));
+    for (const Vector2d& p : Sample(generated.route, 0.1)) nearest = std::min(nearest, Clearance(generated.world, p));
     EXPECT_GE(nearest, kRequiredClearanceMeters) << generated.description;
   }
 }
@@ -182,8 +176,7 @@ TEST(WorldFamily, DrivesLapsOfOneHundredFiftyToFourHundredMetres) {
     for (const auto& lap : laps) {
       EXPECT_GE(PathLengthMeters(lap), 150.0) << generated.description;
       EXPECT_LE(PathLengthMeters(lap), 400.0) << generated.description;
-      EXPECT_NEAR(PathLengthMeters(lap), generated.lap_length_meters, 1e-6)
-          << generated.description;
+      EXPECT_NEAR(PathLengthMeters(lap), generated.lap_length_meters, 1e-6) << generated.description;
     }
   }
 }
@@ -203,9 +196,7 @@ TEST(WorldFamily, DrivesEverySecondLapInReverse) {
     // And so some leg of the second lap is an earlier leg driven backwards.
     const auto& first = laps[0];
     const auto& second = laps[1];
-    EXPECT_LT(
-        (second[0] - first[first.size() - 1]).norm() + (second[1] - first[first.size() - 2]).norm(),
-        1e-9);
+    EXPECT_LT((second[0] - first[first.size() - 1]).norm() + (second[1] - first[first.size() - 2]).norm(), 1e-9);
   }
 }
 
@@ -213,8 +204,7 @@ TEST(WorldFamily, ConsecutiveWaypointsDiffer) {
   for (const WorldSpec& spec : AllSpecs()) {
     const GeneratedWorld generated = MakeWorld(spec);
     for (std::size_t k = 0; k + 1 < generated.route.size(); ++k)
-      ASSERT_GT((generated.route[k + 1] - generated.route[k]).norm(), 0.05)
-          << generated.description;
+      ASSERT_GT((generated.route[k + 1] - generated.route[k]).norm(), 0.05) << generated.description;
   }
 }
 
@@ -263,10 +253,9 @@ TEST(WorldFamily, AnotherSeedGivesAnotherWorld) {
     other.seed = spec.seed + 100;
     const GeneratedWorld a = MakeWorld(spec);
     const GeneratedWorld b = MakeWorld(other);
-    const bool same_walls =
-        a.world.walls.size() == b.world.walls.size() &&
-        std::equal(a.world.walls.begin(), a.world.walls.end(), b.world.walls.begin(),
-                   [](const Wall& p, const Wall& q) { return p.from == q.from && p.to == q.to; });
+    const bool same_walls = a.world.walls.size() == b.world.walls.size() &&
+                            std::equal(a.world.walls.begin(), a.world.walls.end(), b.world.walls.begin(),
+                                       [](const Wall& p, const Wall& q) { return p.from == q.from && p.to == q.to; });
     EXPECT_FALSE(same_walls) << a.description;
     EXPECT_NE(a.route, b.route) << a.description;
   }
@@ -330,8 +319,7 @@ double LongestStretchWithoutOpening(const World& world, const std::vector<Vector
       const auto left = world.CastRay(p, heading + M_PI / 2.0, 3.0);
       const auto right = world.CastRay(p, heading - M_PI / 2.0, 3.0);
       const bool walled = left && right;
-      if (walled && std::abs(*left - run_start_left) < 0.01 &&
-          std::abs(*right - run_start_right) < 0.01) {
+      if (walled && std::abs(*left - run_start_left) < 0.01 && std::abs(*right - run_start_right) < 0.01) {
         run += kStepMeters;
       } else {
         run = 0.0;
@@ -348,8 +336,7 @@ TEST(OfficeWorld, HasAFortyMetreCorridorWithoutAnOpening) {
   for (const WorldSpec& spec : SpecsOf(WorldKind::kOffice)) {
     const GeneratedWorld generated = MakeWorld(spec);
     const auto laps = SplitIntoLaps(generated.route);
-    EXPECT_GE(LongestStretchWithoutOpening(generated.world, laps[0]), 40.0)
-        << generated.description;
+    EXPECT_GE(LongestStretchWithoutOpening(generated.world, laps[0]), 40.0) << generated.description;
   }
 }
 
@@ -357,17 +344,15 @@ TEST(OfficeWorld, RouteGoesThroughRoomsInByOneDoorAndOutByAnother) {
   for (const WorldSpec& spec : SpecsOf(WorldKind::kOffice)) {
     const GeneratedWorld generated = MakeWorld(spec);
     const auto laps = SplitIntoLaps(generated.route);
-    EXPECT_GE(BoxesPassedThroughTwoOpenings(generated.world, generated.rooms, laps[0]), 3)
-        << generated.description;
+    EXPECT_GE(BoxesPassedThroughTwoOpenings(generated.world, generated.rooms, laps[0]), 3) << generated.description;
   }
 }
 
 TEST(OfficeWorld, HasWalledRoomsAndSomePillars) {
   for (const WorldSpec& spec : SpecsOf(WorldKind::kOffice)) {
     const GeneratedWorld generated = MakeWorld(spec);
-    const auto walled =
-        std::count_if(generated.rooms.begin(), generated.rooms.end(),
-                      [&](const Box& room) { return WalledFraction(generated.world, room) > 0.7; });
+    const auto walled = std::count_if(generated.rooms.begin(), generated.rooms.end(),
+                                      [&](const Box& room) { return WalledFraction(generated.world, room) > 0.7; });
     EXPECT_GE(walled, 8) << generated.description;
     EXPECT_GE(generated.world.pillars.size(), 3u) << generated.description;
   }
@@ -393,15 +378,13 @@ ReturnCounts CountReturns(const World& world, const std::vector<Vector2d>& path)
     const std::vector<Vector2d> points = Sample({path[k], path[k + 1]}, 1.0);
     for (std::size_t i = 0; i + 1 < points.size(); ++i) {
       for (int beam = 0; beam < laser.beam_count; ++beam) {
-        const double angle =
-            heading + laser.angle_min_radians + beam * laser.angle_increment_radians;
+        const double angle = heading + laser.angle_min_radians + beam * laser.angle_increment_radians;
         const auto range = world.CastRay(points[i], angle, laser.max_range_meters);
         if (!range) continue;
         const Vector2d hit = points[i] + *range * Vector2d(std::cos(angle), std::sin(angle));
-        const bool tree =
-            std::any_of(world.pillars.begin(), world.pillars.end(), [&](const Pillar& p) {
-              return std::abs((hit - p.center).norm() - p.radius_meters) < 1e-6;
-            });
+        const bool tree = std::any_of(world.pillars.begin(), world.pillars.end(), [&](const Pillar& p) {
+          return std::abs((hit - p.center).norm() - p.radius_meters) < 1e-6;
+        });
         ++(tree ? counts.trees : counts.walls);
       }
     }
@@ -436,9 +419,7 @@ TEST(ParkWorld, PathRunsThroughThePavilion) {
     ASSERT_EQ(generated.buildings.size(), 1u) << generated.description;
     const Box& pavilion = generated.buildings[0];
     EXPECT_LT(pavilion.sizes().maxCoeff(), 12.0) << generated.description;
-    EXPECT_EQ(BoxesPassedThroughTwoOpenings(generated.world, {pavilion},
-                                            SplitIntoLaps(generated.route)[0]),
-              1)
+    EXPECT_EQ(BoxesPassedThroughTwoOpenings(generated.world, {pavilion}, SplitIntoLaps(generated.route)[0]), 1)
         << generated.description;
   }
 }
@@ -459,9 +440,8 @@ TEST(CampusWorld, RouteGoesInAndOutOfEveryBuildingByTwoDoors) {
               static_cast<int>(generated.buildings.size()))
         << generated.description;
     const std::vector<Vector2d> samples = Sample(lap, 0.1);
-    const auto outside = std::count_if(samples.begin(), samples.end(), [&](const Vector2d& p) {
-      return !InsideAny(generated.buildings, p);
-    });
+    const auto outside = std::count_if(samples.begin(), samples.end(),
+                                       [&](const Vector2d& p) { return !InsideAny(generated.buildings, p); });
     EXPECT_GT(outside, static_cast<long>(samples.size() / 4)) << generated.description;
   }
 }
@@ -514,8 +494,7 @@ TEST(CampusWorld, TreesLineTheYardRoute) {
       if (InsideAny(generated.buildings, tree.center)) continue;
       ++in_yard;
       double nearest = std::numeric_limits<double>::infinity();
-      for (const Vector2d& p : yard_route)
-        nearest = std::min(nearest, (p - tree.center).norm() - tree.radius_meters);
+      for (const Vector2d& p : yard_route) nearest = std::min(nearest, (p - tree.center).norm() - tree.radius_meters);
       if (nearest < 3.0) ++lining_route;
     }
     EXPECT_GE(in_yard, 30) << generated.description;

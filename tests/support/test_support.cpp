@@ -37,8 +37,8 @@ std::string BinDir() {
 
 ProgramOutcome RunProgram(const std::string& name, const std::string& arguments) {
   const std::string dir = MakeTempDir();
-  const std::string command = "'" + BinDir() + "/" + name + "' " + arguments + " >'" + dir + "/out' 2>'" + dir +
-                              "/err' </dev/null";
+  const std::string command =
+      "'" + BinDir() + "/" + name + "' " + arguments + " >'" + dir + "/out' 2>'" + dir + "/err' </dev/null";
   const int raw = std::system(command.c_str());
   ProgramOutcome outcome;
   outcome.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
@@ -73,8 +73,8 @@ std::string ReadText(const std::string& path) {
   return text.str();
 }
 
-::testing::AssertionResult PosesNear(const Pose2& expected, const Pose2& actual,
-                                     double tolerance_meters, double tolerance_radians) {
+::testing::AssertionResult PosesNear(const Pose2& expected, const Pose2& actual, double tolerance_meters,
+                                     double tolerance_radians) {
   const bool ok = std::abs(expected.x() - actual.x()) <= tolerance_meters &&
                   std::abs(expected.y() - actual.y()) <= tolerance_meters &&
                   std::abs(NormalizeAngle(expected.theta() - actual.theta())) <= tolerance_radians;
@@ -83,9 +83,8 @@ std::string ReadText(const std::string& path) {
   text << " vs actual ";
   PrintTo(actual, &text);
   if (ok) return ::testing::AssertionSuccess() << text.str();
-  return ::testing::AssertionFailure() << "expected " << text.str() << " (tolerance "
-                                       << tolerance_meters << " m, " << tolerance_radians
-                                       << " rad)";
+  return ::testing::AssertionFailure() << "expected " << text.str() << " (tolerance " << tolerance_meters << " m, "
+                                       << tolerance_radians << " rad)";
 }
 
 }  // namespace raslam::testing

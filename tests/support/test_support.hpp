@@ -49,8 +49,8 @@ std::string ReadText(const std::string& path);
 double JsonNumber(const std::string& json, const std::string& key, std::size_t from = 0);
 
 /// Pose matcher: |Δx|, |Δy| <= tolerance_meters and |Δθ| <= tolerance_radians; prints both poses.
-::testing::AssertionResult PosesNear(const Pose2& expected, const Pose2& actual,
-                                     double tolerance_meters, double tolerance_radians);
+::testing::AssertionResult PosesNear(const Pose2& expected, const Pose2& actual, double tolerance_meters,
+                                     double tolerance_radians);
 
 }  // namespace raslam::testing
 
@@ -58,17 +58,16 @@ namespace raslam {
 void PrintTo(const Pose2& pose, std::ostream* os);
 }  // namespace raslam
 
-
 /// Skips the test, saying why, when the real-data folder is absent; where the data is required
 /// (DataRequired()) a missing folder fails instead, so CI never skips silently.
-#define RASLAM_REQUIRE_DATA(relative, out_path)                                                   \
-  do {                                                                                            \
-    const auto raslam_dir_ = ::raslam::testing::DataDir();                                        \
-    if (!raslam_dir_) {                                                                           \
-      if (::raslam::testing::DataRequired())                                                      \
-        FAIL() << "the real data folder is missing and RASLAM_DATA_REQUIRED or CI is set";        \
-      GTEST_SKIP() << "real data folder absent (set RASLAM_DATA or put ../shared/data "           \
-                      "beside the project); skipping";                                            \
-    }                                                                                             \
-    (out_path) = *raslam_dir_ + "/" + (relative);                                                 \
+#define RASLAM_REQUIRE_DATA(relative, out_path)                                            \
+  do {                                                                                     \
+    const auto raslam_dir_ = ::raslam::testing::DataDir();                                 \
+    if (!raslam_dir_) {                                                                    \
+      if (::raslam::testing::DataRequired())                                               \
+        FAIL() << "the real data folder is missing and RASLAM_DATA_REQUIRED or CI is set"; \
+      GTEST_SKIP() << "real data folder absent (set RASLAM_DATA or put ../shared/data "    \
+                      "beside the project); skipping";                                     \
+    }                                                                                      \
+    (out_path) = *raslam_dir_ + "/" + (relative);                                          \
   } while (false)

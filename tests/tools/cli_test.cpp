@@ -91,8 +91,8 @@ TEST(Cli, RunWritesTrajectoryWithExactTimestampsAndReport) {
   // Exactly the outputs: no staging folder or temporary file left behind.
   std::set<std::string> names;
   for (const auto& entry : fs::directory_iterator(out)) names.insert(entry.path().filename().string());
-  EXPECT_EQ(names, (std::set<std::string>{"landmarks.csv", "map.bt", "map.pgm", "map.png", "map.yaml",
-                                          "options.yaml", "report.json", "trajectory.tum"}));
+  EXPECT_EQ(names, (std::set<std::string>{"landmarks.csv", "map.bt", "map.pgm", "map.png", "map.yaml", "options.yaml",
+                                          "report.json", "trajectory.tum"}));
   EXPECT_NE(testing::ReadText(out + "/map.yaml").find("image: map.pgm"), std::string::npos)
       << testing::ReadText(out + "/map.yaml");
 }
@@ -115,7 +115,8 @@ TEST(Cli, DemoRunsWithoutDataAndReportsItsError) {
   for (std::size_t i = 0; i < truth.size(); ++i) ASSERT_EQ(estimate[i].timestamp, truth[i].timestamp) << i;
   const std::vector<Relation> relations = sim::RelationsFromTruth(truth);
   const eval::RelationErrors e = eval::EvaluateRelations(relations, estimate);
-  EXPECT_NE(o.out.find("relations used " + std::to_string(relations.size()) + ", missing 0"), std::string::npos) << o.out;
+  EXPECT_NE(o.out.find("relations used " + std::to_string(relations.size()) + ", missing 0"), std::string::npos)
+      << o.out;
   char printed[64];
   std::snprintf(printed, sizeof printed, "translation  abs %.4f ± %.4f m", e.translation_meters.mean,
                 e.translation_meters.stddev);
@@ -161,7 +162,8 @@ TEST(Cli, SavedOutputsAreReusedByConfigAndLocalize) {
   const std::string options = testing::ReadText(dir + "/map/options.yaml");
   EXPECT_NE(options.find("# mode: raslam\n"), std::string::npos) << options;
   EXPECT_NE(options.find("max_scans: 7  # count; default "), std::string::npos) << options;
-  const Outcome again = RunTool("run " + log + " --out " + dir + "/again --quiet --config " + dir + "/map/options.yaml");
+  const Outcome again =
+      RunTool("run " + log + " --out " + dir + "/again --quiet --config " + dir + "/map/options.yaml");
   ASSERT_EQ(again.status, 0) << again.err;
   EXPECT_EQ(testing::ReadText(dir + "/again/trajectory.tum"), testing::ReadText(dir + "/map/trajectory.tum"));
 
@@ -187,12 +189,14 @@ TEST(Cli, ResumeContinuesTheSavedMap) {
   const std::string log = testing::FixtureDir() + "/carmen/aces_head.clf";
   const std::string dir = testing::MakeTempDir();
   ASSERT_EQ(RunTool("run " + log + " --out " + dir + "/first --quiet").status, 0);
-  const Outcome resumed = RunTool("run " + log + " --out " + dir + "/second --quiet --resume " + dir + "/first --start 0,0,0");
+  const Outcome resumed =
+      RunTool("run " + log + " --out " + dir + "/second --quiet --resume " + dir + "/first --start 0,0,0");
   ASSERT_EQ(resumed.status, 0) << resumed.err;
   EXPECT_NE(resumed.out.find("localization: 8 scans tracked on the map, 0 lost"), std::string::npos) << resumed.out;
   for (const char* name : {"map.bt", "map.pgm", "landmarks.csv", "options.yaml", "trajectory.tum"})
     EXPECT_TRUE(fs::exists(dir + "/second/" + name)) << name;
-  const Outcome lc = RunTool("run " + log + " --out " + dir + "/third --quiet --mode raslam+lc --resume " + dir + "/first");
+  const Outcome lc =
+      RunTool("run " + log + " --out " + dir + "/third --quiet --mode raslam+lc --resume " + dir + "/first");
   EXPECT_EQ(lc.status, 1);
   EXPECT_NE(lc.err.find("raslam+lc cannot go on in a saved map"), std::string::npos) << lc.err;
   EXPECT_FALSE(fs::exists(dir + "/third/trajectory.tum"));
@@ -284,8 +288,8 @@ TEST(Cli, UnknownFormatIsAUsageError) {
 
 TEST(Cli, RunReadsTheVictoriaParkFolder) {
   const std::string out = testing::MakeTempDir() + "/out";
-  const Outcome o = RunTool("run '" + testing::FixtureDir() + "/victoria_park' --format victoria-park --mode icp --out " +
-                            out + " --quiet");
+  const Outcome o = RunTool("run '" + testing::FixtureDir() +
+                            "/victoria_park' --format victoria-park --mode icp --out " + out + " --quiet");
   ASSERT_EQ(o.status, 0) << o.err;
   std::ifstream trajectory(out + "/trajectory.tum");
   std::string first_stamp;
@@ -304,7 +308,8 @@ TEST(Cli, EvalGpsAlignsTheTrajectoryAndGatesAJump) {
   // The trajectory drives 10 m along x from 100 s; the GPS sees it turned by 90 degrees and
   // moved by (10, 20), every 200 ms, with one fix 50 m off.
   std::string tum;
-  for (int k = 0; k <= 20; ++k) tum += std::to_string(100.0 + 0.5 * k) + " " + std::to_string(0.5 * k) + " 0 0 0 0 0 1\n";
+  for (int k = 0; k <= 20; ++k)
+    tum += std::to_string(100.0 + 0.5 * k) + " " + std::to_string(0.5 * k) + " 0 0 0 0 0 1\n";
   std::string gps = "# timeGps_ms Lo_m La_m\n";
   for (int k = 0; k <= 50; ++k) {
     const double along = 0.2 * k;
@@ -325,7 +330,6 @@ TEST(Cli, EvalGpsAlignsTheTrajectoryAndGatesAJump) {
   EXPECT_EQ(RunTool("eval --gps " + fixes).status, 2);
 }
 
-
 // Issue 6, bad input end to end: each case gives one line on stderr naming the file (and the line
 // where there is one), exit status 1, and no output in --out. docs/faults.md's table lists them.
 struct BadInput {
@@ -341,8 +345,8 @@ Outcome RunShell(const BadInput& input, const std::string& out) {
   for (std::size_t at; (at = arguments.find("OUT")) != std::string::npos;) arguments.replace(at, 3, out);
   const std::string dir = testing::MakeTempDir();
   const std::string target = input.stdout_target.empty() ? dir + "/out" : input.stdout_target;
-  const std::string command = "bash -c \"" + input.shell_prefix + " '" + testing::BinDir() + "/raslam' " +
-                              arguments + " >'" + target + "' 2>'" + dir + "/err' </dev/null\"";
+  const std::string command = "bash -c \"" + input.shell_prefix + " '" + testing::BinDir() + "/raslam' " + arguments +
+                              " >'" + target + "' 2>'" + dir + "/err' </dev/null\"";
   const int raw = std::system(command.c_str());
   Outcome outcome;
   outcome.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
@@ -371,7 +375,8 @@ TEST(Cli, BadInputsGiveOneLineExitOneAndNoOutput) {
   std::string garbage = Flaser(1.0, 0.0);
   for (int i = 0; i < 4096; ++i) garbage += static_cast<char>((i * 37 + 11) % 256);
   const std::string binary = testing::WriteText("garbage.clf", garbage);
-  const std::string huge = testing::WriteText("huge.clf", Flaser(1.0, 0.0) + "FLASER 180 " + std::string(2 << 20, '1') + "\n");
+  const std::string huge =
+      testing::WriteText("huge.clf", Flaser(1.0, 0.0) + "FLASER 180 " + std::string(2 << 20, '1') + "\n");
   std::string wrong_count = Flaser(1.0, 0.0) + Flaser(1.1, 0.0);
   wrong_count.replace(wrong_count.find("FLASER 180", 5), 10, "FLASER 181");
   const std::string beams = testing::WriteText("beams.clf", wrong_count);

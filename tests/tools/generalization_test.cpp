@@ -21,8 +21,8 @@ namespace {
 
 struct World {
   const char* name;
-  const char* simulate;  ///< raslam simulate flags (world, size, robot, laser)
-  const char* run;       ///< raslam run flags (mode, odometry)
+  const char* simulate;    ///< raslam simulate flags (world, size, robot, laser)
+  const char* run;         ///< raslam run flags (mode, odometry)
   double measured_meters;  ///< mean translational relation error when this test was written
   double min_loop_edges;
 };
@@ -90,18 +90,19 @@ const World kCampus{"campus",
 
 INSTANTIATE_TEST_SUITE_P(OneWorldPerClass, Generalization, ::testing::Values(kOffice, kPark, kCampus),
                          [](const ::testing::TestParamInfo<World>& info) {
-                           return std::string(info.index == 0 ? "Office" : info.index == 1 ? "ParkWithoutOdometry"
-                                                                                            : "Campus");
+                           return std::string(info.index == 0   ? "Office"
+                                              : info.index == 1 ? "ParkWithoutOdometry"
+                                                                : "Campus");
                          });
 
 // The office with the corridor fixes off (the scan match's degenerate axis not held, loop edges
 // along a corridor trusted along its axis): the defaults before issue 15.
 TEST(Generalization, TheOfficeNeedsTheCorridorFixes) {
   if (ScanLimit()) GTEST_SKIP() << "RASLAM_TEST_SCAN_LIMIT is set: a cut run, errors not checked";
-  const std::string config = testing::WriteText(
-      "corridor_fixes_off.yaml",
-      "scan_match:\n  hold_degenerate_axis: false\n  degenerate_anisotropy: 0\n"
-      "loop_closure:\n  max_match_anisotropy: 0\n");
+  const std::string config =
+      testing::WriteText("corridor_fixes_off.yaml",
+                         "scan_match:\n  hold_degenerate_axis: false\n  degenerate_anisotropy: 0\n"
+                         "loop_closure:\n  max_match_anisotropy: 0\n");
   const Outcome with = SimulateAndRun(kOffice);
   const Outcome without = SimulateAndRun(kOffice, " --config " + config);
   EXPECT_GT(without.translation_mean_meters, 2.0 * with.translation_mean_meters);

@@ -35,7 +35,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr double kTolerance = 0.10;  ///< of the published value, either way
+constexpr double kTolerance = 0.10;           ///< of the published value, either way
 constexpr std::size_t kAcesScans = 7374;      ///< aces/README.md
 constexpr std::size_t kAcesRelations = 1279;  ///< aces/README.md: every relation has both its scans
 
@@ -61,14 +61,15 @@ bool Raslam(const std::string& arguments) {
 /// Within kTolerance of the published figure, either way.
 ::testing::AssertionResult AsPublished(const std::string& what, double measured, double published) {
   char text[256];
-  std::snprintf(text, sizeof text, "%s: measured %.6g, published %.6g (held to %.6g ... %.6g)", what.c_str(),
-                measured, published, published * (1.0 - kTolerance), published * (1.0 + kTolerance));
+  std::snprintf(text, sizeof text, "%s: measured %.6g, published %.6g (held to %.6g ... %.6g)", what.c_str(), measured,
+                published, published * (1.0 - kTolerance), published * (1.0 + kTolerance));
   std::printf("[ figure   ] %s\n", text);
   if (std::abs(measured - published) <= kTolerance * std::abs(published)) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure()
-         << text << (measured < published ? " — better than published: put the new figure in BENCHMARKS.md "
-                                            "(its bench script), README.md, docs/usage.md and this test"
-                                          : " — a regression");
+  return ::testing::AssertionFailure() << text
+                                       << (measured < published
+                                               ? " — better than published: put the new figure in BENCHMARKS.md "
+                                                 "(its bench script), README.md, docs/usage.md and this test"
+                                               : " — a regression");
 }
 
 /// The run of the fixture `name` (tests/tools/shared_run.sh, a CTest fixture: the folder is
@@ -161,7 +162,8 @@ TEST_P(AcesMode, ScoresAsPublished) {
   }
   EXPECT_TRUE(AsPublished("translation mean (m)", e->translation_meters.mean, figure.translation_mean_meters));
   EXPECT_TRUE(AsPublished("translation std (m)", e->translation_meters.stddev, figure.translation_stddev_meters));
-  EXPECT_TRUE(AsPublished("rotation mean (deg)", e->rotation_radians.mean * 180.0 / M_PI, figure.rotation_mean_degrees));
+  EXPECT_TRUE(
+      AsPublished("rotation mean (deg)", e->rotation_radians.mean * 180.0 / M_PI, figure.rotation_mean_degrees));
 }
 
 INSTANTIATE_TEST_SUITE_P(PublishedFigures, AcesMode, ::testing::ValuesIn(kAcesModeFigures),
@@ -228,8 +230,8 @@ TEST_P(AcesLocalize, TracksFromTheStartAsPublished) {
   std::string log, relations;
   RASLAM_REQUIRE_DATA("aces/aces.clf.gz", log);
   RASLAM_REQUIRE_DATA("aces/aces.relations", relations);
-  const std::string out = RunLog(log, "--mode localize --map " + Quote(AcesRaslamLc(log)) + " --start 0,0,0",
-                                 figure.with_odometry);
+  const std::string out =
+      RunLog(log, "--mode localize --map " + Quote(AcesRaslamLc(log)) + " --start 0,0,0", figure.with_odometry);
   ASSERT_FALSE(out.empty());
   const std::string report = testing::ReadText(out + "/report.json");
   EXPECT_EQ(testing::JsonNumber(report, "frames_lost"), 0.0) << report;
@@ -284,8 +286,8 @@ TEST_P(AcesLocalize, FindsItselfFromTheMiddleAsPublished) {
   }
   EXPECT_EQ(track.size() - static_cast<std::size_t>(found_at), 3678u) << "the published figure is of 3678 poses";
   EXPECT_TRUE(AsPublished("found at scan", found_at, figure.found_at_scan));
-  EXPECT_TRUE(AsPublished("poses more than 0.2 m from the map's", static_cast<double>(far),
-                          figure.poses_far_from_the_map));
+  EXPECT_TRUE(
+      AsPublished("poses more than 0.2 m from the map's", static_cast<double>(far), figure.poses_far_from_the_map));
 }
 
 INSTANTIATE_TEST_SUITE_P(PublishedFigures, AcesLocalize, ::testing::ValuesIn(kLocalizeFigures),
@@ -346,7 +348,8 @@ TEST(PublishedFigures, VictoriaParkAgainstGps) {
   RASLAM_REQUIRE_DATA("victoria_park", folder);
   RASLAM_REQUIRE_DATA("victoria_park/original_mat/aa3_gpsx.txt.gz", gps);
   std::vector<eval::PositionFix> fixes;
-  for (const io::VictoriaParkGpsFix& fix : io::ReadVictoriaParkGps(gps)) fixes.push_back({fix.time_seconds, fix.position_meters});
+  for (const io::VictoriaParkGpsFix& fix : io::ReadVictoriaParkGps(gps))
+    fixes.push_back({fix.time_seconds, fix.position_meters});
   const std::size_t expected_scans = ScanLimit() ? *ScanLimit() : kVictoriaParkScans;
   std::vector<double> speed_gate, both_gates;
   for (int seed = 1; seed <= (ScanLimit() ? 1 : 5); ++seed) {
@@ -358,7 +361,8 @@ TEST(PublishedFigures, VictoriaParkAgainstGps) {
     const Trajectory trajectory = io::ReadTum(out + "/trajectory.tum");
     ASSERT_EQ(trajectory.size(), expected_scans);
     if (seed == 1 && !ScanLimit()) {
-      EXPECT_TRUE(AsPublished("landmarks, seed 1", testing::JsonNumber(testing::ReadText(out + "/report.json"), "landmarks"),
+      EXPECT_TRUE(AsPublished("landmarks, seed 1",
+                              testing::JsonNumber(testing::ReadText(out + "/report.json"), "landmarks"),
                               kVictoriaParkLandmarks));
     }
     const GpsErrors e = ScoreAgainstGps(trajectory, fixes);
@@ -453,7 +457,7 @@ MeanAndStd Population(const std::vector<double>& values) {
 
 /// The relation metric computed from the files' text; the JSON keys of `raslam eval --json`.
 std::vector<std::pair<std::string, double>> MetricFromDefinition(const std::string& relations_path,
-                                                                   const std::string& tum_path) {
+                                                                 const std::string& tum_path) {
   std::map<std::string, PlanarPose> poses;
   std::ifstream tum(tum_path);
   for (std::string line; std::getline(tum, line);) {
@@ -509,7 +513,8 @@ TEST(RaslamEval, ScoresTheAcesRunAsTheMetricIsDefined) {
   const std::string thinned = testing::WriteText("thinned.tum", thinned_text);
   for (const std::string& trajectory : {whole, thinned}) {
     SCOPED_TRACE(trajectory);
-    const testing::ProgramOutcome o = testing::RunProgram("raslam", "eval " + Quote(relations) + " " + Quote(trajectory) + " --json");
+    const testing::ProgramOutcome o =
+        testing::RunProgram("raslam", "eval " + Quote(relations) + " " + Quote(trajectory) + " --json");
     ASSERT_EQ(o.status, 0) << o.err;
     const auto expected = MetricFromDefinition(relations, trajectory);
     for (const auto& [key, value] : expected) {
@@ -529,9 +534,7 @@ TEST(RaslamEval, ScoresTheAcesRunAsTheMetricIsDefined) {
 // docs/usage.md's text give.
 
 /// The text with every run of whitespace (line breaks of a paragraph included) made one space.
-std::string Flattened(const std::string& text) {
-  return std::regex_replace(text, std::regex("\\s+"), " ");
-}
+std::string Flattened(const std::string& text) { return std::regex_replace(text, std::regex("\\s+"), " "); }
 
 std::string Fixed(double value, int decimals) {
   char text[32];
@@ -593,7 +596,8 @@ TEST(PublishedFigures, AreTheOnesTheDocsQuote) {
   const auto measured = TableRows(benchmarks, "| log | mode | odometry |");
   for (const AcesModeFigure& f : kAcesModeFigures) {
     const auto row = Row(measured, {"ACES", f.mode, yes_no(f.with_odometry)});
-    EXPECT_EQ(Cell(row, 9), Fixed(f.translation_mean_meters, 4) + " ± " + Fixed(f.translation_stddev_meters, 4)) << f.name;
+    EXPECT_EQ(Cell(row, 9), Fixed(f.translation_mean_meters, 4) + " ± " + Fixed(f.translation_stddev_meters, 4))
+        << f.name;
     EXPECT_EQ(Cell(row, 10), Fixed(f.rotation_mean_degrees, 3)) << f.name;
   }
   const auto features = TableRows(benchmarks, "| input | odometry | trans err, features off (m) |");
@@ -601,9 +605,9 @@ TEST(PublishedFigures, AreTheOnesTheDocsQuote) {
     const auto row = Row(features, {"ACES", with_without(f.with_odometry)});
     EXPECT_EQ(Cell(row, 2), Fixed(f.translation_mean_meters, 4)) << f.name;
     // Features on is mode raslam's row.
-    const auto on = std::find_if(std::begin(kAcesModeFigures), std::end(kAcesModeFigures), [&](const AcesModeFigure& m) {
-      return std::string(m.mode) == "raslam" && m.with_odometry == f.with_odometry;
-    });
+    const auto on = std::find_if(
+        std::begin(kAcesModeFigures), std::end(kAcesModeFigures),
+        [&](const AcesModeFigure& m) { return std::string(m.mode) == "raslam" && m.with_odometry == f.with_odometry; });
     EXPECT_EQ(Cell(row, 3), Fixed(on->translation_mean_meters, 4)) << f.name;
   }
   for (const ParkFigure& f : kParkFigures) {
@@ -617,13 +621,16 @@ TEST(PublishedFigures, AreTheOnesTheDocsQuote) {
     EXPECT_EQ(Cell(row, 1), Fixed(f.translation_mean_meters, 4)) << f.name;
     EXPECT_EQ(Cell(row, 2), "0") << f.name;
     const auto found = Row(relocalizing, {yes_no(f.with_odometry)});
-    EXPECT_EQ(Cell(found, 1).rfind("scan " + Fixed(f.found_at_scan, 0) + " ", 0), 0u) << f.name << ": " << Cell(found, 1);
+    EXPECT_EQ(Cell(found, 1).rfind("scan " + Fixed(f.found_at_scan, 0) + " ", 0), 0u)
+        << f.name << ": " << Cell(found, 1);
     EXPECT_EQ(Cell(found, 2), Fixed(f.poses_far_from_the_map, 0) + " of 3678") << f.name;
   }
   const auto victoria_park = TableRows(benchmarks, "| run | ATE RMSE, speed gate");
   const auto raslam_row = Row(victoria_park, {"raslam (odometry + trees)"});
-  EXPECT_EQ(Cell(raslam_row, 1).rfind(Fixed(kVictoriaParkRaslam.speed_gate_rmse_meters, 3), 0), 0u) << Cell(raslam_row, 1);
-  EXPECT_EQ(Cell(raslam_row, 2).rfind(Fixed(kVictoriaParkRaslam.both_gates_rmse_meters, 3), 0), 0u) << Cell(raslam_row, 2);
+  EXPECT_EQ(Cell(raslam_row, 1).rfind(Fixed(kVictoriaParkRaslam.speed_gate_rmse_meters, 3), 0), 0u)
+      << Cell(raslam_row, 1);
+  EXPECT_EQ(Cell(raslam_row, 2).rfind(Fixed(kVictoriaParkRaslam.both_gates_rmse_meters, 3), 0), 0u)
+      << Cell(raslam_row, 2);
   EXPECT_EQ(Cell(raslam_row, 4), Fixed(kVictoriaParkLandmarks, 0));
   const auto odometry_row = Row(victoria_park, {"dead reckoning (odometry alone)"});
   EXPECT_EQ(Cell(odometry_row, 1), Fixed(kVictoriaParkDeadReckoning.speed_gate_rmse_meters, 3));
@@ -660,7 +667,8 @@ TEST(PublishedFigures, AreTheOnesTheDocsQuote) {
 
   // docs/usage.md quotes some of them in its text.
   const std::vector<std::string> quotes = {
-      "On ACES `raslam` reaches " + aces("raslam", true) + " m with odometry and " + aces("raslam", false) + " m without",
+      "On ACES `raslam` reaches " + aces("raslam", true) + " m with odometry and " + aces("raslam", false) +
+          " m without",
       "ACES " + aces("raslam+lc", true) + " m with odometry and " + aces("raslam+lc", false) + " m without",
       "ACES on its own raslam+lc map scores " + Fixed(kLocalizeFigures[0].translation_mean_meters, 4) + " m",
       "and " + Fixed(kLocalizeFigures[1].translation_mean_meters, 4) + " m at",
@@ -668,8 +676,7 @@ TEST(PublishedFigures, AreTheOnesTheDocsQuote) {
       "ACES through it scores " + Fixed(kPcdDirectoryTranslationMeanMeters, 4) + " m in mode raslam",
       Fixed(kVictoriaParkRaslam.speed_gate_rmse_meters, 2) + " m RMSE against GPS",
   };
-  for (const std::string& quote : quotes)
-    EXPECT_NE(usage.find(quote), std::string::npos) << "docs/usage.md: " << quote;
+  for (const std::string& quote : quotes) EXPECT_NE(usage.find(quote), std::string::npos) << "docs/usage.md: " << quote;
 }
 
 }  // namespace

@@ -19,9 +19,10 @@ testing::ProgramOutcome RunTool(const std::string& arguments) { return testing::
 
 TEST(SimulateCli, WritesALogWhoseScansAreTheTruthsAndRelationsFromIt) {
   const std::string out = testing::MakeTempDir() + "/office";
-  const testing::ProgramOutcome o =
-      RunTool("simulate --world office --seed 3 --width-m 50 --height-m 40 --beams 361 --range-m 80 --rate-hz 10 "
-              "--translation-scale 0.01 --drift-deg-per-m 0.5 --walkers 2 --out " + out);
+  const testing::ProgramOutcome o = RunTool(
+      "simulate --world office --seed 3 --width-m 50 --height-m 40 --beams 361 --range-m 80 --rate-hz 10 "
+      "--translation-scale 0.01 --drift-deg-per-m 0.5 --walkers 2 --out " +
+      out);
   ASSERT_EQ(o.status, 0) << o.err;
   EXPECT_NE(o.out.find("dead reckoning"), std::string::npos) << o.out;
   const Trajectory truth = io::ReadTum(out + "/truth.tum");
@@ -69,7 +70,7 @@ TEST(SimulateCli, SameFlagsSameLog) {
 TEST(SimulateCli, BadFlagsAreUsageErrorsAndWriteNothing) {
   const std::string dir = testing::MakeTempDir();
   const std::string out = " --out " + dir + "/x";
-  const std::vector<std::string> cases = {out,  // no --world
+  const std::vector<std::string> cases = {out,               // no --world
                                           "--world office",  // no --out
                                           "--world moon" + out,
                                           "--world office --beams 1" + out,

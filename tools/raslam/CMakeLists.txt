@@ -1,5 +1,5 @@
 add_executable(raslam_cli main.cpp optimize_command.cpp simulate_command.cpp)
 set_target_properties(raslam_cli PROPERTIES OUTPUT_NAME raslam)
-target_compile_options(raslam_cli PRIVATE -Wall -Wextra)
+target_compile_options(raslam_cli PRIVATE ${RASLAM_WARNING_FLAGS})
 target_link_libraries(raslam_cli PRIVATE raslam::raslam)
 install(TARGETS raslam_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

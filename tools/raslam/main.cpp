@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "json_writer.hpp"
+#include "optimize_command.hpp"
 #include "raslam/core/errors.hpp"
 #include "raslam/eval/absolute_trajectory_error.hpp"
 #include "raslam/eval/relation_metric.hpp"
@@ -30,7 +31,6 @@
 #include "raslam/pipeline/outputs.hpp"
 #include "raslam/pipeline/runner.hpp"
 #include "raslam/sim/simulator.hpp"
-#include "optimize_command.hpp"
 #include "simulate_command.hpp"
 
 namespace raslam::tool {
@@ -38,7 +38,8 @@ namespace {
 
 constexpr const char* kUsage =
     "usage:\n"
-    "  raslam run LOG --out DIR [--format carmen|victoria-park|pcd] [--mode icp|icp+grid|raslam|raslam+lc] [--no-odometry]\n"
+    "  raslam run LOG --out DIR [--format carmen|victoria-park|pcd] [--mode icp|icp+grid|raslam|raslam+lc] "
+    "[--no-odometry]\n"
     "             [--config FILE] [--max-scans N] [--quiet]\n"
     "      LOG is a CARMEN log (--format carmen, the default), the Victoria Park folder, or a folder of\n"
     "      PCD scans (--format pcd: times from times.txt, else from the file names; odometry.tum if there);\n"
@@ -50,8 +51,10 @@ constexpr const char* kUsage =
     "      goes on mapping in the map.bt (and landmarks.csv) a run wrote to MAP_DIR, with its options.yaml\n"
     "      unless --config is given; the new scans join the map once their pose in it is known\n"
     "  raslam eval RELATIONS TRAJECTORY [--json]\n"
-    "  raslam eval --gps GPS_FILE TRAJECTORY [--json] [--residual-gate-rounds N]    (Victoria Park aa3_gpsx.txt[.gz]; 0 rounds: the speed gate alone)\n"
-    "  raslam demo [--out DIR] [--world building|park] [--mode icp|icp+grid|raslam|raslam+lc] [--no-odometry] [--config FILE]\n"
+    "  raslam eval --gps GPS_FILE TRAJECTORY [--json] [--residual-gate-rounds N]    (Victoria Park aa3_gpsx.txt[.gz]; "
+    "0 rounds: the speed gate alone)\n"
+    "  raslam demo [--out DIR] [--world building|park] [--mode icp|icp+grid|raslam|raslam+lc] [--no-odometry] "
+    "[--config FILE]\n"
     "  raslam config --defaults\n";
 
 void PrintUsage(std::FILE* out) {
@@ -261,11 +264,12 @@ pipeline::RunOptions OptionsFrom(const Args& args) {
 
 std::string ReportJson(const std::string& input, const pipeline::RunOptions& options, bool use_odometry,
                        const pipeline::RunSummary& summary, const io::CarmenStats* stats,
-                       const eval::RelationErrors* errors,
-                       const io::VictoriaParkStats* victoria_park = nullptr,
+                       const eval::RelationErrors* errors, const io::VictoriaParkStats* victoria_park = nullptr,
                        const io::PcdDirectoryStats* pcd = nullptr) {
   JsonWriter json;
-  json.BeginObject().Field("input", input).Field("mode", pipeline::ToString(options.mode))
+  json.BeginObject()
+      .Field("input", input)
+      .Field("mode", pipeline::ToString(options.mode))
       .Field("odometry", use_odometry);
   WriteSummaryJson(json, summary);
   if (stats != nullptr) {
@@ -303,7 +307,8 @@ std::string ReportJson(const std::string& input, const pipeline::RunOptions& opt
         .Field("points_behind_nearer", pcd->points_behind_nearer)
         .EndObject();
   }
-  if (options.mode == pipeline::Mode::kLocalize || summary.localization.frames_tracking + summary.localization.frames_lost > 0) {
+  if (options.mode == pipeline::Mode::kLocalize ||
+      summary.localization.frames_tracking + summary.localization.frames_lost > 0) {
     const pipeline::LocalizationSummary& l = summary.localization;
     json.BeginObject("localization")
         .Field("start_given", options.start_map_from_robot.has_value())
@@ -368,21 +373,21 @@ struct Readers {
 // The lines `run` prints after the run: speed, input faults, loop closure.
 void PrintRunSummary(const pipeline::RunSummary& summary) {
   std::printf("%zu scans (%zu without a match), %.1f s of log in %.2f s: %.0fx real time\n", summary.frames,
-              summary.failed_matches, summary.log_duration_seconds, summary.wall_seconds,
-              summary.real_time_factor());
+              summary.failed_matches, summary.log_duration_seconds, summary.wall_seconds, summary.real_time_factor());
   if (summary.faults.total() > 0) {
     const pipeline::InputFaults& f = summary.faults;
-    std::printf("input faults: %zu time gaps (longest interval %.1f s), %zu scans without returns, "
-                "%zu non-finite odometry readings, %zu odometry jumps ignored\n",
-                f.time_gaps, f.longest_interval_seconds, f.scans_without_returns, f.non_finite_odometry,
-                f.odometry_jumps);
+    std::printf(
+        "input faults: %zu time gaps (longest interval %.1f s), %zu scans without returns, "
+        "%zu non-finite odometry readings, %zu odometry jumps ignored\n",
+        f.time_gaps, f.longest_interval_seconds, f.scans_without_returns, f.non_finite_odometry, f.odometry_jumps);
   }
   if (summary.loop_closer) {
     const loop_closure::LoopCloser& closer = *summary.loop_closer;
-    std::printf("loop closure: %zu keyframes, %zu candidates verified, %zu loop edges kept, %zu rejected, "
-                "%zu optimizations\n",
-                closer.keyframes().size(), closer.proposed(), closer.loop_edges().size(), closer.rejected(),
-                closer.optimizations());
+    std::printf(
+        "loop closure: %zu keyframes, %zu candidates verified, %zu loop edges kept, %zu rejected, "
+        "%zu optimizations\n",
+        closer.keyframes().size(), closer.proposed(), closer.loop_edges().size(), closer.rejected(),
+        closer.optimizations());
   }
 }
 
@@ -415,13 +420,15 @@ int Run(const Args& args) {
   if (const auto start = args.Value("--start")) options.start_map_from_robot = ParseStart(*start);
   pipeline::PriorMap prior_map;
   if (localize || resume) {
-    if (format == "victoria-park") throw UsageError("--mode localize and --resume need raw scans (--format carmen or pcd)");
+    if (format == "victoria-park")
+      throw UsageError("--mode localize and --resume need raw scans (--format carmen or pcd)");
     prior_map = pipeline::ReadSavedMap(localize ? *args.Value("--map") : *resume, options,
                                        resume && pipeline::UsesFilter(options.mode));
   }
 
   Readers readers(log, format, use_odometry);
-  if (format == "victoria-park") options.grid_enabled = false;  // tree detections only: no raw scans to build a grid from
+  if (format == "victoria-park")
+    options.grid_enabled = false;  // tree detections only: no raw scans to build a grid from
   FrameSource& whole = readers.source();
   std::optional<FirstFrames> first;
   if (max_scans) first.emplace(whole, *max_scans);
@@ -436,10 +443,9 @@ int Run(const Args& args) {
         localize || resume ? &prior_map : nullptr);
   }
   pipeline::StageRunOutputs(outputs, summary, options);
-  const std::string report =
-      ReportJson(log, options, use_odometry, summary, readers.carmen ? &readers.carmen->stats() : nullptr, nullptr,
-                 readers.victoria_park ? &readers.victoria_park->stats() : nullptr,
-                 readers.pcd ? &readers.pcd->stats() : nullptr);
+  const std::string report = ReportJson(
+      log, options, use_odometry, summary, readers.carmen ? &readers.carmen->stats() : nullptr, nullptr,
+      readers.victoria_park ? &readers.victoria_park->stats() : nullptr, readers.pcd ? &readers.pcd->stats() : nullptr);
   outputs.Stage("report.json", [&](const std::string& path) { io::WriteFileAtomically(path, report); });
 
   PrintRunSummary(summary);
@@ -500,8 +506,8 @@ int EvalGps(const Args& args, const std::string& gps_path) {
     json.EndObject();
     std::fputs(json.str().c_str(), stdout);
   } else {
-    std::printf("GPS fixes %zu: used %zu, gated %zu (speed %zu, residual %zu), outside the trajectory %zu\n",
-                e.fixes, e.used, e.gated(), e.gated_by_speed, e.gated_by_residual, e.outside_trajectory);
+    std::printf("GPS fixes %zu: used %zu, gated %zu (speed %zu, residual %zu), outside the trajectory %zu\n", e.fixes,
+                e.used, e.gated(), e.gated_by_speed, e.gated_by_residual, e.outside_trajectory);
     std::printf("ATE  rmse %.3f m   mean %.3f m   median %.3f m   max %.3f m\n", e.rmse_meters, e.mean_meters,
                 e.median_meters, e.max_meters);
     std::printf("gps_from_trajectory  x %.3f m  y %.3f m  theta %.4f rad\n", e.reference_from_trajectory.x(),
@@ -552,9 +558,10 @@ int Demo(const Args& args) {
                            park ? sim::MakeParkPath() : sim::MakeDemoPath(), sim_options);
   io::StagedOutputs outputs(out);
   Trajectory odometry;  // dead reckoning, to show what the matching adds
-  const pipeline::RunSummary summary = pipeline::Run(simulator, options, [&](const Frame& frame, const pipeline::RunSummary&) {
-    if (frame.odom_from_robot) odometry.push_back({frame.timestamp, frame.time_seconds, *frame.odom_from_robot});
-  });
+  const pipeline::RunSummary summary =
+      pipeline::Run(simulator, options, [&](const Frame& frame, const pipeline::RunSummary&) {
+        if (frame.odom_from_robot) odometry.push_back({frame.timestamp, frame.time_seconds, *frame.odom_from_robot});
+      });
   const auto relations = sim::RelationsFromTruth(simulator.ground_truth());
   const eval::RelationErrors errors = eval::EvaluateRelations(relations, summary.laser_trajectory);
 
@@ -566,20 +573,21 @@ int Demo(const Args& args) {
   std::printf("raslam demo: a simulated %s (noisy laser%s), mode %s\n",
               park ? "park of tree trunks and two walls" : "building of walls and pillars",
               use_odometry ? " and odometry" : ", no odometry", pipeline::ToString(options.mode).c_str());
-  std::printf("%zu scans (%zu without a match), %.1f s of simulated time in %.2f s: %.0fx real time\n",
-              summary.frames, summary.failed_matches, summary.log_duration_seconds, summary.wall_seconds,
-              summary.real_time_factor());
+  std::printf("%zu scans (%zu without a match), %.1f s of simulated time in %.2f s: %.0fx real time\n", summary.frames,
+              summary.failed_matches, summary.log_duration_seconds, summary.wall_seconds, summary.real_time_factor());
   std::printf("relation error against the exact ground truth:\n");
   PrintErrors(errors);
   if (!odometry.empty()) {
     const eval::RelationErrors dead_reckoning = eval::EvaluateRelations(relations, odometry);
-    std::printf("(odometry alone: translation %.4f m, rotation %.4f rad)\n",
-                dead_reckoning.translation_meters.mean, dead_reckoning.rotation_radians.mean);
+    std::printf("(odometry alone: translation %.4f m, rotation %.4f rad)\n", dead_reckoning.translation_meters.mean,
+                dead_reckoning.rotation_radians.mean);
   }
   CheckStandardOutput();
   outputs.Commit();
-  std::printf("outputs in %s/: trajectory.tum, ground_truth.tum, options.yaml, report.json, map.pgm, map.yaml, map.bt, map.png%s%s\n",
-              out.c_str(), summary.features ? ", landmarks.csv" : "", summary.loop_closer ? ", graph.g2o" : "");
+  std::printf(
+      "outputs in %s/: trajectory.tum, ground_truth.tum, options.yaml, report.json, map.pgm, map.yaml, map.bt, "
+      "map.png%s%s\n",
+      out.c_str(), summary.features ? ", landmarks.csv" : "", summary.loop_closer ? ", graph.g2o" : "");
   return 0;
 }
 
@@ -593,7 +601,8 @@ int Dispatch(int argc, char** argv) {
   if (argc < 2) throw UsageError("no command given");
   const std::string command = argv[1];
   if (command == "run")
-    return Run(Args(argc, argv, 2, {"--out", "--mode", "--config", "--format", "--map", "--start", "--resume", "--max-scans"},
+    return Run(Args(argc, argv, 2,
+                    {"--out", "--mode", "--config", "--format", "--map", "--start", "--resume", "--max-scans"},
                     {"--no-odometry", "--quiet"}));
   if (command == "eval") return Eval(Args(argc, argv, 2, {"--gps", "--residual-gate-rounds"}, {"--json"}));
   if (command == "demo")

@@ -2,8 +2,8 @@
 #include "optimize_command.hpp"
 
 #include <chrono>
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "json_writer.hpp"
@@ -66,14 +66,21 @@ Options Parse(int argc, char** argv, int first) {
         throw OptimizeUsageError(e.what());
       }
     } else if (arg == "--algorithm") {
-      if (value == "lm") options.optimizer.algorithm = Algorithm::kLevenbergMarquardt;
-      else if (value == "gn") options.optimizer.algorithm = Algorithm::kGaussNewton;
-      else throw OptimizeUsageError("unknown --algorithm '" + value + "' (lm or gn)");
+      if (value == "lm")
+        options.optimizer.algorithm = Algorithm::kLevenbergMarquardt;
+      else if (value == "gn")
+        options.optimizer.algorithm = Algorithm::kGaussNewton;
+      else
+        throw OptimizeUsageError("unknown --algorithm '" + value + "' (lm or gn)");
     } else if (arg == "--kernel") {
-      if (value == "none") options.optimizer.kernel = RobustKernel::kNone;
-      else if (value == "huber") options.optimizer.kernel = RobustKernel::kHuber;
-      else if (value == "cauchy") options.optimizer.kernel = RobustKernel::kCauchy;
-      else throw OptimizeUsageError("unknown --kernel '" + value + "' (none, huber or cauchy)");
+      if (value == "none")
+        options.optimizer.kernel = RobustKernel::kNone;
+      else if (value == "huber")
+        options.optimizer.kernel = RobustKernel::kHuber;
+      else if (value == "cauchy")
+        options.optimizer.kernel = RobustKernel::kCauchy;
+      else
+        throw OptimizeUsageError("unknown --kernel '" + value + "' (none, huber or cauchy)");
     } else if (arg == "--kernel-width") {
       options.optimizer.kernel_width = ParseNumber(arg, value);
     } else if (arg == "--max-iterations") {

@@ -12,10 +12,10 @@
 #include "raslam/eval/relation_metric.hpp"
 #include "raslam/io/atomic_file.hpp"
 #include "raslam/io/carmen_writer.hpp"
+#include "raslam/io/staged_outputs.hpp"
 #include "raslam/io/trajectory_io.hpp"
 #include "raslam/sim/simulator.hpp"
 #include "raslam/sim/world_family.hpp"
-#include "raslam/io/staged_outputs.hpp"
 
 namespace raslam::tool {
 
@@ -62,15 +62,15 @@ class Flags {
       used = 0;
     }
     if (used != text.size() || !std::isfinite(value) || value < minimum || value > maximum) {
-      throw SimulateUsageError(flag + " needs a number in [" + Format(minimum) + ", " + Format(maximum) +
-                               "], not '" + text + "'");
+      throw SimulateUsageError(flag + " needs a number in [" + Format(minimum) + ", " + Format(maximum) + "], not '" +
+                               text + "'");
     }
     return value;
   }
 
   long Count(const std::string& flag, long fallback, long minimum, long maximum) {
-    const double value = Number(flag, static_cast<double>(fallback), static_cast<double>(minimum),
-                                static_cast<double>(maximum));
+    const double value =
+        Number(flag, static_cast<double>(fallback), static_cast<double>(minimum), static_cast<double>(maximum));
     if (value != std::floor(value)) throw SimulateUsageError(flag + " needs a whole number");
     return static_cast<long>(value);
   }
@@ -78,7 +78,8 @@ class Flags {
   /// Throws for a flag no one asked for.
   void CheckAllKnown() const {
     for (const auto& [flag, value] : values_) {
-      if (std::find(used_.begin(), used_.end(), flag) == used_.end()) throw SimulateUsageError("unknown option " + flag);
+      if (std::find(used_.begin(), used_.end(), flag) == used_.end())
+        throw SimulateUsageError("unknown option " + flag);
     }
   }
 
@@ -105,8 +106,8 @@ sim::WorldKind ParseKind(const std::string& text) {
 void SetBeams(long beams, sim::LaserModelOptions* laser) {
   laser->beam_count = static_cast<int>(beams);
   laser->angle_min_radians = -M_PI / 2.0;
-  laser->angle_increment_radians = beams % 2 == 1 ? M_PI / static_cast<double>(beams - 1)
-                                                  : M_PI / static_cast<double>(beams);
+  laser->angle_increment_radians =
+      beams % 2 == 1 ? M_PI / static_cast<double>(beams - 1) : M_PI / static_cast<double>(beams);
 }
 
 sim::OdometryBias ParseBias(Flags& flags, const std::string& suffix) {
@@ -141,7 +142,8 @@ sim::SimulatorOptions ParseRobot(Flags& flags, std::uint32_t seed) {
       flags.Number("--bias-change-at-m", std::numeric_limits<double>::infinity(), 0.0, 1e9);
   robot.odometry.bias_after_change = ParseBias(flags, "-after");
   robot.odometry.slips_per_100_meters = flags.Number("--slips-per-100m", 0.0, 0.0, 100.0);
-  robot.laser.range_noise_stddev_meters = flags.Number("--range-noise-m", robot.laser.range_noise_stddev_meters, 0.0, 1.0);
+  robot.laser.range_noise_stddev_meters =
+      flags.Number("--range-noise-m", robot.laser.range_noise_stddev_meters, 0.0, 1.0);
   robot.laser.range_noise_fraction_of_range = flags.Number("--range-noise-fraction", 0.0, 0.0, 0.1);
   robot.laser.short_return_probability = flags.Number("--short-returns", 0.0, 0.0, 1.0);
   robot.laser.dropout_probability = flags.Number("--dropouts", robot.laser.dropout_probability, 0.0, 1.0);
@@ -198,7 +200,8 @@ std::string DescribeRobot(const sim::GeneratedWorld& generated, const sim::Simul
   std::string summary = text;
   if (std::isfinite(robot.odometry.bias_change_after_meters)) {
     std::snprintf(text, sizeof text, "; after %.0f m: %+.2f %%, %+.2f %%, %+.3f deg/m",
-                  robot.odometry.bias_change_after_meters, 100.0 * robot.odometry.bias_after_change.translation_scale_error,
+                  robot.odometry.bias_change_after_meters,
+                  100.0 * robot.odometry.bias_after_change.translation_scale_error,
                   100.0 * robot.odometry.bias_after_change.rotation_scale_error,
                   robot.odometry.bias_after_change.heading_drift_radians_per_meter / kDegree);
     summary += text;

@@ -13,10 +13,7 @@ std::string Locate(const std::string& file, std::size_t line, const std::string&
 }  // namespace
 
 InputError::InputError(std::string file, std::size_t line, const std::string& message)
-    : std::runtime_error(Locate(file, line, message)),
-      file_(std::move(file)),
-      line_(line),
-      message_(message) {}
+    : std::runtime_error(Locate(file, line, message)), file_(std::move(file)), line_(line), message_(message) {}
 
 OutputError::OutputError(std::string file, const std::string& message)
     : std::runtime_error(file + ": " + message), file_(std::move(file)) {}

@@ -2,8 +2,7 @@
 
 namespace raslam {
 
-FeatureObservation GivenRadius(const FeatureObservation& o, double radius_meters,
-                               double radius_variance) {
+FeatureObservation GivenRadius(const FeatureObservation& o, double radius_meters, double radius_variance) {
   const double total = o.radius_variance + radius_variance;
   if (!(o.radius_variance > 0.0) || !(total > 0.0)) return o;
   FeatureObservation given = o;

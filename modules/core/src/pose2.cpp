@@ -6,18 +6,14 @@ namespace raslam {
 
 double NormalizeAngle(double angle_radians) {
   if (angle_radians > -M_PI && angle_radians <= M_PI) return angle_radians;  // the common case
-  double a = std::remainder(angle_radians, 2.0 * M_PI);  // in [-pi, pi]
+  double a = std::remainder(angle_radians, 2.0 * M_PI);                      // in [-pi, pi]
   if (a <= -M_PI) a += 2.0 * M_PI;
   return a;
 }
 
-Pose2 Pose2::FromMatrix(const Eigen::Matrix3d& m) {
-  return {m(0, 2), m(1, 2), std::atan2(m(1, 0), m(0, 0))};
-}
+Pose2 Pose2::FromMatrix(const Eigen::Matrix3d& m) { return {m(0, 2), m(1, 2), std::atan2(m(1, 0), m(0, 0))}; }
 
-Eigen::Matrix2d Pose2::rotation() const {
-  return Eigen::Rotation2Dd(theta_).toRotationMatrix();
-}
+Eigen::Matrix2d Pose2::rotation() const { return Eigen::Rotation2Dd(theta_).toRotationMatrix(); }
 
 Eigen::Matrix3d Pose2::matrix() const {
   Eigen::Matrix3d m = Eigen::Matrix3d::Identity();
@@ -29,8 +25,7 @@ Eigen::Matrix3d Pose2::matrix() const {
 
 Pose2 Pose2::operator*(const Pose2& other) const {
   const double c = std::cos(theta_), s = std::sin(theta_);
-  return {x_ + c * other.x_ - s * other.y_, y_ + s * other.x_ + c * other.y_,
-          theta_ + other.theta_};
+  return {x_ + c * other.x_ - s * other.y_, y_ + s * other.x_ + c * other.y_, theta_ + other.theta_};
 }
 
 Eigen::Vector2d Pose2::operator*(const Eigen::Vector2d& point) const {

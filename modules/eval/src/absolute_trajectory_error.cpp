@@ -20,7 +20,7 @@ constexpr const char* kOptions = "AbsoluteTrajectoryOptions";
 void Validate(const AbsoluteTrajectoryOptions& o) {
   RequireOption(kOptions, o.max_speed_meters_per_second > 0.0, "max_speed_meters_per_second", "> 0");
   RequireOption(kOptions, o.speed_gate_allowance_meters >= 0.0 && std::isfinite(o.speed_gate_allowance_meters),
-          "speed_gate_allowance_meters", ">= 0 and finite");
+                "speed_gate_allowance_meters", ">= 0 and finite");
   RequireOption(kOptions, o.residual_gate_factor > 0.0, "residual_gate_factor", "> 0");
   RequireOption(kOptions, o.min_residual_gate_meters >= 0.0, "min_residual_gate_meters", ">= 0");
   RequireOption(kOptions, o.residual_gate_rounds >= 0, "residual_gate_rounds", ">= 0");
@@ -39,9 +39,8 @@ bool PositionAt(const std::vector<TimedPosition>& poses, double time, double max
   if (poses.empty() || time < poses.front().time_seconds || time > poses.back().time_seconds) {
     return false;
   }
-  const auto after = std::lower_bound(
-      poses.begin(), poses.end(), time,
-      [](const TimedPosition& pose, double t) { return pose.time_seconds < t; });
+  const auto after = std::lower_bound(poses.begin(), poses.end(), time,
+                                      [](const TimedPosition& pose, double t) { return pose.time_seconds < t; });
   if (after->time_seconds == time) {
     *position = after->position;
     return true;
@@ -56,8 +55,7 @@ bool PositionAt(const std::vector<TimedPosition>& poses, double time, double max
 
 }  // namespace
 
-Pose2 AlignRigid2D(const std::vector<Eigen::Vector2d>& from,
-                   const std::vector<Eigen::Vector2d>& to) {
+Pose2 AlignRigid2D(const std::vector<Eigen::Vector2d>& from, const std::vector<Eigen::Vector2d>& to) {
   if (from.size() != to.size()) {
     throw std::invalid_argument("AlignRigid2D: " + std::to_string(from.size()) + " points onto " +
                                 std::to_string(to.size()));
@@ -95,9 +93,8 @@ std::vector<TimedPosition> PositionsByTime(const Trajectory& trajectory) {
   for (const StampedPose& stamped : trajectory) {
     poses.push_back({stamped.time_seconds, stamped.pose.translation()});
   }
-  std::stable_sort(poses.begin(), poses.end(), [](const TimedPosition& a, const TimedPosition& b) {
-    return a.time_seconds < b.time_seconds;
-  });
+  std::stable_sort(poses.begin(), poses.end(),
+                   [](const TimedPosition& a, const TimedPosition& b) { return a.time_seconds < b.time_seconds; });
   return poses;
 }
 
@@ -114,14 +111,12 @@ struct PositionPairs {
 
 // Step 1: pairs at the fix times inside the trajectory, in time order (stable); counts the
 // others in `outside`.
-PositionPairs PairWithTrajectory(const std::vector<TimedPosition>& poses,
-                                 const std::vector<PositionFix>& fixes, double max_gap_seconds,
-                                 std::size_t* outside) {
+PositionPairs PairWithTrajectory(const std::vector<TimedPosition>& poses, const std::vector<PositionFix>& fixes,
+                                 double max_gap_seconds, std::size_t* outside) {
   std::vector<std::size_t> order(fixes.size());
   std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    return fixes[a].time_seconds < fixes[b].time_seconds;
-  });
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return fixes[a].time_seconds < fixes[b].time_seconds; });
   PositionPairs pairs;
   for (const std::size_t i : order) {
     Eigen::Vector2d position;
@@ -137,20 +132,16 @@ PositionPairs PairWithTrajectory(const std::vector<TimedPosition>& poses,
 
 // Step 2: the pairs whose fix passes the speed gate against the last kept fix; counts the
 // others in `gated`.
-PositionPairs GateBySpeed(const PositionPairs& pairs, const AbsoluteTrajectoryOptions& options,
-                          std::size_t* gated) {
+PositionPairs GateBySpeed(const PositionPairs& pairs, const AbsoluteTrajectoryOptions& options, std::size_t* gated) {
   PositionPairs kept;
   for (std::size_t i = 0; i < pairs.size(); ++i) {
     if (!kept.measured.empty()) {
       const PositionFix& last = *kept.measured.back();
       const PositionFix& fix = *pairs.measured[i];
-      const double excess = std::max(
-          0.0, (fix.position_meters - last.position_meters).norm() -
-                   options.speed_gate_allowance_meters);
+      const double excess =
+          std::max(0.0, (fix.position_meters - last.position_meters).norm() - options.speed_gate_allowance_meters);
       const double dt = fix.time_seconds - last.time_seconds;
-      const double speed = excess == 0.0 ? 0.0
-                           : dt > 0.0    ? excess / dt
-                                         : std::numeric_limits<double>::infinity();
+      const double speed = excess == 0.0 ? 0.0 : dt > 0.0 ? excess / dt : std::numeric_limits<double>::infinity();
       if (speed > options.max_speed_meters_per_second) {
         ++*gated;
         continue;
@@ -173,15 +164,12 @@ Pose2 Align(const PositionPairs& pairs, const std::vector<bool>& in_use) {
   return AlignRigid2D(from, to);
 }
 
-double Residual(const Pose2& reference_from_trajectory, const PositionPairs& pairs,
-                std::size_t k) {
-  return (reference_from_trajectory * pairs.estimated[k] - pairs.measured[k]->position_meters)
-      .norm();
+double Residual(const Pose2& reference_from_trajectory, const PositionPairs& pairs, std::size_t k) {
+  return (reference_from_trajectory * pairs.estimated[k] - pairs.measured[k]->position_meters).norm();
 }
 
 // Step 4, one round: which pairs the residual gate keeps under `transform`, given those in use.
-std::vector<bool> PassResidualGate(const PositionPairs& pairs, const std::vector<bool>& in_use,
-                                   const Pose2& transform,
+std::vector<bool> PassResidualGate(const PositionPairs& pairs, const std::vector<bool>& in_use, const Pose2& transform,
                                    const AbsoluteTrajectoryOptions& options) {
   std::vector<double> residuals(pairs.size());
   std::vector<double> used_residuals;
@@ -189,8 +177,7 @@ std::vector<bool> PassResidualGate(const PositionPairs& pairs, const std::vector
     residuals[k] = Residual(transform, pairs, k);
     if (in_use[k]) used_residuals.push_back(residuals[k]);
   }
-  const double gate = std::max(options.residual_gate_factor * Median(used_residuals),
-                               options.min_residual_gate_meters);
+  const double gate = std::max(options.residual_gate_factor * Median(used_residuals), options.min_residual_gate_meters);
   std::vector<bool> next(pairs.size());
   for (std::size_t k = 0; k < pairs.size(); ++k) next[k] = residuals[k] <= gate;
   return next;
@@ -199,8 +186,7 @@ std::vector<bool> PassResidualGate(const PositionPairs& pairs, const std::vector
 // Steps 3 and 4: aligns, then gates by residual and realigns up to residual_gate_rounds times.
 // Returns the pairs in use; `transform` and `rounds` receive the final alignment and the
 // realignments.
-std::vector<bool> AlignAndGateByResidual(const PositionPairs& pairs,
-                                         const AbsoluteTrajectoryOptions& options,
+std::vector<bool> AlignAndGateByResidual(const PositionPairs& pairs, const AbsoluteTrajectoryOptions& options,
                                          Pose2* transform, int* rounds) {
   std::vector<bool> in_use(pairs.size(), true);
   *transform = Align(pairs, in_use);
@@ -216,8 +202,8 @@ std::vector<bool> AlignAndGateByResidual(const PositionPairs& pairs,
 }
 
 // The statistics of the residuals of the pairs in use under `transform`.
-void Summarize(const PositionPairs& pairs, const std::vector<bool>& in_use,
-               const Pose2& transform, AbsoluteTrajectoryErrors* result) {
+void Summarize(const PositionPairs& pairs, const std::vector<bool>& in_use, const Pose2& transform,
+               AbsoluteTrajectoryErrors* result) {
   std::vector<double> residuals;
   double sum = 0.0;
   double sum_squares = 0.0;
@@ -243,20 +229,17 @@ void Summarize(const PositionPairs& pairs, const std::vector<bool>& in_use,
 
 }  // namespace
 
-AbsoluteTrajectoryErrors EvaluateAbsoluteTrajectory(const Trajectory& trajectory,
-                                                    const std::vector<PositionFix>& fixes,
+AbsoluteTrajectoryErrors EvaluateAbsoluteTrajectory(const Trajectory& trajectory, const std::vector<PositionFix>& fixes,
                                                     const AbsoluteTrajectoryOptions& options) {
   Validate(options);
   AbsoluteTrajectoryErrors result;
   result.fixes = fixes.size();
-  const PositionPairs inside =
-      PairWithTrajectory(PositionsByTime(trajectory), fixes,
-                         options.max_interpolation_gap_seconds, &result.outside_trajectory);
+  const PositionPairs inside = PairWithTrajectory(PositionsByTime(trajectory), fixes,
+                                                  options.max_interpolation_gap_seconds, &result.outside_trajectory);
   const PositionPairs candidates = GateBySpeed(inside, options, &result.gated_by_speed);
   if (candidates.size() < 2) return result;
   Pose2 transform;
-  const std::vector<bool> in_use =
-      AlignAndGateByResidual(candidates, options, &transform, &result.residual_rounds);
+  const std::vector<bool> in_use = AlignAndGateByResidual(candidates, options, &transform, &result.residual_rounds);
   Summarize(candidates, in_use, transform, &result);
   return result;
 }

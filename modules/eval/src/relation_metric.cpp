@@ -33,17 +33,14 @@ std::vector<double> Squares(const std::vector<double>& values) {
 double Median(std::vector<double> values) {
   if (values.empty()) return 0.0;
   const std::size_t middle = values.size() / 2;
-  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(middle),
-                   values.end());
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(middle), values.end());
   const double upper = values[middle];
   if (values.size() % 2 == 1) return upper;
-  const double lower = *std::max_element(values.begin(),
-                                         values.begin() + static_cast<std::ptrdiff_t>(middle));
+  const double lower = *std::max_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(middle));
   return 0.5 * (lower + upper);
 }
 
-RelationErrors EvaluateRelations(const std::vector<Relation>& relations,
-                                 const Trajectory& trajectory) {
+RelationErrors EvaluateRelations(const std::vector<Relation>& relations, const Trajectory& trajectory) {
   std::unordered_map<std::string, const Pose2*> pose_at;
   pose_at.reserve(trajectory.size());
   for (const StampedPose& stamped : trajectory) pose_at.emplace(stamped.timestamp, &stamped.pose);
@@ -66,8 +63,7 @@ RelationErrors EvaluateRelations(const std::vector<Relation>& relations,
   }
 
   errors.translation_meters = ComputeMeanStd(errors.translation_errors_meters);
-  errors.translation_squared_square_meters =
-      ComputeMeanStd(Squares(errors.translation_errors_meters));
+  errors.translation_squared_square_meters = ComputeMeanStd(Squares(errors.translation_errors_meters));
   errors.translation_median_meters = Median(errors.translation_errors_meters);
   if (!errors.translation_errors_meters.empty()) {
     errors.translation_max_meters =

@@ -8,12 +8,12 @@
 #include <string>
 #include <type_traits>
 
-#include <Eigen/Cholesky>
-#include <Eigen/LU>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/sample_consensus/ransac.h>
 #include <pcl/sample_consensus/sac_model_circle.h>
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
 
 #include "raslam/core/pose2.hpp"
 #include "raslam/core/require.hpp"
@@ -194,8 +194,7 @@ double LineRms(const Points& points) {
 // by s_i² = uᵢᵀ Σ_i uᵢ. To first order the Gauss-Newton solution moves by -(JᵀJ)⁻¹ Jᵀ δe, so
 // Cov = (JᵀJ)⁻¹ (Σ s_i² J_iᵀ J_i) (JᵀJ)⁻¹. Residuals larger than the noise predicts (bark, a
 // trunk that is not round) scale it by the reduced chi-square.
-Eigen::Matrix3d CircleCovariance(const Points& points, const CircleFit& fit,
-                                 const TreeExtractorOptions& options) {
+Eigen::Matrix3d CircleCovariance(const Points& points, const CircleFit& fit, const TreeExtractorOptions& options) {
   const double range_variance = options.range_stddev_meters * options.range_stddev_meters;
   const double bearing_variance = options.bearing_stddev_radians * options.bearing_stddev_radians;
   Eigen::Matrix3d middle = Eigen::Matrix3d::Zero();
@@ -206,8 +205,7 @@ Eigen::Matrix3d CircleCovariance(const Points& points, const CircleFit& fit,
     const Eigen::Vector2d across(-along.y(), along.x());
     const Eigen::Vector2d u = (p - fit.circle.center).normalized();
     const double u_along = u.dot(along), u_across = u.dot(across);
-    const double variance = range_variance * u_along * u_along +
-                            range * range * bearing_variance * u_across * u_across;
+    const double variance = range_variance * u_along * u_along + range * range * bearing_variance * u_across * u_across;
     const Eigen::Vector3d jacobian = ResidualGradient(u);
     middle += variance * jacobian * jacobian.transpose();
     predicted_sum += variance;
@@ -222,15 +220,12 @@ Eigen::Matrix3d CircleCovariance(const Points& points, const CircleFit& fit,
   return covariance;
 }
 
-Eigen::Vector2d At(const Cloud& cloud, pcl::index_t index) {
-  return {cloud[index].x, cloud[index].y};
-}
+Eigen::Vector2d At(const Cloud& cloud, pcl::index_t index) { return {cloud[index].x, cloud[index].y}; }
 
 // Why a segment fails a check, or nothing when it passes it.
 using Rejection = std::optional<SegmentVerdict>;
 
-Rejection CheckSizeAndWidth(const TreeExtractorOptions& options, const Cloud& cloud,
-                            const pcl::Indices& segment) {
+Rejection CheckSizeAndWidth(const TreeExtractorOptions& options, const Cloud& cloud, const pcl::Indices& segment) {
   const std::size_t n = segment.size();
   if (n < options.min_points) return SegmentVerdict::kTooFewPoints;
   if (n > options.max_points) return SegmentVerdict::kTooManyPoints;
@@ -250,9 +245,8 @@ bool IsCollinear(const Cloud& cloud, const pcl::Indices& segment) {
 // RANSAC over the segment's points only; the model's sampler is seeded with a constant, so the
 // same scan gives the same trees. On success `inliers` holds the inliers' points and
 // `ransac_circle` RANSAC's circle through three of them.
-Rejection FindCircleInliers(const TreeExtractorOptions& options,
-                            const TreeExtractor::CloudConstPtr& cloud, const pcl::Indices& segment,
-                            Points* inliers, Circle* ransac_circle) {
+Rejection FindCircleInliers(const TreeExtractorOptions& options, const TreeExtractor::CloudConstPtr& cloud,
+                            const pcl::Indices& segment, Points* inliers, Circle* ransac_circle) {
   const auto model = std::make_shared<CircleModel>(cloud, segment);
   pcl::RandomSampleConsensus<PointT> ransac(model, options.max_point_residual_meters);
   ransac.setMaxIterations(options.ransac_max_iterations);
@@ -274,8 +268,8 @@ Rejection FindCircleInliers(const TreeExtractorOptions& options,
 
 // The geometric fit starts from the algebraic fit of all inliers, or from RANSAC's circle
 // when the algebraic fit is degenerate; its radius must lie within the options' bounds.
-Rejection FitCircle(const TreeExtractorOptions& options, const Points& inliers,
-                    const Circle& ransac_circle, CircleFit* fit) {
+Rejection FitCircle(const TreeExtractorOptions& options, const Points& inliers, const Circle& ransac_circle,
+                    CircleFit* fit) {
   Circle initial;
   if (const std::optional<Circle> kasa = KasaCircle(inliers)) {
     initial = *kasa;
@@ -304,8 +298,7 @@ bool IsConvexFromLaser(const Points& inliers, const Circle& circle, double cente
 }
 
 // The inliers lie close to the circle and clearly off a line.
-Rejection CheckResiduals(const TreeExtractorOptions& options, const Points& inliers,
-                         const CircleFit& fit) {
+Rejection CheckResiduals(const TreeExtractorOptions& options, const Points& inliers, const CircleFit& fit) {
   const double m = static_cast<double>(inliers.size());
   const double rms = std::sqrt(fit.sum_squared_residuals / m);
   if (rms > options.max_rms_residual_meters) return SegmentVerdict::kResidualTooLarge;
@@ -316,21 +309,20 @@ Rejection CheckResiduals(const TreeExtractorOptions& options, const Points& inli
 }
 
 // Angular extent of the inliers seen from the laser against the circle's silhouette.
-bool IsPlausibleArc(const TreeExtractorOptions& options, const Points& inliers,
-                    const Circle& circle, double center_range) {
+bool IsPlausibleArc(const TreeExtractorOptions& options, const Points& inliers, const Circle& circle,
+                    double center_range) {
   const double m = static_cast<double>(inliers.size());
   const Eigen::Vector2d& first = inliers.front();
   const Eigen::Vector2d& last = inliers.back();
-  const double extent = std::abs(NormalizeAngle(std::atan2(last.y(), last.x()) -
-                                                std::atan2(first.y(), first.x())));
+  const double extent = std::abs(NormalizeAngle(std::atan2(last.y(), last.x()) - std::atan2(first.y(), first.x())));
   const double beam_spacing = extent / (m - 1.0);
   const double silhouette = 2.0 * std::asin(circle.radius / center_range);
   const double coverage = (extent + beam_spacing) / silhouette;
   return !(coverage < options.min_arc_coverage || coverage > options.max_arc_coverage);
 }
 
-void DescribeTree(const TreeExtractorOptions& options, const Points& inliers,
-                  const CircleFit& fit, double center_range, FeatureObservation& tree) {
+void DescribeTree(const TreeExtractorOptions& options, const Points& inliers, const CircleFit& fit, double center_range,
+                  FeatureObservation& tree) {
   const Circle& circle = fit.circle;
   tree.center_robot = circle.center;
   tree.range_meters = center_range;
@@ -342,15 +334,13 @@ void DescribeTree(const TreeExtractorOptions& options, const Points& inliers,
   tree.center_radius_covariance = covariance.topRightCorner<2, 1>();
 }
 
-SegmentVerdict ClassifySegment(const TreeExtractorOptions& options,
-                               const TreeExtractor::CloudConstPtr& cloud,
+SegmentVerdict ClassifySegment(const TreeExtractorOptions& options, const TreeExtractor::CloudConstPtr& cloud,
                                const pcl::Indices& segment, FeatureObservation& tree) {
   if (const Rejection rejected = CheckSizeAndWidth(options, *cloud, segment)) return *rejected;
   if (IsCollinear(*cloud, segment)) return SegmentVerdict::kStraight;
   Points inliers;
   Circle ransac_circle;
-  if (const Rejection rejected =
-          FindCircleInliers(options, cloud, segment, &inliers, &ransac_circle)) {
+  if (const Rejection rejected = FindCircleInliers(options, cloud, segment, &inliers, &ransac_circle)) {
     return *rejected;
   }
   CircleFit fit;
@@ -378,8 +368,8 @@ void ExtractTrees(const TreeExtractorOptions& options, const TreeExtractor::Clou
     const SegmentVerdict verdict = ClassifySegment(options, cloud, segment, tree);
     if (verdict == SegmentVerdict::kTree) trees.push_back(tree);
     if (reports != nullptr) {
-      reports->push_back({static_cast<std::size_t>(segment.front()),
-                          static_cast<std::size_t>(segment.back()), segment.size(), verdict});
+      reports->push_back({static_cast<std::size_t>(segment.front()), static_cast<std::size_t>(segment.back()),
+                          segment.size(), verdict});
     }
     segment.clear();
   };
@@ -399,11 +389,10 @@ void ExtractTrees(const TreeExtractorOptions& options, const TreeExtractor::Clou
     }
     const double bearing = std::atan2(double{point.y}, double{point.x});
     if (!segment.empty()) {
-      const double jump_limit = options.max_jump_meters +
-                                options.max_jump_range_fraction * std::min(range, previous_range);
+      const double jump_limit =
+          options.max_jump_meters + options.max_jump_range_fraction * std::min(range, previous_range);
       const bool jump = std::abs(range - previous_range) > jump_limit;
-      const bool gap =
-          std::abs(NormalizeAngle(bearing - previous_bearing)) > options.max_bearing_gap_radians;
+      const bool gap = std::abs(NormalizeAngle(bearing - previous_bearing)) > options.max_bearing_gap_radians;
       if (jump || gap) close_segment();
     }
     segment.push_back(i);
@@ -417,18 +406,30 @@ void ExtractTrees(const TreeExtractorOptions& options, const TreeExtractor::Clou
 
 const char* ToString(SegmentVerdict verdict) {
   switch (verdict) {
-    case SegmentVerdict::kTree: return "tree";
-    case SegmentVerdict::kTooFewPoints: return "too few points";
-    case SegmentVerdict::kTooManyPoints: return "too many points";
-    case SegmentVerdict::kTooNarrow: return "too narrow";
-    case SegmentVerdict::kTooWide: return "too wide";
-    case SegmentVerdict::kNoCircle: return "no circle";
-    case SegmentVerdict::kTooFewInliers: return "too few inliers";
-    case SegmentVerdict::kRadiusOutOfBounds: return "radius out of bounds";
-    case SegmentVerdict::kConcave: return "concave";
-    case SegmentVerdict::kResidualTooLarge: return "residual too large";
-    case SegmentVerdict::kStraight: return "straight";
-    case SegmentVerdict::kImplausibleArc: return "implausible arc";
+    case SegmentVerdict::kTree:
+      return "tree";
+    case SegmentVerdict::kTooFewPoints:
+      return "too few points";
+    case SegmentVerdict::kTooManyPoints:
+      return "too many points";
+    case SegmentVerdict::kTooNarrow:
+      return "too narrow";
+    case SegmentVerdict::kTooWide:
+      return "too wide";
+    case SegmentVerdict::kNoCircle:
+      return "no circle";
+    case SegmentVerdict::kTooFewInliers:
+      return "too few inliers";
+    case SegmentVerdict::kRadiusOutOfBounds:
+      return "radius out of bounds";
+    case SegmentVerdict::kConcave:
+      return "concave";
+    case SegmentVerdict::kResidualTooLarge:
+      return "residual too large";
+    case SegmentVerdict::kStraight:
+      return "straight";
+    case SegmentVerdict::kImplausibleArc:
+      return "implausible arc";
   }
   return "unknown";
 }
@@ -436,41 +437,41 @@ const char* ToString(SegmentVerdict verdict) {
 TreeExtractor::TreeExtractor(const TreeExtractorOptions& options) : options_(options) {
   const TreeExtractorOptions& o = options_;
   RequireOption(kOptions, o.max_jump_meters > 0.0 && std::isfinite(o.max_jump_meters), "max_jump_meters",
-          "finite and > 0");
+                "finite and > 0");
   RequireOption(kOptions, o.max_jump_range_fraction >= 0.0 && std::isfinite(o.max_jump_range_fraction),
-          "max_jump_range_fraction", "finite and >= 0");
+                "max_jump_range_fraction", "finite and >= 0");
   RequireOption(kOptions, o.max_bearing_gap_radians > 0.0 && o.max_bearing_gap_radians < M_PI,
-          "max_bearing_gap_radians", "in (0, pi)");
+                "max_bearing_gap_radians", "in (0, pi)");
   RequireOption(kOptions, o.min_range_meters >= 0.0 && std::isfinite(o.min_range_meters), "min_range_meters",
-          "finite and >= 0");
+                "finite and >= 0");
   RequireOption(kOptions, o.max_range_meters > o.min_range_meters, "max_range_meters", "> min_range_meters");
   RequireOption(kOptions, o.min_points >= 3, "min_points", ">= 3 (a circle needs 3 points)");
   RequireOption(kOptions, o.max_points >= o.min_points, "max_points", ">= min_points");
   RequireOption(kOptions, o.min_width_meters >= 0.0 && std::isfinite(o.min_width_meters), "min_width_meters",
-          "finite and >= 0");
+                "finite and >= 0");
   RequireOption(kOptions, o.max_width_meters > o.min_width_meters && std::isfinite(o.max_width_meters),
-          "max_width_meters", "finite and > min_width_meters");
+                "max_width_meters", "finite and > min_width_meters");
   RequireOption(kOptions, o.min_radius_meters > 0.0 && std::isfinite(o.min_radius_meters), "min_radius_meters",
-          "finite and > 0");
+                "finite and > 0");
   RequireOption(kOptions, o.max_radius_meters > o.min_radius_meters && std::isfinite(o.max_radius_meters),
-          "max_radius_meters", "finite and > min_radius_meters");
+                "max_radius_meters", "finite and > min_radius_meters");
   RequireOption(kOptions, o.max_point_residual_meters > 0.0 && std::isfinite(o.max_point_residual_meters),
-          "max_point_residual_meters", "finite and > 0");
+                "max_point_residual_meters", "finite and > 0");
   RequireOption(kOptions, o.min_inlier_fraction > 0.0 && o.min_inlier_fraction <= 1.0, "min_inlier_fraction",
-          "in (0, 1]");
+                "in (0, 1]");
   RequireOption(kOptions, o.ransac_max_iterations >= 1, "ransac_max_iterations", ">= 1");
   RequireOption(kOptions, o.max_rms_residual_meters > 0.0 && std::isfinite(o.max_rms_residual_meters),
-          "max_rms_residual_meters", "finite and > 0");
-  RequireOption(kOptions, o.min_line_rms_ratio >= 0.0 && std::isfinite(o.min_line_rms_ratio),
-          "min_line_rms_ratio", "finite and >= 0");
+                "max_rms_residual_meters", "finite and > 0");
+  RequireOption(kOptions, o.min_line_rms_ratio >= 0.0 && std::isfinite(o.min_line_rms_ratio), "min_line_rms_ratio",
+                "finite and >= 0");
   RequireOption(kOptions, o.min_arc_coverage >= 0.0 && std::isfinite(o.min_arc_coverage), "min_arc_coverage",
-          "finite and >= 0");
+                "finite and >= 0");
   RequireOption(kOptions, o.max_arc_coverage > o.min_arc_coverage && std::isfinite(o.max_arc_coverage),
-          "max_arc_coverage", "finite and > min_arc_coverage");
-  RequireOption(kOptions, o.range_stddev_meters > 0.0 && std::isfinite(o.range_stddev_meters),
-          "range_stddev_meters", "finite and > 0");
+                "max_arc_coverage", "finite and > min_arc_coverage");
+  RequireOption(kOptions, o.range_stddev_meters > 0.0 && std::isfinite(o.range_stddev_meters), "range_stddev_meters",
+                "finite and > 0");
   RequireOption(kOptions, o.bearing_stddev_radians >= 0.0 && std::isfinite(o.bearing_stddev_radians),
-          "bearing_stddev_radians", "finite and >= 0");
+                "bearing_stddev_radians", "finite and >= 0");
 }
 
 void TreeExtractor::setInputCloud(const CloudConstPtr& cloud) { input_ = cloud; }
@@ -496,15 +497,14 @@ std::vector<FeatureObservation> TreeExtractor::Extract(const LaserScan& scan) co
   for (std::size_t i = 0; i < scan.ranges_meters.size(); ++i) {
     const double range = scan.ranges_meters[i];
     if (!std::isfinite(range) || range < options_.min_range_meters) continue;
-    const bool no_return =
-        scan.no_return_range_meters > 0.0 && range >= scan.no_return_range_meters;
+    const bool no_return = scan.no_return_range_meters > 0.0 && range >= scan.no_return_range_meters;
     if (no_return || range > options_.max_range_meters) {
       cloud->push_back(PointT(no_point, no_point, no_point));
       continue;
     }
     const double angle = scan.angle_min_radians + static_cast<double>(i) * increment;
-    cloud->push_back(PointT(static_cast<float>(range * std::cos(angle)),
-                            static_cast<float>(range * std::sin(angle)), 0.0f));
+    cloud->push_back(
+        PointT(static_cast<float>(range * std::cos(angle)), static_cast<float>(range * std::sin(angle)), 0.0f));
   }
   cloud->is_dense = false;
   std::vector<FeatureObservation> trees;

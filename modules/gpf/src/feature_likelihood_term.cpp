@@ -12,10 +12,8 @@ double FeatureLikelihoodTerm::ComputeLogLikelihood(const Pose2& map_from_robot) 
   const Eigen::Matrix2d rotation = map_from_robot.rotation();
   double log_likelihood = 0.0;
   for (const FeatureMatch& m : matches_) {
-    const Eigen::Vector2d innovation =
-        rotation * m.observed_robot + map_from_robot.translation() - m.landmark_map;
-    const Eigen::Matrix2d s =
-        m.landmark_covariance + rotation * m.observation_covariance * rotation.transpose();
+    const Eigen::Vector2d innovation = rotation * m.observed_robot + map_from_robot.translation() - m.landmark_map;
+    const Eigen::Matrix2d s = m.landmark_covariance + rotation * m.observation_covariance * rotation.transpose();
     log_likelihood -= 0.5 * innovation.dot(s.ldlt().solve(innovation));
   }
   return log_likelihood;
@@ -32,8 +30,7 @@ PoseGaussian FeatureLikelihoodTerm::Mode(const PoseGaussian& prior, int iteratio
   for (int step = 0; step < iterations; ++step) {
     const Eigen::Matrix2d rotation = Pose2(0.0, 0.0, x.z()).rotation();
     const Eigen::Matrix2d d_rotation = (Eigen::Matrix2d() << 0.0, -1.0, 1.0, 0.0).finished() * rotation;
-    Eigen::Vector3d r_prior(x.x() - prior.mean.x(), x.y() - prior.mean.y(),
-                            NormalizeAngle(x.z() - prior.mean.theta()));
+    Eigen::Vector3d r_prior(x.x() - prior.mean.x(), x.y() - prior.mean.y(), NormalizeAngle(x.z() - prior.mean.theta()));
     hessian = prior_information;
     Eigen::Vector3d gradient = prior_information * r_prior;
     for (const FeatureMatch& m : matches_) {
@@ -41,8 +38,7 @@ PoseGaussian FeatureLikelihoodTerm::Mode(const PoseGaussian& prior, int iteratio
       Eigen::Matrix<double, 2, 3> jacobian;
       jacobian << Eigen::Matrix2d::Identity(), d_rotation * m.observed_robot;
       const Eigen::Matrix2d information =
-          (m.landmark_covariance + rotation * m.observation_covariance * rotation.transpose())
-              .inverse();
+          (m.landmark_covariance + rotation * m.observation_covariance * rotation.transpose()).inverse();
       hessian += jacobian.transpose() * information * jacobian;
       gradient += jacobian.transpose() * information * innovation;
     }

@@ -10,8 +10,7 @@
 namespace raslam::gpf::internal {
 
 CovarianceFactor FactorCovariance(const Eigen::Matrix3d& covariance, const char* what) {
-  if (!covariance.allFinite())
-    throw std::invalid_argument(std::string(what) + ": covariance is not finite");
+  if (!covariance.allFinite()) throw std::invalid_argument(std::string(what) + ": covariance is not finite");
   const Eigen::Matrix3d symmetric = 0.5 * (covariance + covariance.transpose());
   CovarianceFactor factor;
   const Eigen::LLT<Eigen::Matrix3d> llt(symmetric);
@@ -24,8 +23,7 @@ CovarianceFactor FactorCovariance(const Eigen::Matrix3d& covariance, const char*
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(symmetric);
   const Eigen::Vector3d values = eigen.eigenvalues();  // ascending
   if (values(0) < -1e-9 * std::max(values(2), 0.0))
-    throw std::invalid_argument(std::string(what) +
-                                ": covariance is not positive semi-definite");
+    throw std::invalid_argument(std::string(what) + ": covariance is not positive semi-definite");
   const Eigen::Matrix3d& vectors = eigen.eigenvectors();
   const Eigen::Vector3d floored = values.cwiseMax(kCovarianceFloor);
   factor.sqrt_covariance = vectors * values.cwiseMax(0.0).cwiseSqrt().asDiagonal();

@@ -30,9 +30,8 @@ CovarianceFactor FactorCovariance(const Eigen::Matrix3d& covariance, const char*
 
 /// `difference` wrapped to (−π, π], fast when it already is.
 inline double WrapAngle(double difference_radians) {
-  return (difference_radians > -M_PI && difference_radians <= M_PI)
-             ? difference_radians
-             : NormalizeAngle(difference_radians);
+  return (difference_radians > -M_PI && difference_radians <= M_PI) ? difference_radians
+                                                                    : NormalizeAngle(difference_radians);
 }
 
 /// a − b in (x, y, θ) with the heading difference wrapped.

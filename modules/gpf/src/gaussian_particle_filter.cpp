@@ -18,21 +18,16 @@ using internal::WrapAngle;
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
 const GaussianParticleFilterOptions& Validated(const GaussianParticleFilterOptions& options) {
-  if (options.sample_count < 2)
-    throw std::invalid_argument("GaussianParticleFilterOptions.sample_count must be >= 2");
+  if (options.sample_count < 2) throw std::invalid_argument("GaussianParticleFilterOptions.sample_count must be >= 2");
   if (!(options.proposal_scale > 0.0) || !std::isfinite(options.proposal_scale))
-    throw std::invalid_argument(
-        "GaussianParticleFilterOptions.proposal_scale must be finite and > 0");
-  if (!(options.min_effective_sample_fraction >= 0.0 &&
-        options.min_effective_sample_fraction <= 1.0))
-    throw std::invalid_argument(
-        "GaussianParticleFilterOptions.min_effective_sample_fraction must be in [0, 1]");
+    throw std::invalid_argument("GaussianParticleFilterOptions.proposal_scale must be finite and > 0");
+  if (!(options.min_effective_sample_fraction >= 0.0 && options.min_effective_sample_fraction <= 1.0))
+    throw std::invalid_argument("GaussianParticleFilterOptions.min_effective_sample_fraction must be in [0, 1]");
   return options;
 }
 
 void RequireFiniteMean(const PoseGaussian& gaussian, const char* what) {
-  if (!gaussian.mean.vector().allFinite())
-    throw std::invalid_argument(std::string(what) + ": mean is not finite");
+  if (!gaussian.mean.vector().allFinite()) throw std::invalid_argument(std::string(what) + ": mean is not finite");
 }
 
 /// Gaussian of weighted poses (weights summing to 1): weighted mean of x, y; circular mean of θ,
@@ -89,8 +84,8 @@ GaussianParticleFilter::GaussianParticleFilter(const GaussianParticleFilterOptio
 }
 
 // Marsaglia's polar method, each engine output split into the two 32-bit uniforms of one trial
-// (half the engine calls; the engine is a large part of a call's cost). std::normal_distribution is not used because its
-// algorithm is implementation-defined: this keeps one seed one sequence on every standard library.
+// (half the engine calls; the engine is a large part of a call's cost). std::normal_distribution is not used because
+// its algorithm is implementation-defined: this keeps one seed one sequence on every standard library.
 double GaussianParticleFilter::StandardNormal() {
   if (has_spare_normal_) {
     has_spare_normal_ = false;
@@ -110,14 +105,12 @@ double GaussianParticleFilter::StandardNormal() {
   return u * factor;
 }
 
-PoseGaussian GaussianParticleFilter::Predict(const PoseGaussian& posterior_previous,
-                                             const PoseGaussian& increment) {
+PoseGaussian GaussianParticleFilter::Predict(const PoseGaussian& posterior_previous, const PoseGaussian& increment) {
   RequireFiniteMean(posterior_previous, "GaussianParticleFilter::Predict: posterior_previous");
   RequireFiniteMean(increment, "GaussianParticleFilter::Predict: increment");
-  const CovarianceFactor previous = FactorCovariance(
-      posterior_previous.covariance, "GaussianParticleFilter::Predict: posterior_previous");
-  const CovarianceFactor motion =
-      FactorCovariance(increment.covariance, "GaussianParticleFilter::Predict: increment");
+  const CovarianceFactor previous =
+      FactorCovariance(posterior_previous.covariance, "GaussianParticleFilter::Predict: posterior_previous");
+  const CovarianceFactor motion = FactorCovariance(increment.covariance, "GaussianParticleFilter::Predict: increment");
   const auto normal = [this] { return StandardNormal(); };
 
   const std::size_t n = static_cast<std::size_t>(options_.sample_count);
@@ -126,8 +119,7 @@ PoseGaussian GaussianParticleFilter::Predict(const PoseGaussian& posterior_previ
   for (std::size_t i = 0; i < n; ++i) {
     // Kotecha & Djurić 2003, time update, steps 1-2: x_{k-1} ~ N(x̂_{k-1}, P_{k-1}), then
     // x_k ~ p(x_k | x_{k-1}, u_k), here x_{k-1} ∘ u with u ~ N(μ_u, Σ_u).
-    const Pose2 map_from_previous =
-        Draw(posterior_previous.mean, previous.sqrt_covariance, normal);
+    const Pose2 map_from_previous = Draw(posterior_previous.mean, previous.sqrt_covariance, normal);
     const Pose2 previous_from_robot = Draw(increment.mean, motion.sqrt_covariance, normal);
     samples_[i] = map_from_previous * previous_from_robot;
   }
@@ -135,23 +127,18 @@ PoseGaussian GaussianParticleFilter::Predict(const PoseGaussian& posterior_previ
   return FitGaussian(samples_, weights_);
 }
 
-UpdateResult GaussianParticleFilter::Update(const PoseGaussian& prior,
-                                            const PoseGaussian& proposal,
+UpdateResult GaussianParticleFilter::Update(const PoseGaussian& prior, const PoseGaussian& proposal,
                                             const std::vector<const LikelihoodTerm*>& terms) {
   for (std::size_t t = 0; t < terms.size(); ++t)
     if (terms[t] == nullptr)
-      throw std::invalid_argument("GaussianParticleFilter::Update: terms[" + std::to_string(t) +
-                                  "] is null");
+      throw std::invalid_argument("GaussianParticleFilter::Update: terms[" + std::to_string(t) + "] is null");
   RequireFiniteMean(prior, "GaussianParticleFilter::Update: prior");
   RequireFiniteMean(proposal, "GaussianParticleFilter::Update: proposal");
-  const CovarianceFactor prior_factor =
-      FactorCovariance(prior.covariance, "GaussianParticleFilter::Update: prior");
+  const CovarianceFactor prior_factor = FactorCovariance(prior.covariance, "GaussianParticleFilter::Update: prior");
   const CovarianceFactor proposal_factor =
-      FactorCovariance(options_.proposal_scale * proposal.covariance,
-                       "GaussianParticleFilter::Update: proposal");
+      FactorCovariance(options_.proposal_scale * proposal.covariance, "GaussianParticleFilter::Update: proposal");
   // log N(x; prior) − log N(x; proposal) = −½ d_pᵀ P⁻¹ d_p + ½ d_qᵀ Q⁻¹ d_q + this (2π cancels).
-  const double log_determinant_ratio =
-      0.5 * (proposal_factor.log_determinant - prior_factor.log_determinant);
+  const double log_determinant_ratio = 0.5 * (proposal_factor.log_determinant - prior_factor.log_determinant);
   const auto normal = [this] { return StandardNormal(); };
 
   const std::size_t n = static_cast<std::size_t>(options_.sample_count);
@@ -180,8 +167,7 @@ UpdateResult GaussianParticleFilter::Update(const PoseGaussian& prior,
       const Eigen::Vector3d d_prior = Difference(sample, prior.mean);
       const Eigen::Vector3d d_proposal = Difference(sample, proposal.mean);
       log_weight += -0.5 * d_prior.dot(prior_factor.information * d_prior) +
-                    0.5 * d_proposal.dot(proposal_factor.information * d_proposal) +
-                    log_determinant_ratio;
+                    0.5 * d_proposal.dot(proposal_factor.information * d_proposal) + log_determinant_ratio;
     }
     if (!(log_weight < kInfinity)) log_weight = -kInfinity;  // NaN or +inf: dropped
     weights_[i] = log_weight;
@@ -213,8 +199,7 @@ UpdateResult GaussianParticleFilter::Update(const PoseGaussian& prior,
   result.effective_sample_size = 1.0 / sum_squares;
   result.max_log_weight = max_log_weight;
   result.low_effective_sample_size =
-      result.effective_sample_size <
-      options_.min_effective_sample_fraction * static_cast<double>(n);
+      result.effective_sample_size < options_.min_effective_sample_fraction * static_cast<double>(n);
   return result;
 }
 

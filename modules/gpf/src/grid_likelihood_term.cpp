@@ -8,12 +8,9 @@ GridLikelihoodTerm::GridLikelihoodTerm(std::shared_ptr<const grid::OccupancyGrid
                                        const GridLikelihoodOptions& options)
     : grid_(std::move(grid)), options_(options) {
   if (!grid_) throw std::invalid_argument("GridLikelihoodTerm needs a grid");
-  if (!(options.sigma_meters > 0.0))
-    throw std::invalid_argument("GridLikelihoodOptions.sigma_meters must be > 0");
-  if (!(options.huber_meters > 0.0))
-    throw std::invalid_argument("GridLikelihoodOptions.huber_meters must be > 0");
-  if (options.point_stride < 1)
-    throw std::invalid_argument("GridLikelihoodOptions.point_stride must be >= 1");
+  if (!(options.sigma_meters > 0.0)) throw std::invalid_argument("GridLikelihoodOptions.sigma_meters must be > 0");
+  if (!(options.huber_meters > 0.0)) throw std::invalid_argument("GridLikelihoodOptions.huber_meters must be > 0");
+  if (options.point_stride < 1) throw std::invalid_argument("GridLikelihoodOptions.point_stride must be >= 1");
 }
 
 void GridLikelihoodTerm::SetScan(const Points& points_robot) {

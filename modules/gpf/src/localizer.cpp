@@ -8,7 +8,6 @@
 namespace raslam::gpf {
 namespace {
 
-
 /// The proposal's matcher minimises −log(prior × grid term): the term's σ and Huber threshold,
 /// the rest as set.
 grid::LikelihoodFieldMatcherOptions ProposerOptions(const LocalizationOptions& options) {

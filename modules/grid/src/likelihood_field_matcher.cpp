@@ -6,32 +6,28 @@
 
 namespace raslam::grid {
 
-LikelihoodFieldMatcher::LikelihoodFieldMatcher(const LikelihoodFieldMatcherOptions& options)
-    : options_(options) {
+LikelihoodFieldMatcher::LikelihoodFieldMatcher(const LikelihoodFieldMatcherOptions& options) : options_(options) {
   if (options.max_iterations < 1)
     throw std::invalid_argument("LikelihoodFieldMatcherOptions.max_iterations must be >= 1");
   if (!(options.sigma_meters > 0.0))
     throw std::invalid_argument("LikelihoodFieldMatcherOptions.sigma_meters must be > 0");
   if (!(options.huber_meters > 0.0))
     throw std::invalid_argument("LikelihoodFieldMatcherOptions.huber_meters must be > 0");
-  if (options.min_points < 3)
-    throw std::invalid_argument("LikelihoodFieldMatcherOptions.min_points must be >= 3");
+  if (options.min_points < 3) throw std::invalid_argument("LikelihoodFieldMatcherOptions.min_points must be >= 3");
   if (!(options.max_correction_meters > 0.0))
     throw std::invalid_argument("LikelihoodFieldMatcherOptions.max_correction_meters must be > 0");
   if (!(options.max_correction_radians > 0.0))
     throw std::invalid_argument("LikelihoodFieldMatcherOptions.max_correction_radians must be > 0");
 }
 
-LikelihoodFieldMatch LikelihoodFieldMatcher::Match(const OccupancyGrid& grid,
-                                                   const Points& points_robot, const Pose2& start,
-                                                   const PoseGaussian* prior) const {
+LikelihoodFieldMatch LikelihoodFieldMatcher::Match(const OccupancyGrid& grid, const Points& points_robot,
+                                                   const Pose2& start, const PoseGaussian* prior) const {
   LikelihoodFieldMatch result;
   result.map_from_robot = start;
   Eigen::Matrix3d prior_information = Eigen::Matrix3d::Zero();
   if (prior) {
     const Eigen::LDLT<Eigen::Matrix3d> factor(prior->covariance);
-    if (factor.info() != Eigen::Success || !factor.isPositive() ||
-        !(factor.vectorD().minCoeff() > 0.0))
+    if (factor.info() != Eigen::Success || !factor.isPositive() || !(factor.vectorD().minCoeff() > 0.0))
       throw std::invalid_argument("LikelihoodFieldMatcher::Match: prior covariance is not positive definite");
     prior_information = factor.solve(Eigen::Matrix3d::Identity());
   }
@@ -51,8 +47,7 @@ LikelihoodFieldMatch LikelihoodFieldMatcher::Match(const OccupancyGrid& grid,
       Eigen::Vector2d g;
       const double d = grid.EndpointDistanceMeters(q, &g);
       if (g.x() == 0.0 && g.y() == 0.0) continue;  // unknown or truncated: no information
-      const Eigen::Vector3d jacobian(
-          g.x(), g.y(), g.x() * (-s * p.x() - c * p.y()) + g.y() * (c * p.x() - s * p.y()));
+      const Eigen::Vector3d jacobian(g.x(), g.y(), g.x() * (-s * p.x() - c * p.y()) + g.y() * (c * p.x() - s * p.y()));
       const double weight = (d <= huber ? 1.0 : huber / d) * inverse_variance;
       hessian += weight * jacobian * jacobian.transpose();
       gradient_sum += weight * d * jacobian;

@@ -26,9 +26,7 @@ constexpr int kBlockShift = static_cast<int>(kTreeDepth - kBlockDepth);
 constexpr int kBlockCells = 1 << kBlockShift;  // 16 x 16 cells per block
 constexpr int kMinGrowthCells = 64;
 
-int FloorDiv(int value, int divisor) {
-  return value >= 0 ? value / divisor : -((-value + divisor - 1) / divisor);
-}
+int FloorDiv(int value, int divisor) { return value >= 0 ? value / divisor : -((-value + divisor - 1) / divisor); }
 
 constexpr const char* kOptions = "OccupancyGridOptions";
 
@@ -36,31 +34,27 @@ bool OpenUnit(double p) { return p > 0.0 && p < 1.0; }  // false for NaN
 
 const OccupancyGridOptions& Validated(const OccupancyGridOptions& o) {
   RequireOption(kOptions, o.resolution_meters > 0.0 && std::isfinite(o.resolution_meters), "resolution_meters",
-          "positive and finite");
-  RequireOption(kOptions, OpenUnit(o.hit_probability) && o.hit_probability > 0.5, "hit_probability",
-          "in (0.5, 1)");
-  RequireOption(kOptions, OpenUnit(o.miss_probability) && o.miss_probability < 0.5, "miss_probability",
-          "in (0, 0.5)");
-  RequireOption(kOptions, OpenUnit(o.clamp_min_probability) && o.clamp_min_probability < 0.5,
-          "clamp_min_probability", "in (0, 0.5)");
-  RequireOption(kOptions, OpenUnit(o.clamp_max_probability) && o.clamp_max_probability > 0.5,
-          "clamp_max_probability", "in (0.5, 1)");
+                "positive and finite");
+  RequireOption(kOptions, OpenUnit(o.hit_probability) && o.hit_probability > 0.5, "hit_probability", "in (0.5, 1)");
+  RequireOption(kOptions, OpenUnit(o.miss_probability) && o.miss_probability < 0.5, "miss_probability", "in (0, 0.5)");
+  RequireOption(kOptions, OpenUnit(o.clamp_min_probability) && o.clamp_min_probability < 0.5, "clamp_min_probability",
+                "in (0, 0.5)");
+  RequireOption(kOptions, OpenUnit(o.clamp_max_probability) && o.clamp_max_probability > 0.5, "clamp_max_probability",
+                "in (0.5, 1)");
   RequireOption(kOptions, o.occupied_probability > 0.5 && o.occupied_probability < o.clamp_max_probability,
-          "occupied_probability", "in (0.5, clamp_max_probability)");
-  RequireOption(kOptions, o.free_probability < 0.5 && o.free_probability > o.clamp_min_probability,
-          "free_probability", "in (clamp_min_probability, 0.5)");
+                "occupied_probability", "in (0.5, clamp_max_probability)");
+  RequireOption(kOptions, o.free_probability < 0.5 && o.free_probability > o.clamp_min_probability, "free_probability",
+                "in (clamp_min_probability, 0.5)");
   RequireOption(kOptions, o.max_range_meters > 0.0 && std::isfinite(o.max_range_meters), "max_range_meters",
-          "positive and finite");
-  RequireOption(kOptions, 
-      o.no_return_free_range_meters >= 0.0 && o.no_return_free_range_meters <= o.max_range_meters,
-      "no_return_free_range_meters", "in [0, max_range_meters]");
+                "positive and finite");
+  RequireOption(kOptions, o.no_return_free_range_meters >= 0.0 && o.no_return_free_range_meters <= o.max_range_meters,
+                "no_return_free_range_meters", "in [0, max_range_meters]");
   RequireOption(kOptions, o.likelihood_max_distance_meters > 0.0 && std::isfinite(o.likelihood_max_distance_meters),
-          "likelihood_max_distance_meters", "positive and finite");
+                "likelihood_max_distance_meters", "positive and finite");
   // The laser must fit somewhere: beams and the distance field's margin inside the key range.
-  const double reach_cells =
-      (o.max_range_meters + 2.0 * o.likelihood_max_distance_meters) / o.resolution_meters;
+  const double reach_cells = (o.max_range_meters + 2.0 * o.likelihood_max_distance_meters) / o.resolution_meters;
   RequireOption(kOptions, reach_cells < kKeyOffset / 2, "max_range_meters",
-          "below 16384 x resolution_meters, with 2 x likelihood_max_distance_meters added");
+                "below 16384 x resolution_meters, with 2 x likelihood_max_distance_meters added");
   return o;
 }
 
@@ -218,8 +212,7 @@ bool OccupancyGrid::IndexOf(const Eigen::Vector2d& point_map, std::size_t* index
   const double fx = std::floor(point_map.x() * inverse_resolution_) - bounds_.min_cx;
   const double fy = std::floor(point_map.y() * inverse_resolution_) - bounds_.min_cy;
   if (!(fx >= 0.0 && fx < bounds_.width && fy >= 0.0 && fy < bounds_.height)) return false;
-  *index = static_cast<std::size_t>(fy) * static_cast<std::size_t>(bounds_.width) +
-           static_cast<std::size_t>(fx);
+  *index = static_cast<std::size_t>(fy) * static_cast<std::size_t>(bounds_.width) + static_cast<std::size_t>(fx);
   return true;
 }
 
@@ -238,8 +231,7 @@ bool OccupancyGrid::Observed(int cx, int cy) const {
 }
 
 Occupancy OccupancyGrid::CellOccupancy(int cx, int cy) const {
-  return bounds_.Contains(cx, cy) ? Classify(arrays_->log_odds[IndexOfCell(cx, cy)])
-                                  : Occupancy::kUnknown;
+  return bounds_.Contains(cx, cy) ? Classify(arrays_->log_odds[IndexOfCell(cx, cy)]) : Occupancy::kUnknown;
 }
 
 Occupancy OccupancyGrid::At(const Eigen::Vector2d& point_map) const {
@@ -247,13 +239,12 @@ Occupancy OccupancyGrid::At(const Eigen::Vector2d& point_map) const {
   return IndexOf(point_map, &index) ? Classify(arrays_->log_odds[index]) : Occupancy::kUnknown;
 }
 
-bool OccupancyGrid::IsSeenFree(const Eigen::Vector2d& point_map, double max_log_odds,
-                               int radius_cells) const {
+bool OccupancyGrid::IsSeenFree(const Eigen::Vector2d& point_map, double max_log_odds, int radius_cells) const {
   if (!point_map.allFinite()) return false;
   const double fx = std::floor(point_map.x() * inverse_resolution_) - bounds_.min_cx;
   const double fy = std::floor(point_map.y() * inverse_resolution_) - bounds_.min_cy;
-  if (!(fx - radius_cells >= 0.0 && fx + radius_cells < bounds_.width &&
-        fy - radius_cells >= 0.0 && fy + radius_cells < bounds_.height))
+  if (!(fx - radius_cells >= 0.0 && fx + radius_cells < bounds_.width && fy - radius_cells >= 0.0 &&
+        fy + radius_cells < bounds_.height))
     return false;
   const int cx = static_cast<int>(fx), cy = static_cast<int>(fy);
   const float* log_odds = arrays_->log_odds.data();
@@ -270,8 +261,7 @@ double OccupancyGrid::DistanceToObstacleMeters(const Eigen::Vector2d& point_map)
   return IndexOf(point_map, &index) ? arrays_->distance_meters[index] : max_distance_meters_;
 }
 
-double OccupancyGrid::EndpointDistanceMeters(const Eigen::Vector2d& point_map,
-                                             Eigen::Vector2d* gradient) const {
+double OccupancyGrid::EndpointDistanceMeters(const Eigen::Vector2d& point_map, Eigen::Vector2d* gradient) const {
   if (gradient) gradient->setZero();
   if (!point_map.allFinite()) return max_distance_meters_;
   // Cell centres sit at (i + 0.5) r; (x0, y0) is the centre below and left of the point.
@@ -288,8 +278,7 @@ double OccupancyGrid::EndpointDistanceMeters(const Eigen::Vector2d& point_map,
   };
   const double d00 = at(0, 0), d10 = at(1, 0), d01 = at(0, 1), d11 = at(1, 1);
   const double truncation = max_distance_meters_;
-  if (d00 >= truncation && d10 >= truncation && d01 >= truncation && d11 >= truncation)
-    return max_distance_meters_;
+  if (d00 >= truncation && d10 >= truncation && d01 >= truncation && d11 >= truncation) return max_distance_meters_;
   if (gradient) {
     gradient->x() = ((1 - ty) * (d10 - d00) + ty * (d11 - d01)) * inverse_resolution_;
     gradient->y() = ((1 - tx) * (d01 - d00) + tx * (d11 - d10)) * inverse_resolution_;
@@ -297,8 +286,8 @@ double OccupancyGrid::EndpointDistanceMeters(const Eigen::Vector2d& point_map,
   return (1 - tx) * (1 - ty) * d00 + tx * (1 - ty) * d10 + (1 - tx) * ty * d01 + tx * ty * d11;
 }
 
-double OccupancyGrid::ScanLogLikelihood(const Points& points_robot, const Pose2& map_from_robot,
-                                        double sigma_meters, double huber_meters) const {
+double OccupancyGrid::ScanLogLikelihood(const Points& points_robot, const Pose2& map_from_robot, double sigma_meters,
+                                        double huber_meters) const {
   if (!(sigma_meters > 0.0) || !std::isfinite(sigma_meters)) {
     throw std::invalid_argument("OccupancyGrid::ScanLogLikelihood: sigma_meters must be positive");
   }
@@ -313,8 +302,7 @@ double OccupancyGrid::ScanLogLikelihood(const Points& points_robot, const Pose2&
                                     s * p.x() + c * p.y() + map_from_robot.y());
     const double distance = EndpointDistanceMeters(point_map);
     // Huber: 2ρ(d) = d² near the map, 2k|d| − k² beyond k (k = ∞: the plain Gaussian).
-    sum_squared += distance <= huber_meters ? distance * distance
-                                            : huber_meters * (2.0 * distance - huber_meters);
+    sum_squared += distance <= huber_meters ? distance * distance : huber_meters * (2.0 * distance - huber_meters);
   }
   // Probabilistic Robotics, Table 6.3: the Gaussian term of likelihood_field_range_finder_model,
   // made robust by the Huber loss.
@@ -326,9 +314,8 @@ namespace {
 // Throws std::invalid_argument when `map_from_laser` or the scan's angles are not finite, and
 // std::out_of_range when the laser lies more than `max_origin_cells` cells from the origin on
 // either axis.
-void RequireInsertable(const LaserScan& scan, const Pose2& map_from_laser,
-                       double inverse_resolution, double max_origin_cells,
-                       double resolution_meters) {
+void RequireInsertable(const LaserScan& scan, const Pose2& map_from_laser, double inverse_resolution,
+                       double max_origin_cells, double resolution_meters) {
   if (!std::isfinite(map_from_laser.x()) || !std::isfinite(map_from_laser.y()) ||
       !std::isfinite(map_from_laser.theta())) {
     throw std::invalid_argument("OccupancyGrid::InsertScan: map_from_laser is not finite");
@@ -338,12 +325,10 @@ void RequireInsertable(const LaserScan& scan, const Pose2& map_from_laser,
   }
   const Eigen::Vector2d origin = map_from_laser.translation();
   const Eigen::Vector2d origin_cells = origin * inverse_resolution;
-  if (std::abs(origin_cells.x()) > max_origin_cells ||
-      std::abs(origin_cells.y()) > max_origin_cells) {
+  if (std::abs(origin_cells.x()) > max_origin_cells || std::abs(origin_cells.y()) > max_origin_cells) {
     std::ostringstream message;
     message << "OccupancyGrid::InsertScan: laser at (" << origin.x() << ", " << origin.y()
-            << ") m is outside the mappable square of +-" << max_origin_cells * resolution_meters
-            << " m";
+            << ") m is outside the mappable square of +-" << max_origin_cells * resolution_meters << " m";
     throw std::out_of_range(message.str());
   }
 }
@@ -353,14 +338,12 @@ void RequireInsertable(const LaserScan& scan, const Pose2& map_from_laser,
 // and a range at or beyond max_range_meters are misses of no_return_free_range_meters (none
 // when that is 0); other ranges are skipped.
 template <typename Visit>
-void ForEachBeam(const LaserScan& scan, const Pose2& map_from_laser,
-                 const OccupancyGridOptions& options, Visit visit) {
+void ForEachBeam(const LaserScan& scan, const Pose2& map_from_laser, const OccupancyGridOptions& options, Visit visit) {
   for (std::size_t i = 0; i < scan.ranges_meters.size(); ++i) {
     const double range = scan.ranges_meters[i];
     double length = range;
     bool hit = true;
-    if (std::isnan(range) ||
-        (scan.no_return_range_meters > 0.0 && range >= scan.no_return_range_meters) ||
+    if (std::isnan(range) || (scan.no_return_range_meters > 0.0 && range >= scan.no_return_range_meters) ||
         range >= options.max_range_meters) {
       length = options.no_return_free_range_meters;
       hit = false;
@@ -368,8 +351,8 @@ void ForEachBeam(const LaserScan& scan, const Pose2& map_from_laser,
       continue;
     }
     if (!(length > 0.0)) continue;
-    const double angle = map_from_laser.theta() + scan.angle_min_radians +
-                         static_cast<double>(i) * scan.angle_increment_radians;
+    const double angle =
+        map_from_laser.theta() + scan.angle_min_radians + static_cast<double>(i) * scan.angle_increment_radians;
     visit(Eigen::Vector2d(std::cos(angle), std::sin(angle)), length, hit);
   }
 }
@@ -387,8 +370,7 @@ CellBox Union(const CellBox& a, const CellBox& b) {
 }  // namespace
 
 void OccupancyGrid::InsertScan(const LaserScan& scan, const Pose2& map_from_laser) {
-  RequireInsertable(scan, map_from_laser, inverse_resolution_, max_origin_cells_,
-                    options_.resolution_meters);
+  RequireInsertable(scan, map_from_laser, inverse_resolution_, max_origin_cells_, options_.resolution_meters);
   ++scans_inserted_;
 
   // The beams' end cells, and the box of cells the scan reaches.
@@ -399,15 +381,14 @@ void OccupancyGrid::InsertScan(const LaserScan& scan, const Pose2& map_from_lase
   const int origin_cy = static_cast<int>(std::floor(origin_cells.y()));
   int min_cx = origin_cx, max_cx = origin_cx, min_cy = origin_cy, max_cy = origin_cy;
   a.beams.clear();
-  ForEachBeam(scan, map_from_laser, options_,
-              [&](const Eigen::Vector2d& direction, double length, bool hit) {
-                const Eigen::Vector2i end = CellOf(origin + length * direction);
-                a.beams.push_back({direction, end.x(), end.y(), hit});
-                min_cx = std::min(min_cx, end.x());
-                max_cx = std::max(max_cx, end.x());
-                min_cy = std::min(min_cy, end.y());
-                max_cy = std::max(max_cy, end.y());
-              });
+  ForEachBeam(scan, map_from_laser, options_, [&](const Eigen::Vector2d& direction, double length, bool hit) {
+    const Eigen::Vector2i end = CellOf(origin + length * direction);
+    a.beams.push_back({direction, end.x(), end.y(), hit});
+    min_cx = std::min(min_cx, end.x());
+    max_cx = std::max(max_cx, end.x());
+    min_cy = std::min(min_cy, end.y());
+    max_cy = std::max(max_cy, end.y());
+  });
   if (a.beams.empty()) return;
   const CellBox scan_box{min_cx, min_cy, max_cx - min_cx + 1, max_cy - min_cy + 1};
   EnsureCovers({min_cx - margin_cells_, min_cy - margin_cells_, scan_box.width + 2 * margin_cells_,
@@ -476,8 +457,7 @@ void OccupancyGrid::CastFreeCells(const Eigen::Vector2d& origin_cells, const Bea
   }
 }
 
-octomap::OcTreeNode* OccupancyGrid::LeafOf(int cx, int cy, octomap::OcTreeNode** path,
-                                           bool* new_block) {
+octomap::OcTreeNode* OccupancyGrid::LeafOf(int cx, int cy, octomap::OcTreeNode** path, bool* new_block) {
   const std::size_t block = static_cast<std::size_t>((cy - bounds_.min_cy) >> kBlockShift) *
                                 static_cast<std::size_t>(bounds_.width >> kBlockShift) +
                             static_cast<std::size_t>((cx - bounds_.min_cx) >> kBlockShift);
@@ -493,8 +473,7 @@ octomap::OcTreeNode* OccupancyGrid::LeafOf(int cx, int cy, octomap::OcTreeNode**
   path[0] = node;
   for (unsigned depth = kBlockDepth; depth < kTreeDepth; ++depth) {
     const unsigned child = octomap::computeChildIdx(key, static_cast<int>(kTreeDepth - 1 - depth));
-    node = tree_->nodeChildExists(node, child) ? tree_->getNodeChild(node, child)
-                                               : tree_->createNodeChild(node, child);
+    node = tree_->nodeChildExists(node, child) ? tree_->getNodeChild(node, child) : tree_->createNodeChild(node, child);
     path[depth - kBlockDepth + 1] = node;
   }
   return node;
@@ -531,8 +510,7 @@ void OccupancyGrid::ApplyUpdate(std::size_t index, bool hit) {
     octomap::OcTreeNode* node = tree_->getRoot();
     for (unsigned depth = 0; depth < kBlockDepth; ++depth) {
       ancestors[depth] = node;
-      node = tree_->getNodeChild(
-          node, octomap::computeChildIdx(key, static_cast<int>(kTreeDepth - 1 - depth)));
+      node = tree_->getNodeChild(node, octomap::computeChildIdx(key, static_cast<int>(kTreeDepth - 1 - depth)));
     }
     for (int depth = static_cast<int>(kBlockDepth) - 1; depth >= 0; --depth) {
       const float before = ancestors[depth]->getLogOdds();
@@ -612,8 +590,8 @@ void OccupancyGrid::Restore(const std::vector<CellValue>& cells) {
       throw std::invalid_argument("OccupancyGrid::Restore: a cell's log-odds is not finite");
     if (std::abs(cell.cx) >= limit || std::abs(cell.cy) >= limit) {
       std::ostringstream message;
-      message << "OccupancyGrid::Restore: cell (" << cell.cx << ", " << cell.cy
-              << ") is outside the square of +-" << limit << " cells the grid can hold";
+      message << "OccupancyGrid::Restore: cell (" << cell.cx << ", " << cell.cy << ") is outside the square of +-"
+              << limit << " cells the grid can hold";
       throw std::out_of_range(message.str());
     }
     x0 = std::min(x0, cell.cx);
@@ -622,8 +600,7 @@ void OccupancyGrid::Restore(const std::vector<CellValue>& cells) {
     y1 = std::max(y1, cell.cy);
   }
   const CellBox box{x0, y0, x1 - x0 + 1, y1 - y0 + 1};
-  EnsureCovers({x0 - margin_cells_, y0 - margin_cells_, box.width + 2 * margin_cells_,
-                box.height + 2 * margin_cells_});
+  EnsureCovers({x0 - margin_cells_, y0 - margin_cells_, box.width + 2 * margin_cells_, box.height + 2 * margin_cells_});
   Arrays& a = *arrays_;
   for (const CellValue& cell : cells) {
     const std::size_t index = IndexOfCell(cell.cx, cell.cy);
@@ -662,8 +639,7 @@ void OccupancyGrid::Splat(std::size_t index) {
 }
 
 void OccupancyGrid::EnsureCovers(const CellBox& box) {
-  if (!bounds_.empty() && bounds_.Contains(box.min_cx, box.min_cy) &&
-      bounds_.Contains(box.max_cx(), box.max_cy())) {
+  if (!bounds_.empty() && bounds_.Contains(box.min_cx, box.min_cy) && bounds_.Contains(box.max_cx(), box.max_cy())) {
     return;
   }
   int x0 = box.min_cx - kMinGrowthCells, y0 = box.min_cy - kMinGrowthCells;
@@ -684,15 +660,14 @@ void OccupancyGrid::EnsureCovers(const CellBox& box) {
   y1 = std::min(kKeyOffset - 1, FloorDiv(y1, kBlockCells) * kBlockCells + kBlockCells - 1);
   const CellBox grown{x0, y0, x1 - x0 + 1, y1 - y0 + 1};
 
-  const std::size_t cells =
-      static_cast<std::size_t>(grown.width) * static_cast<std::size_t>(grown.height);
+  const std::size_t cells = static_cast<std::size_t>(grown.width) * static_cast<std::size_t>(grown.height);
   Arrays& a = *arrays_;
   LargeArray<float> log_odds(cells, 0.0f);
   LargeArray<std::uint8_t> flags(cells, 0);
   LargeArray<float> distance(cells, max_distance_meters_);
   const std::size_t block_columns = static_cast<std::size_t>(grown.width / kBlockCells);
-  std::vector<octomap::OcTreeNode*> block_nodes(
-      block_columns * static_cast<std::size_t>(grown.height / kBlockCells), nullptr);
+  std::vector<octomap::OcTreeNode*> block_nodes(block_columns * static_cast<std::size_t>(grown.height / kBlockCells),
+                                                nullptr);
   if (!bounds_.empty()) {
     const std::size_t old_width = static_cast<std::size_t>(bounds_.width);
     const std::size_t dx = static_cast<std::size_t>(bounds_.min_cx - grown.min_cx);

@@ -31,8 +31,7 @@ int SyncFile(const std::string& path) {
 }  // namespace
 
 AtomicFile::AtomicFile(std::string path)
-    : path_(std::move(path)),
-      temporary_path_(path_ + ".tmp." + std::to_string(::getpid())) {
+    : path_(std::move(path)), temporary_path_(path_ + ".tmp." + std::to_string(::getpid())) {
   errno = 0;
   stream_.open(temporary_path_, std::ios::out | std::ios::binary | std::ios::trunc);
   if (!stream_.is_open()) throw OutputError(path_, CannotWrite(errno));
@@ -58,8 +57,7 @@ void AtomicFile::Commit() {
     throw OutputError(path_, CannotWrite(error));
   }
   if (std::rename(temporary_path_.c_str(), path_.c_str()) != 0) {
-    throw OutputError(path_, std::string("cannot rename ") + temporary_path_ + ": " +
-                                 std::strerror(errno));
+    throw OutputError(path_, std::string("cannot rename ") + temporary_path_ + ": " + std::strerror(errno));
   }
   committed_ = true;
 }

@@ -5,8 +5,8 @@
 #include <array>
 #include <cerrno>
 #include <charconv>
-#include <cstdarg>
 #include <cmath>
+#include <cstdarg>
 #include <cstdio>
 #include <cstring>
 #include <limits>
@@ -126,8 +126,8 @@ class Fields {
     for (long long k = 0; k < n; ++k) {
       const double range = Number(first + static_cast<std::size_t>(k), "range", k);
       if (range < 0.0) {
-        Fail("negative range " + std::string(tokens_[first + static_cast<std::size_t>(k)]) +
-             " at beam " + std::to_string(k));
+        Fail("negative range " + std::string(tokens_[first + static_cast<std::size_t>(k)]) + " at beam " +
+             std::to_string(k));
       }
       (*ranges)[static_cast<std::size_t>(k)] = static_cast<float>(range);
     }
@@ -213,8 +213,7 @@ class CarmenReader::Impl {
     const long long n = fields.Count(1, "beam count");
     const std::size_t expected = 2 + static_cast<std::size_t>(n) + 9;
     if (fields.size() != expected) {
-      fields.Fail(Format("expected %zu fields for %lld beams, found %zu", expected, n,
-                         fields.size()));
+      fields.Fail(Format("expected %zu fields for %lld beams, found %zu", expected, n, fields.size()));
     }
     const bool emit = laser_id == options_.laser_id;
     std::vector<float>& ranges = emit ? scan_.ranges_meters : scratch_ranges_;
@@ -257,14 +256,14 @@ class CarmenReader::Impl {
     const long long n = fields.Count(8, "num_readings");
     const std::size_t remissions_at = 9 + static_cast<std::size_t>(n);
     if (fields.size() < remissions_at + 1 + trailer) {
-      fields.Fail(Format("expected at least %zu fields for %lld readings, found %zu",
-                         remissions_at + 1 + trailer, n, fields.size()));
+      fields.Fail(Format("expected at least %zu fields for %lld readings, found %zu", remissions_at + 1 + trailer, n,
+                         fields.size()));
     }
     const long long m = fields.Count(remissions_at, "num_remissions");
     const std::size_t expected = remissions_at + 1 + static_cast<std::size_t>(m) + trailer;
     if (fields.size() != expected) {
-      fields.Fail(Format("expected %zu fields for %lld readings and %lld remissions, found %zu",
-                         expected, n, m, fields.size()));
+      fields.Fail(Format("expected %zu fields for %lld readings and %lld remissions, found %zu", expected, n, m,
+                         fields.size()));
     }
     const bool emit = laser_id == options_.laser_id;
     std::vector<float>& ranges = emit ? scan_.ranges_meters : scratch_ranges_;
@@ -277,8 +276,7 @@ class CarmenReader::Impl {
     std::optional<Pose2> odom_from_robot;
     if (robot_laser) {
       const Pose2 laser_pose = fields.PoseAt(i, "laser_pose_x", "laser_pose_y", "laser_pose_theta");
-      const Pose2 robot_pose = fields.PoseAt(i + 3, "robot_pose_x", "robot_pose_y",
-                                             "robot_pose_theta");
+      const Pose2 robot_pose = fields.PoseAt(i + 3, "robot_pose_x", "robot_pose_y", "robot_pose_theta");
       fields.Number(i + 6, "laser_tv");
       fields.Number(i + 7, "laser_rv");
       fields.Number(i + 8, "forward_safety_dist");
@@ -298,8 +296,7 @@ class CarmenReader::Impl {
     }
     scan_.angle_min_radians = start_angle;
     scan_.angle_increment_radians = resolution;
-    scan_.no_return_range_meters =
-        maximum_range > 0.0 ? maximum_range : options_.no_return_range_meters;
+    scan_.no_return_range_meters = maximum_range > 0.0 ? maximum_range : options_.no_return_range_meters;
     Emit(fields[i], time_seconds, robot_from_laser, odom_from_robot, frame);
     return true;
   }
@@ -343,8 +340,7 @@ class CarmenReader::Impl {
     LaserClock& clock = clocks_[static_cast<std::size_t>(laser_id)];
     if (clock.seen) {
       if (clock.latest_seconds - t > options_.max_time_regression_seconds) {
-        fields.Fail("time goes backwards: " + std::string(fields[i]) + " after " +
-                    clock.latest_text);
+        fields.Fail("time goes backwards: " + std::string(fields[i]) + " after " + clock.latest_text);
       }
       if (t < clock.previous_seconds) ++stats_.time_regressions;
     }

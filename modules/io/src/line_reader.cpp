@@ -26,8 +26,8 @@ constexpr std::uintmax_t kMaxGzBufferBytes = 128 * 1024;
 unsigned GzBufferBytes(int fd) {
   struct stat status {};
   if (::fstat(fd, &status) != 0 || !S_ISREG(status.st_mode)) return kMaxGzBufferBytes;
-  return static_cast<unsigned>(std::clamp(static_cast<std::uintmax_t>(status.st_size),
-                                          kMinGzBufferBytes, kMaxGzBufferBytes));
+  return static_cast<unsigned>(
+      std::clamp(static_cast<std::uintmax_t>(status.st_size), kMinGzBufferBytes, kMaxGzBufferBytes));
 }
 
 // Control bytes other than whitespace never occur in a text file.
@@ -80,8 +80,7 @@ bool LineReader::ReadLine() {
       }
     }
     if (line_.size() + size > max_line_bytes_) {
-      throw InputError(path_, line_number_ + 1,
-                       "line longer than " + std::to_string(max_line_bytes_) + " bytes");
+      throw InputError(path_, line_number_ + 1, "line longer than " + std::to_string(max_line_bytes_) + " bytes");
     }
     line_.append(chunk_.data(), size);
     if (line_end) break;

@@ -33,8 +33,7 @@ constexpr std::string_view kPcdExtension = ".pcd";
 
 void Validate(const PcdDirectoryReaderOptions& o) {
   if (!(o.no_return_range_meters > 0.0 && std::isfinite(o.no_return_range_meters))) {
-    throw std::invalid_argument(
-        "PcdDirectoryReaderOptions.no_return_range_meters must be finite and > 0");
+    throw std::invalid_argument("PcdDirectoryReaderOptions.no_return_range_meters must be finite and > 0");
   }
   if (!(o.same_bearing_radians > 0.0 && o.same_bearing_radians < 0.1)) {
     throw std::invalid_argument("PcdDirectoryReaderOptions.same_bearing_radians must be in (0, 0.1)");
@@ -86,8 +85,7 @@ std::vector<Polar> SortedPolar(const Points2f& points_laser) {
     if (!(range > 0.0)) continue;
     polar.push_back({std::atan2(static_cast<double>(p.y()), static_cast<double>(p.x())), range});
   }
-  std::sort(polar.begin(), polar.end(),
-            [](const Polar& a, const Polar& b) { return a.bearing < b.bearing; });
+  std::sort(polar.begin(), polar.end(), [](const Polar& a, const Polar& b) { return a.bearing < b.bearing; });
   return polar;
 }
 
@@ -95,20 +93,18 @@ std::vector<Polar> SortedPolar(const Points2f& points_laser) {
 std::vector<double> DistinctBearings(const std::vector<Polar>& polar, double same_bearing_radians) {
   std::vector<double> distinct;
   for (const Polar& p : polar) {
-    if (distinct.empty() || p.bearing - distinct.back() >= same_bearing_radians)
-      distinct.push_back(p.bearing);
+    if (distinct.empty() || p.bearing - distinct.back() >= same_bearing_radians) distinct.push_back(p.bearing);
   }
   return distinct;
 }
 
 // A one-beam scan at `bearing` with the nearest range; returns the points behind it.
-std::size_t FillSingleBeam(const std::vector<Polar>& polar, double bearing,
-                           const PcdDirectoryReaderOptions& options, LaserScan* scan) {
+std::size_t FillSingleBeam(const std::vector<Polar>& polar, double bearing, const PcdDirectoryReaderOptions& options,
+                           LaserScan* scan) {
   double nearest = polar.front().range;
   for (const Polar& p : polar) nearest = std::min(nearest, p.range);
   scan->angle_min_radians = bearing;
-  scan->ranges_meters.push_back(
-      static_cast<float>(std::min(nearest, options.no_return_range_meters)));
+  scan->ranges_meters.push_back(static_cast<float>(std::min(nearest, options.no_return_range_meters)));
   return polar.size() - 1;
 }
 
@@ -145,8 +141,7 @@ double LowerMedianGap(const std::vector<double>& unwrapped) {
 // Sets the scan's first angle a and spacing c: least squares of bearing = a + beam × c over the
 // unwrapped bearings, with beam = round((bearing - start) / increment); `start` and `increment`
 // themselves when the fitted spacing is not positive and finite.
-void FitBeamAngles(const std::vector<double>& unwrapped, double start, double increment,
-                   LaserScan* scan) {
+void FitBeamAngles(const std::vector<double>& unwrapped, double start, double increment, LaserScan* scan) {
   const std::size_t n = unwrapped.size();
   double mean_beam = 0.0, mean_bearing = 0.0;
   for (const double u : unwrapped) {
@@ -170,9 +165,8 @@ void FitBeamAngles(const std::vector<double>& unwrapped, double start, double in
 // Fills `beams` ranges with the nearest point of each beam (beam round((bearing - start) /
 // increment), the last one taking any beyond it), no_return_range_meters where none falls;
 // returns the points behind a nearer one.
-std::size_t BinRanges(const std::vector<Polar>& polar, double start, double increment,
-                      std::size_t beams, const PcdDirectoryReaderOptions& options,
-                      LaserScan* scan) {
+std::size_t BinRanges(const std::vector<Polar>& polar, double start, double increment, std::size_t beams,
+                      const PcdDirectoryReaderOptions& options, LaserScan* scan) {
   const auto beam_of = [&](double bearing) {
     return static_cast<std::size_t>(std::llround((Unwrap(bearing, start) - start) / increment));
   };
@@ -210,8 +204,7 @@ LaserScan PointsToLaserScan(const Points2f& points_laser, const PcdDirectoryRead
   const double increment = LowerMedianGap(unwrapped);
   const double last_beam = std::round((unwrapped.back() - start) / increment);
   if (!(last_beam + 1.0 <= static_cast<double>(options.max_beams))) {
-    throw std::length_error("the points' bearings give a beam spacing of " +
-                            std::to_string(increment) + " rad over " +
+    throw std::length_error("the points' bearings give a beam spacing of " + std::to_string(increment) + " rad over " +
                             std::to_string(unwrapped.back() - start) + " rad: more than " +
                             std::to_string(options.max_beams) + " beams (max_beams)");
   }
@@ -224,8 +217,7 @@ LaserScan PointsToLaserScan(const Points2f& points_laser, const PcdDirectoryRead
 
 class PcdDirectoryReader::Impl {
  public:
-  Impl(const std::string& directory, const PcdDirectoryReaderOptions& options,
-       PcdDirectoryStats& stats)
+  Impl(const std::string& directory, const PcdDirectoryReaderOptions& options, PcdDirectoryStats& stats)
       : directory_(directory), options_(options), stats_(stats) {
     std::error_code error;
     const fs::file_status status = fs::status(directory_, error);
@@ -287,8 +279,7 @@ class PcdDirectoryReader::Impl {
       if (fields.empty() || fields[0][0] == '#') continue;
       const std::size_t line = reader.line_number();
       if (fields.size() != 2) {
-        throw InputError(path, line, "expected 2 fields (file seconds), found " +
-                                         std::to_string(fields.size()));
+        throw InputError(path, line, "expected 2 fields (file seconds), found " + std::to_string(fields.size()));
       }
       const std::string name(fields[0]);
       const std::optional<double> seconds = ParseSeconds(fields[1]);
@@ -297,8 +288,8 @@ class PcdDirectoryReader::Impl {
       }
       const auto [previous, inserted] = line_of_name.emplace(name, line);
       if (!inserted) {
-        throw InputError(path, line, "'" + name + "' is listed twice (first on line " +
-                                         std::to_string(previous->second) + ")");
+        throw InputError(path, line,
+                         "'" + name + "' is listed twice (first on line " + std::to_string(previous->second) + ")");
       }
       const fs::path file = fs::path(directory_) / name;
       std::error_code error;
@@ -326,8 +317,8 @@ class PcdDirectoryReader::Impl {
       const std::optional<double> seconds = ParseSeconds(stem);
       if (!seconds) {
         throw InputError(path.string(), 0,
-                         "the file name is not a time in seconds (such as 1234.567890.pcd) and " +
-                             directory_ + " has no " + kTimesFile);
+                         "the file name is not a time in seconds (such as 1234.567890.pcd) and " + directory_ +
+                             " has no " + kTimesFile);
       }
       files_.push_back({path.string(), stem, *seconds});
     }
@@ -344,9 +335,9 @@ class PcdDirectoryReader::Impl {
     odometry_ = ReadTum(path);
     for (std::size_t i = 1; i < odometry_.size(); ++i) {
       if (odometry_[i].time_seconds < odometry_[i - 1].time_seconds) {
-        throw InputError(path, LineOfRecord(path, i),
-                         "time " + odometry_[i].timestamp + " is before the previous pose's " +
-                             odometry_[i - 1].timestamp);
+        throw InputError(
+            path, LineOfRecord(path, i),
+            "time " + odometry_[i].timestamp + " is before the previous pose's " + odometry_[i - 1].timestamp);
       }
     }
     stats_.odometry_samples = odometry_.size();
@@ -356,9 +347,9 @@ class PcdDirectoryReader::Impl {
   // it; nullopt outside the samples' span.
   std::optional<Pose2> OdometryAt(double t) const {
     if (t < odometry_.front().time_seconds || t > odometry_.back().time_seconds) return std::nullopt;
-    const auto after = std::lower_bound(
-        odometry_.begin(), odometry_.end(), t,
-        [](const StampedPose& sample, double time) { return sample.time_seconds < time; });
+    const auto after =
+        std::lower_bound(odometry_.begin(), odometry_.end(), t,
+                         [](const StampedPose& sample, double time) { return sample.time_seconds < time; });
     if (after->time_seconds == t) return after->pose;
     const StampedPose& before = *(after - 1);  // after != begin: t > the first sample's time
     const double s = (t - before.time_seconds) / (after->time_seconds - before.time_seconds);

@@ -122,8 +122,8 @@ class PcdHeader {
   // One header line; true for the DATA line, the last.
   bool HeaderLine(std::size_t line, const std::vector<std::string_view>& tokens) {
     const std::string_view key = tokens[0] == "COLUMNS" ? "FIELDS" : tokens[0];
-    const std::size_t index = static_cast<std::size_t>(
-        std::find(std::begin(kHeaderKeys), std::end(kHeaderKeys), key) - std::begin(kHeaderKeys));
+    const std::size_t index = static_cast<std::size_t>(std::find(std::begin(kHeaderKeys), std::end(kHeaderKeys), key) -
+                                                       std::begin(kHeaderKeys));
     if (index == std::size(kHeaderKeys)) {
       throw InputError(path_, 0, "not a PCD file: header line " + std::to_string(line) + " is no PCD header field");
     }
@@ -149,7 +149,8 @@ class PcdHeader {
     } else if (key == "TYPE") {
       PerField(line, key, values.size());
       for (const std::string_view value : values) {
-        if (value != "I" && value != "U" && value != "F") Fail(line, "TYPE '" + std::string(value) + "' is not I, U or F");
+        if (value != "I" && value != "U" && value != "F")
+          Fail(line, "TYPE '" + std::string(value) + "' is not I, U or F");
       }
     } else if (key == "WIDTH" || key == "HEIGHT" || key == "POINTS") {
       if (values.size() != 1) Fail(line, std::string(key) + " needs one number");
@@ -203,8 +204,7 @@ class PcdHeader {
 
   // A compressed body starts with its compressed and uncompressed sizes, which PCL allocates for:
   // the compressed data must be in the file and inflate to the points.
-  void CheckCompressedSizes(std::ifstream& in, std::size_t data_start, std::size_t line,
-                            std::uint64_t points) const {
+  void CheckCompressedSizes(std::ifstream& in, std::size_t data_start, std::size_t line, std::uint64_t points) const {
     std::uint32_t sizes[2] = {0, 0};
     in.clear();
     in.seekg(static_cast<std::streamoff>(data_start));
@@ -212,16 +212,16 @@ class PcdHeader {
     const std::uint64_t data_bytes = static_cast<std::uint64_t>(in.seekg(0, std::ios::end).tellg()) - data_start;
     if (sizes[0] > data_bytes - sizeof sizes || sizes[1] != points * point_bytes_) {
       Fail(line, "the compressed data's sizes (" + std::to_string(sizes[0]) + " compressed, " +
-                     std::to_string(sizes[1]) + " uncompressed) do not fit the file and its " +
-                     std::to_string(points) + " points");
+                     std::to_string(sizes[1]) + " uncompressed) do not fit the file and its " + std::to_string(points) +
+                     " points");
     }
   }
 
   void PerField(std::size_t line, std::string_view key, std::size_t values) {
     if (key == "TYPE") typed_ = true;
     if (values != field_count_) {
-      Fail(line, std::string(key) + " gives " + std::to_string(values) + " values for " +
-                     std::to_string(field_count_) + " FIELDS");
+      Fail(line, std::string(key) + " gives " + std::to_string(values) + " values for " + std::to_string(field_count_) +
+                     " FIELDS");
     }
   }
 
@@ -234,9 +234,7 @@ class PcdHeader {
     return value;
   }
 
-  [[noreturn]] void Fail(std::size_t line, const std::string& message) const {
-    throw InputError(path_, line, message);
-  }
+  [[noreturn]] void Fail(std::size_t line, const std::string& message) const { throw InputError(path_, line, message); }
 
   const std::string& path_;
   std::size_t next_key_ = 0;  // the header lines before kHeaderKeys[next_key_] have been read
@@ -257,7 +255,7 @@ std::size_t FloatField(const std::string& path, const pcl::PCLPointCloud2& cloud
   if (found == cloud.fields.end()) throw InputError(path, 0, std::string("PCD file has no ") + name + " field");
   const std::size_t size = found->datatype == pcl::PCLPointField::FLOAT32   ? 4
                            : found->datatype == pcl::PCLPointField::FLOAT64 ? 8
-                                                                             : 0;
+                                                                            : 0;
   if (size == 0) throw InputError(path, 0, std::string("the ") + name + " field is not a float (TYPE F, SIZE 4 or 8)");
   if (std::size_t{found->offset} + size > cloud.point_step)
     throw InputError(path, 0, std::string("the ") + name + " field does not fit in a point (SIZE disagrees with TYPE)");
@@ -331,7 +329,8 @@ void WritePcdScan(const std::string& path, const Points2f& points) {
   // The binary data, x y z per point. When it starts like a header line PCL would not read it
   // back, so such a cloud goes out as ASCII with the 9 digits that give each float back exactly.
   std::string data(cloud.size() * 3 * sizeof(float), '\0');
-  for (std::size_t i = 0; i < cloud.size(); ++i) std::memcpy(&data[i * 3 * sizeof(float)], cloud[i].data, 3 * sizeof(float));
+  for (std::size_t i = 0; i < cloud.size(); ++i)
+    std::memcpy(&data[i * 3 * sizeof(float)], cloud[i].data, 3 * sizeof(float));
   const bool binary = HeaderLikeStart(data).empty();
   const std::string temporary_path = path + ".tmp." + std::to_string(::getpid());
   std::string failure;

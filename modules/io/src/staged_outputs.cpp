@@ -15,8 +15,8 @@ StagedOutputs::StagedOutputs(std::string directory) : directory_(std::move(direc
   std::error_code error;
   std::filesystem::create_directories(directory_, error);
   if (error || !std::filesystem::is_directory(directory_))
-    throw OutputError(directory_, "cannot create the output directory" +
-                                      (error ? ": " + error.message() : std::string()));
+    throw OutputError(directory_,
+                      "cannot create the output directory" + (error ? ": " + error.message() : std::string()));
 }
 
 StagedOutputs::~StagedOutputs() {

@@ -40,8 +40,8 @@ inline bool IsOneField(std::string_view text) {
 inline void AppendFixed(double value, int decimals, std::string* out) {
   // The longest: a sign, the 309 digits of the largest double, the point and the decimals.
   std::array<char, 1 + std::numeric_limits<double>::max_exponent10 + 1 + 1 + 9> buffer;
-  const auto [end, error] = std::to_chars(buffer.data(), buffer.data() + buffer.size(), value,
-                                          std::chars_format::fixed, decimals);
+  const auto [end, error] =
+      std::to_chars(buffer.data(), buffer.data() + buffer.size(), value, std::chars_format::fixed, decimals);
   if (error != std::errc()) throw std::logic_error("AppendFixed: value too large");
   out->append(buffer.data(), end);
 }

@@ -37,8 +37,7 @@ class RecordReader {
     errno = 0;
     stream_.open(path_, std::ios::in | std::ios::binary);
     if (!stream_.is_open()) {
-      throw InputError(path_, 0,
-                       std::string("cannot open: ") + (errno != 0 ? std::strerror(errno) : "?"));
+      throw InputError(path_, 0, std::string("cannot open: ") + (errno != 0 ? std::strerror(errno) : "?"));
     }
   }
 
@@ -64,8 +63,7 @@ class RecordReader {
   double Number(std::size_t i, const char* what) const {
     const std::string_view token = tokens_[i];
     double value = 0.0;
-    const auto [last, error] =
-        std::from_chars(token.data(), token.data() + token.size(), value);
+    const auto [last, error] = std::from_chars(token.data(), token.data() + token.size(), value);
     if (error != std::errc() || last != token.data() + token.size()) {
       Fail(std::string(what) + " is not a number: '" + std::string(token) + "'");
     }
@@ -75,9 +73,7 @@ class RecordReader {
     return value;
   }
 
-  [[noreturn]] void Fail(const std::string& message) const {
-    throw InputError(path_, line_number_, message);
-  }
+  [[noreturn]] void Fail(const std::string& message) const { throw InputError(path_, line_number_, message); }
 
   const std::string& path() const { return path_; }
 
@@ -105,8 +101,7 @@ std::vector<Relation> ReadRelations(const std::string& path) {
     const double roll = reader.Number(5, "roll");
     const double pitch = reader.Number(6, "pitch");
     const double yaw = reader.Number(7, "yaw");
-    if (std::abs(z) > kPlanarTolerance || std::abs(roll) > kPlanarTolerance ||
-        std::abs(pitch) > kPlanarTolerance) {
+    if (std::abs(z) > kPlanarTolerance || std::abs(roll) > kPlanarTolerance || std::abs(pitch) > kPlanarTolerance) {
       reader.Fail("not a planar relation: z, roll and pitch must be 0");
     }
     relations.push_back({std::string(reader[0]), std::string(reader[1]), Pose2(x, y, yaw)});
@@ -148,8 +143,7 @@ void WriteTum(const std::string& path, const Trajectory& trajectory) {
                                   "' cannot be written as a TUM field");
     }
     if (!IsFinite(pose)) {
-      throw OutputError(path, "pose " + std::to_string(i) + " (" + stamped.timestamp +
-                                  ") is not finite");
+      throw OutputError(path, "pose " + std::to_string(i) + " (" + stamped.timestamp + ") is not finite");
     }
     text += stamped.timestamp;
     text += ' ';

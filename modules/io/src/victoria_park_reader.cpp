@@ -83,8 +83,7 @@ class Records {
   long long Millis(std::size_t i, const char* what) const {
     const double value = Number(i, what);
     if (std::abs(value) > 1e15 || value != std::floor(value)) {
-      Fail(std::string(what) + " is not a whole number of milliseconds: '" +
-           std::string(tokens_[i]) + "'");
+      Fail(std::string(what) + " is not a whole number of milliseconds: '" + std::string(tokens_[i]) + "'");
     }
     return static_cast<long long>(value);
   }
@@ -119,8 +118,7 @@ std::string MillisText(long long millis) {
   const auto bits = static_cast<unsigned long long>(millis);
   const unsigned long long magnitude = millis < 0 ? 0ULL - bits : bits;
   char text[32];
-  std::snprintf(text, sizeof text, "%s%llu.%03llu", millis < 0 ? "-" : "", magnitude / 1000,
-                magnitude % 1000);
+  std::snprintf(text, sizeof text, "%s%llu.%03llu", millis < 0 ? "-" : "", magnitude / 1000, magnitude % 1000);
   return text;
 }
 
@@ -132,11 +130,9 @@ std::string Join(const std::string& folder, const char* relative) {
 // The motion of the rear-axle centre over `dt` seconds at encoder speed `speed` and steering
 // `steering`, held constant: an arc of curvature tan(α) / L (header: Guivant & Nebot's model).
 // Also returns the distance travelled along the arc (signed).
-Pose2 AckermannStep(const VictoriaParkReaderOptions& car, double speed, double steering,
-                    double dt, double* distance) {
+Pose2 AckermannStep(const VictoriaParkReaderOptions& car, double speed, double steering, double dt, double* distance) {
   const double tan_steering = std::tan(steering);
-  const double center_speed =
-      speed / (1.0 - tan_steering * car.encoder_left_of_center_meters / car.wheelbase_meters);
+  const double center_speed = speed / (1.0 - tan_steering * car.encoder_left_of_center_meters / car.wheelbase_meters);
   const double d = center_speed * dt;
   const double turn = d * tan_steering / car.wheelbase_meters;
   *distance = d;
@@ -162,7 +158,7 @@ struct DeadReckoningSample {
 struct Detection {
   long long time_ms = 0;  // in the measurement file's base
   double range = 0.0;
-  double bearing = 0.0;   // raw: 0 = right
+  double bearing = 0.0;  // raw: 0 = right
   double diameter = 0.0;
 };
 
@@ -170,16 +166,14 @@ struct Detection {
 
 class VictoriaParkReader::Impl {
  public:
-  Impl(const std::string& folder, const VictoriaParkReaderOptions& options,
-       VictoriaParkStats& stats)
+  Impl(const std::string& folder, const VictoriaParkReaderOptions& options, VictoriaParkStats& stats)
       : options_(options),
         stats_(stats),
         robot_from_laser_(options.wheelbase_meters + options.laser_ahead_of_front_axle_meters,
                           options.laser_left_of_center_meters, 0.0),
         dead_reckoning_(Join(folder, kDeadReckoningFile), 3, "time_ms speed steering"),
         inputs_(Join(folder, kInputsFile), 3, "time_s speed steering"),
-        measurements_(Join(folder, kMeasurementsFile), 4,
-                      "time_s range_m bearing_rad diameter_m") {
+        measurements_(Join(folder, kMeasurementsFile), 4, "time_s range_m bearing_rad diameter_m") {
     next_sample_ = ReadSample();
     if (!next_sample_) throw InputError(dead_reckoning_.path(), 0, "no dead-reckoning samples");
     pending_ = ReadDetection();
@@ -217,8 +211,8 @@ class VictoriaParkReader::Impl {
   std::optional<DeadReckoningSample> ReadSample() {
     if (!dead_reckoning_.Next()) {
       if (inputs_.Next()) {
-        inputs_.Fail("more lines than " + dead_reckoning_.path() + " (" +
-                     std::to_string(dead_reckoning_.records()) + ")");
+        inputs_.Fail("more lines than " + dead_reckoning_.path() + " (" + std::to_string(dead_reckoning_.records()) +
+                     ")");
       }
       return std::nullopt;
     }
@@ -227,15 +221,12 @@ class VictoriaParkReader::Impl {
     sample.speed = dead_reckoning_.Number(1, "speed");
     sample.steering = dead_reckoning_.Number(2, "steering");
     if (!(std::abs(sample.steering) < kPi / 2.0) ||
-        !(1.0 - std::tan(sample.steering) * options_.encoder_left_of_center_meters /
-                    options_.wheelbase_meters >
-          0.0)) {
-      dead_reckoning_.Fail("steering " + std::string(dead_reckoning_[2]) +
-                           " rad is impossible for the car's geometry");
+        !(1.0 - std::tan(sample.steering) * options_.encoder_left_of_center_meters / options_.wheelbase_meters > 0.0)) {
+      dead_reckoning_.Fail("steering " + std::string(dead_reckoning_[2]) + " rad is impossible for the car's geometry");
     }
     if (previous_sample_ms_ && sample.time_ms <= *previous_sample_ms_) {
-      dead_reckoning_.Fail("time does not increase: " + std::string(dead_reckoning_[0]) +
-                           " ms after " + std::to_string(*previous_sample_ms_) + " ms");
+      dead_reckoning_.Fail("time does not increase: " + std::string(dead_reckoning_[0]) + " ms after " +
+                           std::to_string(*previous_sample_ms_) + " ms");
     }
     previous_sample_ms_ = sample.time_ms;
     ++stats_.odometry_samples;
@@ -247,9 +238,9 @@ class VictoriaParkReader::Impl {
   // then repeat its aa3_dr line.
   void CheckInputsLine(const DeadReckoningSample& sample) {
     if (!inputs_.Next()) {
-      throw InputError(inputs_.path(), 0,
-                       "ends before " + dead_reckoning_.path() + " (line " +
-                           std::to_string(dead_reckoning_.line_number()) + ")");
+      throw InputError(
+          inputs_.path(), 0,
+          "ends before " + dead_reckoning_.path() + " (line " + std::to_string(dead_reckoning_.line_number()) + ")");
     }
     const double time_ms = inputs_.Number(0, "time_s") * 1000.0;
     // The bound of Records::Millis: beyond it llround has no long long to give and the offset
@@ -263,18 +254,16 @@ class VictoriaParkReader::Impl {
     }
     const double speed = inputs_.Number(1, "speed");
     const double steering = inputs_.Number(2, "steering");
-    const auto where = " (" + dead_reckoning_.path() + " line " +
-                       std::to_string(dead_reckoning_.line_number()) + ")";
-    if (!(std::abs(time_ms + static_cast<double>(offset_ms_) -
-                   static_cast<double>(sample.time_ms)) <= kInputsTimeToleranceMillis)) {
-      inputs_.Fail("time " + std::string(inputs_[0]) + " s + offset " +
-                   MillisText(offset_ms_) + " s is not the aa3_dr time " +
-                   MillisText(sample.time_ms) + " s" + where);
+    const auto where = " (" + dead_reckoning_.path() + " line " + std::to_string(dead_reckoning_.line_number()) + ")";
+    if (!(std::abs(time_ms + static_cast<double>(offset_ms_) - static_cast<double>(sample.time_ms)) <=
+          kInputsTimeToleranceMillis)) {
+      inputs_.Fail("time " + std::string(inputs_[0]) + " s + offset " + MillisText(offset_ms_) +
+                   " s is not the aa3_dr time " + MillisText(sample.time_ms) + " s" + where);
     }
     if (!(std::abs(speed - sample.speed) <= kInputsSpeedTolerance) ||
         !(std::abs(steering - sample.steering) <= kInputsSteeringTolerance)) {
-      inputs_.Fail("speed and steering " + std::string(inputs_[1]) + " " +
-                   std::string(inputs_[2]) + " are not aa3_dr's" + where);
+      inputs_.Fail("speed and steering " + std::string(inputs_[1]) + " " + std::string(inputs_[2]) +
+                   " are not aa3_dr's" + where);
     }
   }
 
@@ -316,8 +305,7 @@ class VictoriaParkReader::Impl {
     polar_jacobian << c, -r * s, s, r * c;
     const Eigen::Matrix2d jacobian = robot_from_laser_.rotation() * polar_jacobian;
     const Eigen::Vector2d variances(options_.range_stddev_meters * options_.range_stddev_meters,
-                                    options_.bearing_stddev_radians *
-                                        options_.bearing_stddev_radians);
+                                    options_.bearing_stddev_radians * options_.bearing_stddev_radians);
     feature.covariance = jacobian * variances.asDiagonal() * jacobian.transpose();
     return feature;
   }
@@ -328,8 +316,8 @@ class VictoriaParkReader::Impl {
     while (next_sample_ && next_sample_->time_ms <= time_ms) {
       if (sample_) {
         const double dt = static_cast<double>(next_sample_->time_ms - sample_->time_ms) / 1000.0;
-        odom_from_sample_ = odom_from_sample_ * AckermannStep(options_, sample_->speed,
-                                                              sample_->steering, dt, &distance);
+        odom_from_sample_ =
+            odom_from_sample_ * AckermannStep(options_, sample_->speed, sample_->steering, dt, &distance);
         path_at_sample_meters_ += std::abs(distance);
       }
       sample_ = next_sample_;
@@ -342,8 +330,8 @@ class VictoriaParkReader::Impl {
     }
     if (!next_sample_ && time_ms > sample_->time_ms) ++stats_.frames_after_odometry;
     const double dt = static_cast<double>(time_ms - sample_->time_ms) / 1000.0;
-    const Pose2 odom_from_robot = odom_from_sample_ * AckermannStep(options_, sample_->speed,
-                                                                   sample_->steering, dt, &distance);
+    const Pose2 odom_from_robot =
+        odom_from_sample_ * AckermannStep(options_, sample_->speed, sample_->steering, dt, &distance);
     stats_.odometry_path_meters = path_at_sample_meters_ + std::abs(distance);
     return odom_from_robot;
   }
@@ -375,22 +363,18 @@ VictoriaParkReader::VictoriaParkReader(std::string folder, VictoriaParkReaderOpt
     : folder_(std::move(folder)), options_(std::move(options)) {
   const auto require = [](bool ok, const char* field, const char* condition) {
     if (!ok) {
-      throw std::invalid_argument(std::string("VictoriaParkReaderOptions.") + field + " must be " +
-                                  condition);
+      throw std::invalid_argument(std::string("VictoriaParkReaderOptions.") + field + " must be " + condition);
     }
   };
-  require(options_.range_stddev_meters > 0.0 && std::isfinite(options_.range_stddev_meters),
-          "range_stddev_meters", "> 0 and finite");
+  require(options_.range_stddev_meters > 0.0 && std::isfinite(options_.range_stddev_meters), "range_stddev_meters",
+          "> 0 and finite");
   require(options_.bearing_stddev_radians > 0.0 && std::isfinite(options_.bearing_stddev_radians),
           "bearing_stddev_radians", "> 0 and finite");
-  require(options_.wheelbase_meters > 0.0 && std::isfinite(options_.wheelbase_meters),
-          "wheelbase_meters", "> 0 and finite");
-  require(std::isfinite(options_.encoder_left_of_center_meters), "encoder_left_of_center_meters",
-          "finite");
-  require(std::isfinite(options_.laser_ahead_of_front_axle_meters),
-          "laser_ahead_of_front_axle_meters", "finite");
-  require(std::isfinite(options_.laser_left_of_center_meters), "laser_left_of_center_meters",
-          "finite");
+  require(options_.wheelbase_meters > 0.0 && std::isfinite(options_.wheelbase_meters), "wheelbase_meters",
+          "> 0 and finite");
+  require(std::isfinite(options_.encoder_left_of_center_meters), "encoder_left_of_center_meters", "finite");
+  require(std::isfinite(options_.laser_ahead_of_front_axle_meters), "laser_ahead_of_front_axle_meters", "finite");
+  require(std::isfinite(options_.laser_left_of_center_meters), "laser_left_of_center_meters", "finite");
   impl_ = std::make_unique<Impl>(folder_, options_, stats_);
 }
 
@@ -409,8 +393,8 @@ std::vector<VictoriaParkGpsFix> ReadVictoriaParkGps(const std::string& path) {
     const double x = records.Number(1, "Lo_m");
     const double y = records.Number(2, "La_m");
     if (previous_ms && time_ms <= *previous_ms) {
-      records.Fail("time does not increase: " + std::string(records[0]) + " ms after " +
-                   std::to_string(*previous_ms) + " ms");
+      records.Fail("time does not increase: " + std::string(records[0]) + " ms after " + std::to_string(*previous_ms) +
+                   " ms");
     }
     previous_ms = time_ms;
     VictoriaParkGpsFix fix;

@@ -76,7 +76,7 @@ LoopCloser::LoopCloser(const LoopCloserOptions& options) : options_(options) {
   RequireOption(kOptions, o.search_radius_meters > 0.0, "search_radius_meters", "> 0");
   RequireOption(kOptions, o.drift_per_meter >= 0.0, "drift_per_meter", ">= 0");
   RequireOption(kOptions, o.max_search_radius_meters >= o.search_radius_meters, "max_search_radius_meters",
-          ">= search_radius_meters");
+                ">= search_radius_meters");
   RequireOption(kOptions, o.min_path_separation_meters >= 0.0, "min_path_separation_meters", ">= 0");
   RequireOption(kOptions, o.max_candidates >= 1, "max_candidates", ">= 1");
   RequireOption(kOptions, o.max_points_per_scan >= 1, "max_points_per_scan", ">= 1");
@@ -90,8 +90,7 @@ LoopCloser::LoopCloser(const LoopCloserOptions& options) : options_(options) {
   RequireOption(kOptions, o.max_match_anisotropy == 0.0 || o.max_match_anisotropy >= 1.0, "max_match_anisotropy",
                 "0 or >= 1");
   RequireOption(kOptions, o.max_through_wall_fraction >= 0.0 && o.max_through_wall_fraction <= 1.0,
-                "max_through_wall_fraction",
-          "in [0, 1]");
+                "max_through_wall_fraction", "in [0, 1]");
   RequireOption(kOptions, o.max_loop_chi_square > 0.0, "max_loop_chi_square", "> 0");
   RequireOption(kOptions, o.rebuild_shift_meters >= 0.0, "rebuild_shift_meters", ">= 0");
   RequireOption(kOptions, o.rebuild_shift_radians >= 0.0, "rebuild_shift_radians", ">= 0");
@@ -120,7 +119,8 @@ void LoopCloser::AccumulateCovariance(const Frame& frame) {
   // The relative uncertainty since the keyframe grows with each increment's (in the increment's
   // frame; to first order the sum of the rotated covariances).
   const Keyframe& k = keyframes_.back();
-  const Pose2 keyframe_from_previous = Between(k.map_from_robot, frame.map_from_robot.mean) * frame.increment.mean.inverse();
+  const Pose2 keyframe_from_previous =
+      Between(k.map_from_robot, frame.map_from_robot.mean) * frame.increment.mean.inverse();
   Eigen::Matrix3d d_previous, d_increment;
   ComposeJacobians(keyframe_from_previous, frame.increment.mean, &d_previous, &d_increment);
   covariance_since_keyframe_ = d_previous * covariance_since_keyframe_ * d_previous.transpose() +
@@ -208,8 +208,7 @@ void LoopCloser::CloseLoops(std::size_t current, LoopClosureEvent* event) {
     ++proposed_;
     if (TryLoop(c)) ++event->accepted;
   }
-  verification_seconds_ +=
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - verification_start).count();
+  verification_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - verification_start).count();
   if (event->accepted == 0) {
     event->rejected = event->proposed;
     rejected_ += event->proposed;
@@ -251,12 +250,17 @@ bool LoopCloser::MovedSinceRebuild() {
   return moved;
 }
 
-std::optional<registration::MatchResult> LoopCloser::VerifiedMatch(const registration::IcpScanMatcher::Cloud::ConstPtr& source,
-                                                                   const Pose2& guess) {
+std::optional<registration::MatchResult> LoopCloser::VerifiedMatch(
+    const registration::IcpScanMatcher::Cloud::ConstPtr& source, const Pose2& guess) {
   const double h = options_.heading_offsets_radians, d = options_.position_offsets_meters;
   // Starts in the current keyframe's frame: the guess, turned, and moved ahead/behind/sideways.
-  const Pose2 offsets[] = {Pose2(), Pose2(0.0, 0.0, -h), Pose2(0.0, 0.0, h), Pose2(d, 0.0, 0.0),
-                           Pose2(-d, 0.0, 0.0), Pose2(0.0, d, 0.0), Pose2(0.0, -d, 0.0)};
+  const Pose2 offsets[] = {Pose2(),
+                           Pose2(0.0, 0.0, -h),
+                           Pose2(0.0, 0.0, h),
+                           Pose2(d, 0.0, 0.0),
+                           Pose2(-d, 0.0, 0.0),
+                           Pose2(0.0, d, 0.0),
+                           Pose2(0.0, -d, 0.0)};
   std::vector<registration::MatchResult> accepted;
   for (std::size_t i = 0; i < std::size(offsets); ++i) {
     // Most candidates do not match at all: when neither the guess nor the turned starts are
@@ -270,8 +274,9 @@ std::optional<registration::MatchResult> LoopCloser::VerifiedMatch(const registr
     return std::nullopt;
   }
   const registration::MatchResult best = *std::max_element(
-      accepted.begin(), accepted.end(),
-      [](const registration::MatchResult& a, const registration::MatchResult& b) { return a.inlier_fraction < b.inlier_fraction; });
+      accepted.begin(), accepted.end(), [](const registration::MatchResult& a, const registration::MatchResult& b) {
+        return a.inlier_fraction < b.inlier_fraction;
+      });
   const auto agrees = [&](const registration::MatchResult& other) {
     const Pose2 difference = Between(best.target_from_source, other.target_from_source);
     return difference.translation().norm() <= options_.agreement_meters &&
@@ -298,7 +303,8 @@ std::optional<registration::MatchResult> LoopCloser::VerifiedMatch(const registr
 bool LoopCloser::TryLoop(std::size_t candidate) {
   const std::size_t current = keyframes_.size() - 1;
   const Keyframe& target_keyframe = keyframes_[candidate];
-  const std::size_t first = candidate >= options_.submap_half_keyframes ? candidate - options_.submap_half_keyframes : 0;
+  const std::size_t first =
+      candidate >= options_.submap_half_keyframes ? candidate - options_.submap_half_keyframes : 0;
   const std::size_t last = std::min(candidate + options_.submap_half_keyframes, current - 1);
   // The submap holds only keyframes of the candidate's visit: far behind the current one along the path.
   std::vector<std::size_t> members;
@@ -313,7 +319,8 @@ bool LoopCloser::TryLoop(std::size_t candidate) {
   }
   auto source = std::make_shared<registration::IcpScanMatcher::Cloud>();
   registration::AppendToCloud(keyframes_[current].points_robot, Pose2(),
-                              Stride(keyframes_[current].points_robot.size(), options_.max_points_per_scan), source.get());
+                              Stride(keyframes_[current].points_robot.size(), options_.max_points_per_scan),
+                              source.get());
   if (target->empty() || source->empty()) return false;
   matcher_->setInputTarget(target);
 
@@ -344,7 +351,8 @@ bool LoopCloser::ThroughWalls(std::size_t candidate, const std::vector<std::size
   const Keyframe& now = keyframes_.back();
   SeenWalls walls;
   for (const std::size_t k : members)
-    walls.AddKeyframe(keyframes_[k].points_robot, Between(target_keyframe.map_from_robot, keyframes_[k].map_from_robot));
+    walls.AddKeyframe(keyframes_[k].points_robot,
+                      Between(target_keyframe.map_from_robot, keyframes_[k].map_from_robot));
   return walls.ThroughFraction(now.points_robot, candidate_from_current, now.robot_from_laser) >
          options_.max_through_wall_fraction;
 }
@@ -366,9 +374,9 @@ bool LoopCloser::OptimizeAndCheck(std::size_t first_new_edge, double chi_square_
   if (new_edges > 0 &&
       ChiSquare(graph_) - chi_square_before > options_.max_loop_chi_square * static_cast<double>(new_edges)) {
     graph_.edges.resize(first_new_edge);
-    loop_edges_.erase(std::remove_if(loop_edges_.begin(), loop_edges_.end(),
-                                     [&](std::size_t e) { return e >= first_new_edge; }),
-                      loop_edges_.end());
+    loop_edges_.erase(
+        std::remove_if(loop_edges_.begin(), loop_edges_.end(), [&](std::size_t e) { return e >= first_new_edge; }),
+        loop_edges_.end());
     graph_.poses = saved;
     rejected_inconsistent_ += new_edges;
     return false;

@@ -240,10 +240,10 @@ void ApplyStep(const NormalEquations& equations, const Eigen::VectorXd& step, Po
 
 // What the iterations carry from one to the next.
 struct IterationState {
-  double cost = 0.0;    ///< robust χ² at the linearisation point
-  double lambda = 0.0;  ///< Levenberg-Marquardt damping
-  double nu = 2.0;      ///< λ's growth factor on the next failure
-  Eigen::VectorXd step; ///< the last solution of the normal equations
+  double cost = 0.0;     ///< robust χ² at the linearisation point
+  double lambda = 0.0;   ///< Levenberg-Marquardt damping
+  double nu = 2.0;       ///< λ's growth factor on the next failure
+  Eigen::VectorXd step;  ///< the last solution of the normal equations
 };
 
 enum class Outcome { kGoOn, kConverged, kSolverFailed };
@@ -258,8 +258,7 @@ bool DampHarder(IterationState* state) {
 // After a Levenberg-Marquardt step that did not lower the cost (and was undone): damps harder.
 // Converged when λ leaves its range (no step lowers the cost: a minimum) or when the step
 // would have changed the cost by less than the tolerance.
-Outcome RejectStep(const OptimizerOptions& options, double new_cost, double predicted,
-                   IterationState* state) {
+Outcome RejectStep(const OptimizerOptions& options, double new_cost, double predicted, IterationState* state) {
   if (!DampHarder(state)) return Outcome::kConverged;
   if (std::abs(state->cost - new_cost) <= options.relative_chi_square_tolerance * state->cost &&
       predicted <= options.relative_chi_square_tolerance * state->cost) {
@@ -271,8 +270,7 @@ Outcome RejectStep(const OptimizerOptions& options, double new_cost, double pred
 // One iteration from the linearisation at the graph's poses: solves for a step and applies it,
 // then relinearises. Levenberg-Marquardt damps the system first, and undoes a step that does not
 // lower the cost.
-Outcome Iterate(NormalEquations& equations, const OptimizerOptions& options, PoseGraph& graph,
-                IterationState* state) {
+Outcome Iterate(NormalEquations& equations, const OptimizerOptions& options, PoseGraph& graph, IterationState* state) {
   const bool lm = options.algorithm == Algorithm::kLevenbergMarquardt;
   if (lm) equations.Damp(state->lambda);
   if (!equations.Solve(&state->step)) {
@@ -307,8 +305,7 @@ Outcome Iterate(NormalEquations& equations, const OptimizerOptions& options, Pos
   }
   const double fall = cost - new_cost;
   state->cost = equations.Linearize(graph, options);
-  if (negligible_step ||
-      std::abs(fall) <= options.relative_chi_square_tolerance * std::max(state->cost + fall, 0.0)) {
+  if (negligible_step || std::abs(fall) <= options.relative_chi_square_tolerance * std::max(state->cost + fall, 0.0)) {
     return Outcome::kConverged;
   }
   return Outcome::kGoOn;
@@ -349,8 +346,7 @@ std::size_t PoseGraph::AddVertex(long id, const Pose2& pose) {
 
 void PoseGraph::AddEdge(std::size_t from, std::size_t to, const Pose2& measurement,
                         const Eigen::Matrix3d& information) {
-  if (from >= size() || to >= size())
-    throw std::invalid_argument("PoseGraph::AddEdge: vertex index out of range");
+  if (from >= size() || to >= size()) throw std::invalid_argument("PoseGraph::AddEdge: vertex index out of range");
   if (from == to) throw std::invalid_argument("PoseGraph::AddEdge: an edge needs two different vertices");
   PoseEdge edge;
   edge.from = from;
@@ -362,13 +358,14 @@ void PoseGraph::AddEdge(std::size_t from, std::size_t to, const Pose2& measureme
 
 Eigen::Vector3d EdgeError(const Pose2& map_from_i, const Pose2& map_from_j, const Pose2& measurement) {
   // Z⁻¹ (Xᵢ⁻¹ Xⱼ): translation R_zᵀ (R_iᵀ (t_j − t_i) − t_z), rotation θ_j − θ_i − θ_z.
-  const Eigen::Vector2d i_from_j = map_from_i.rotation().transpose() * (map_from_j.translation() - map_from_i.translation());
+  const Eigen::Vector2d i_from_j =
+      map_from_i.rotation().transpose() * (map_from_j.translation() - map_from_i.translation());
   const Eigen::Vector2d t = measurement.rotation().transpose() * (i_from_j - measurement.translation());
   return {t.x(), t.y(), NormalizeAngle(map_from_j.theta() - map_from_i.theta() - measurement.theta())};
 }
 
-void EdgeJacobians(const Pose2& map_from_i, const Pose2& map_from_j, const Pose2& measurement,
-                   Eigen::Matrix3d* d_xi, Eigen::Matrix3d* d_xj) {
+void EdgeJacobians(const Pose2& map_from_i, const Pose2& map_from_j, const Pose2& measurement, Eigen::Matrix3d* d_xi,
+                   Eigen::Matrix3d* d_xj) {
   const double c = std::cos(map_from_i.theta()), s = std::sin(map_from_i.theta());
   const Eigen::Matrix2d rz_t = measurement.rotation().transpose();
   Eigen::Matrix2d ri_t;
@@ -432,8 +429,7 @@ OptimizationResult Optimize(PoseGraph& graph, const OptimizerOptions& options) {
   if (graph.size() < 2 || graph.edges.empty()) {
     result.converged = true;
   } else {
-    if (graph.fixed_vertex >= graph.size())
-      throw std::invalid_argument("PoseGraph.fixed_vertex is not a vertex index");
+    if (graph.fixed_vertex >= graph.size()) throw std::invalid_argument("PoseGraph.fixed_vertex is not a vertex index");
     RunIterations(graph, options, &result);
   }
   result.final_chi_square = ChiSquare(graph);

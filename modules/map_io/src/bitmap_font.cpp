@@ -53,8 +53,6 @@ std::array<std::uint8_t, kGlyphHeight> Glyph(char c) {
   return bits;
 }
 
-int TextWidth(const std::string& text) {
-  return text.empty() ? 0 : static_cast<int>(text.size()) * kGlyphAdvance - 1;
-}
+int TextWidth(const std::string& text) { return text.empty() ? 0 : static_cast<int>(text.size()) * kGlyphAdvance - 1; }
 
 }  // namespace raslam::map_io::internal

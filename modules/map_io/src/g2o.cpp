@@ -151,8 +151,9 @@ G2oFile ReadG2o(const std::string& path) {
   auto index = [&](long id, std::size_t line, const char* record) {
     const auto it = index_of.find(id);
     if (it == index_of.end())
-      throw InputError(path, line, std::string(record) + " names vertex id " + std::to_string(id) +
-                                       ", which has no VERTEX_SE2 line");
+      throw InputError(
+          path, line,
+          std::string(record) + " names vertex id " + std::to_string(id) + ", which has no VERTEX_SE2 line");
     return it->second;
   };
   graph.edges.reserve(edges.size());

@@ -27,7 +27,8 @@ ramf::FeatureMap::Landmarks ReadLandmarksCsv(const std::string& path) {
     ++number;
     if (number == 1) {
       if (line.rfind("id,x,y,radius,sigma_x,sigma_y,times_seen", 0) != 0)
-        throw InputError(path, 1, "not a landmarks file (its header is not 'id,x,y,radius,sigma_x,sigma_y,times_seen')");
+        throw InputError(path, 1,
+                         "not a landmarks file (its header is not 'id,x,y,radius,sigma_x,sigma_y,times_seen')");
       continue;
     }
     if (line.empty()) continue;
@@ -52,8 +53,9 @@ ramf::FeatureMap::Landmarks ReadLandmarksCsv(const std::string& path) {
     if (l.id == std::numeric_limits<long>::max())
       throw InputError(path, number, "id " + std::to_string(l.id) + " leaves no id for a new landmark");
     if (const auto [first, inserted] = line_of_id.emplace(l.id, number); !inserted)
-      throw InputError(path, number, "landmark " + std::to_string(l.id) + " is listed twice (first on line " +
-                                         std::to_string(first->second) + ")");
+      throw InputError(path, number,
+                       "landmark " + std::to_string(l.id) + " is listed twice (first on line " +
+                           std::to_string(first->second) + ")");
     l.covariance = variances.asDiagonal();
     l.times_seen = static_cast<std::size_t>(times_seen);
     landmarks.push_back(l);

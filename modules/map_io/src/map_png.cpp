@@ -42,13 +42,10 @@ struct Drawn {
 // (column, row). Returns which of them had something to draw.
 template <typename PixelOf>
 Drawn DrawTrajectoryAndLandmarks(Canvas& canvas, const std::vector<Pose2>& trajectory,
-                                 const std::vector<PngLandmark>& landmarks, double pixels_per_meter,
-                                 int line_radius, double limit, PixelOf&& pixel_of,
-                                 const std::vector<PngSegment>& segments = {}) {
+                                 const std::vector<PngLandmark>& landmarks, double pixels_per_meter, int line_radius,
+                                 double limit, PixelOf&& pixel_of, const std::vector<PngSegment>& segments = {}) {
   Drawn drawn;
-  const auto inside = [&](const Eigen::Vector2d& p) {
-    return std::abs(p.x()) < limit && std::abs(p.y()) < limit;
-  };
+  const auto inside = [&](const Eigen::Vector2d& p) { return std::abs(p.x()) < limit && std::abs(p.y()) < limit; };
   bool have_previous = false;
   Eigen::Vector2i previous;
   for (const Pose2& pose : trajectory) {
@@ -120,15 +117,13 @@ std::string LengthLabel(double meters) {
 
 // The band under a map `map_width` pixels wide at `pixels_per_meter`: the scale bar and the legend
 // entries of what was drawn, placed in rows, and the band's size.
-Band LayoutBand(int map_width, const PngStyle& style, double pixels_per_meter,
-                const Drawn& drawn) {
+Band LayoutBand(int map_width, const PngStyle& style, double pixels_per_meter, const Drawn& drawn) {
   Band band;
   const int u = band.scale = style.font_scale;
   const double bar_meters = ScaleBarMeters(map_width / pixels_per_meter);
   band.bar_pixels = std::max(1, static_cast<int>(std::lround(bar_meters * pixels_per_meter)));
   const std::string label = LengthLabel(bar_meters);
-  band.items.push_back(
-      {Entry::kScaleBar, label, band.bar_pixels + (kGapUnits + internal::TextWidth(label)) * u});
+  band.items.push_back({Entry::kScaleBar, label, band.bar_pixels + (kGapUnits + internal::TextWidth(label)) * u});
   const auto add = [&](Entry entry, const char* word) {
     band.items.push_back({entry, word, (kSwatchUnits + kGapUnits + internal::TextWidth(word)) * u});
   };
@@ -204,8 +199,7 @@ double ScaleBarMeters(double width_meters) {
   return power;  // not reached: power <= quarter
 }
 
-PngWindow ComputePngWindow(const OccupancyGrid& grid,
-                           const std::vector<Pose2>& trajectory_map_from_robot) {
+PngWindow ComputePngWindow(const OccupancyGrid& grid, const std::vector<Pose2>& trajectory_map_from_robot) {
   CellBox box = grid.known_bounds();
   // Poses beyond the representable square cannot be drawn; they are left out of the window.
   const double limit = 32767.0 * grid.resolution_meters();
@@ -221,11 +215,9 @@ PngWindow ComputePngWindow(const OccupancyGrid& grid,
     box = {x0, y0, x1 - x0 + 1, y1 - y0 + 1};
   }
   if (box.empty()) box = {0, 0, 1, 1};
-  const int margin =
-      std::max(2, static_cast<int>(std::ceil(kPngMarginMeters / grid.resolution_meters())));
+  const int margin = std::max(2, static_cast<int>(std::ceil(kPngMarginMeters / grid.resolution_meters())));
   PngWindow window;
-  window.cells = {box.min_cx - margin, box.min_cy - margin, box.width + 2 * margin,
-                  box.height + 2 * margin};
+  window.cells = {box.min_cx - margin, box.min_cy - margin, box.width + 2 * margin, box.height + 2 * margin};
   const int longest = std::max(window.cells.width, window.cells.height);
   window.cells_per_pixel = (longest + kPngMaxPixels - 1) / kPngMaxPixels;
   const int s = window.cells_per_pixel;
@@ -284,8 +276,7 @@ std::string EncodeWithBand(const Canvas& map, const Band& band) {
 
 void WriteTrajectoryPng(const std::string& path, const std::vector<Pose2>& trajectory,
                         const std::vector<PngLandmark>& landmarks, double meters_per_pixel) {
-  if (!(meters_per_pixel > 0.0))
-    throw std::invalid_argument("WriteTrajectoryPng: meters_per_pixel must be > 0");
+  if (!(meters_per_pixel > 0.0)) throw std::invalid_argument("WriteTrajectoryPng: meters_per_pixel must be > 0");
   const double limit = 1e7;
   Eigen::Vector2d low = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
   Eigen::Vector2d high = -low;
@@ -316,8 +307,7 @@ void WriteTrajectoryPng(const std::string& path, const std::vector<Pose2>& traje
   io::WriteFileAtomically(path, EncodeWithBand(map, band));
 }
 
-void WritePng(const std::string& path, const OccupancyGrid& grid,
-              const std::vector<Pose2>& trajectory_map_from_robot,
+void WritePng(const std::string& path, const OccupancyGrid& grid, const std::vector<Pose2>& trajectory_map_from_robot,
               const std::vector<PngLandmark>& landmarks, const std::vector<PngSegment>& segments) {
   const PngWindow window = ComputePngWindow(grid, trajectory_map_from_robot);
   const CellBox& cells = window.cells;
@@ -334,8 +324,7 @@ void WritePng(const std::string& path, const OccupancyGrid& grid,
   };
   const Drawn drawn =
       DrawTrajectoryAndLandmarks(map, trajectory_map_from_robot, landmarks, inverse_resolution / s,
-                                 style.line_radius_pixels, 32767.0 * grid.resolution_meters(),
-                                 pixel_of, segments);
+                                 style.line_radius_pixels, 32767.0 * grid.resolution_meters(), pixel_of, segments);
   const Band band = LayoutBand(window.width_pixels, style, inverse_resolution / s, drawn);
   io::WriteFileAtomically(path, EncodeWithBand(map, band));
 }

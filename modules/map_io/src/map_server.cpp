@@ -30,8 +30,7 @@ namespace {
 std::string FormatNumber(double value) {
   char buffer[64];
   for (int precision = 1; precision <= 17; ++precision) {
-    const auto result = std::to_chars(buffer, buffer + sizeof(buffer), value,
-                                      std::chars_format::general, precision);
+    const auto result = std::to_chars(buffer, buffer + sizeof(buffer), value, std::chars_format::general, precision);
     double back = 0.0;
     std::from_chars(buffer, result.ptr, back);
     if (std::abs(back - value) <= 1e-12 * std::max(1.0, std::abs(value)) || precision == 17) {
@@ -97,17 +96,13 @@ std::string ImageReference(const std::string& pgm_path, const std::string& yaml_
 // for an empty value, which yaml-cpp places on the line after).
 class YamlValue {
  public:
-  YamlValue(const std::string& file, const std::string& key, const YAML::Node& value,
-            std::size_t key_line)
+  YamlValue(const std::string& file, const std::string& key, const YAML::Node& value, std::size_t key_line)
       : file_(file),
         key_(key),
         value_(value),
-        line_(value.IsNull() || value.Mark().line < 0 ? key_line
-                                                     : static_cast<std::size_t>(value.Mark().line + 1)) {}
+        line_(value.IsNull() || value.Mark().line < 0 ? key_line : static_cast<std::size_t>(value.Mark().line + 1)) {}
 
-  [[noreturn]] void Fail(const std::string& message) const {
-    throw InputError(file_, line_, key_ + ": " + message);
-  }
+  [[noreturn]] void Fail(const std::string& message) const { throw InputError(file_, line_, key_ + ": " + message); }
 
   // The scalar's text; a list, a mapping or no value is an error.
   std::string Text() const {
@@ -188,8 +183,7 @@ YAML::Node LoadYaml(const std::string& yaml_path) {
   } catch (const YAML::BadFile&) {
     throw InputError(yaml_path, 0, "cannot read the file");
   } catch (const YAML::Exception& e) {
-    throw InputError(yaml_path, e.mark.line >= 0 ? static_cast<std::size_t>(e.mark.line + 1) : 0,
-                     e.msg);
+    throw InputError(yaml_path, e.mark.line >= 0 ? static_cast<std::size_t>(e.mark.line + 1) : 0, e.msg);
   }
   if (!root.IsNull() && !root.IsMap()) {
     throw InputError(yaml_path, static_cast<std::size_t>(std::max(0, root.Mark().line + 1)),
@@ -206,8 +200,7 @@ void ParseYaml(const std::string& yaml_path, PgmYamlMap* map) {
     const std::size_t line = static_cast<std::size_t>(std::max(0, entry.first.Mark().line + 1));
     if (!entry.first.IsScalar()) throw InputError(yaml_path, line, "a key that is not a name");
     const std::string key = entry.first.Scalar();
-    if (!seen.emplace(key, line).second)
-      throw InputError(yaml_path, line, "duplicate key '" + key + "'");
+    if (!seen.emplace(key, line).second) throw InputError(yaml_path, line, "duplicate key '" + key + "'");
     ReadKey(key, YamlValue(yaml_path, key, entry.second, line), map, &image);
   }
   for (const char* required : {"image", "resolution", "origin"}) {
@@ -220,9 +213,8 @@ void ParseYaml(const std::string& yaml_path, PgmYamlMap* map) {
   }
   namespace fs = std::filesystem;
   const fs::path image_path(image);
-  map->image_path = image_path.is_absolute()
-                        ? image_path.string()
-                        : (fs::path(yaml_path).parent_path() / image_path).string();
+  map->image_path =
+      image_path.is_absolute() ? image_path.string() : (fs::path(yaml_path).parent_path() / image_path).string();
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -246,8 +238,7 @@ class PgmHeader {
       }
     }
     std::string token;
-    while (pos_ < data_.size() && !std::isspace(static_cast<unsigned char>(data_[pos_])) &&
-           data_[pos_] != '#') {
+    while (pos_ < data_.size() && !std::isspace(static_cast<unsigned char>(data_[pos_])) && data_[pos_] != '#') {
       token.push_back(data_[pos_++]);
     }
     if (token.empty()) Fail("truncated header");
@@ -260,8 +251,7 @@ class PgmHeader {
     const char* end = token.data() + token.size();
     const auto result = std::from_chars(token.data(), end, value);
     if (result.ec != std::errc() || result.ptr != end || value <= 0 || value > max_value) {
-      Fail(std::string(what) + ": expected an integer in [1, " + std::to_string(max_value) +
-           "], got '" + token + "'");
+      Fail(std::string(what) + ": expected an integer in [1, " + std::to_string(max_value) + "], got '" + token + "'");
     }
     return value;
   }
@@ -275,9 +265,7 @@ class PgmHeader {
   }
 
   std::size_t line() const { return line_; }
-  [[noreturn]] void Fail(const std::string& message) const {
-    throw InputError(path_, line_, message);
-  }
+  [[noreturn]] void Fail(const std::string& message) const { throw InputError(path_, line_, message); }
 
  private:
   const std::string& path_;
@@ -298,12 +286,11 @@ void ReadPgm(PgmYamlMap* map) {
   map->height = header.Integer("height", kMaxSide);
   const int max_value = header.Integer("maximum value (8-bit only)", 255);
   const std::size_t start = header.DataStart();
-  const std::size_t count =
-      static_cast<std::size_t>(map->width) * static_cast<std::size_t>(map->height);
+  const std::size_t count = static_cast<std::size_t>(map->width) * static_cast<std::size_t>(map->height);
   if (data.size() - start < count) {
-    throw InputError(path, 0,
-                     "pixel data: expected " + std::to_string(count) + " bytes, found " +
-                         std::to_string(data.size() - start));
+    throw InputError(
+        path, 0,
+        "pixel data: expected " + std::to_string(count) + " bytes, found " + std::to_string(data.size() - start));
   }
   map->cells.assign(count, Occupancy::kUnknown);
   const std::size_t width = static_cast<std::size_t>(map->width);
@@ -325,11 +312,9 @@ void ReadPgm(PgmYamlMap* map) {
 
 }  // namespace
 
-void WritePgmYaml(const OccupancyGrid& grid, const std::string& pgm_path,
-                  const std::string& yaml_path) {
+void WritePgmYaml(const OccupancyGrid& grid, const std::string& pgm_path, const std::string& yaml_path) {
   const CellBox box = ExportBox(grid);
-  std::string pgm =
-      "P5\n" + std::to_string(box.width) + " " + std::to_string(box.height) + "\n255\n";
+  std::string pgm = "P5\n" + std::to_string(box.width) + " " + std::to_string(box.height) + "\n255\n";
   pgm.reserve(pgm.size() + static_cast<std::size_t>(box.width) * box.height);
   for (int cy = box.max_cy(); cy >= box.min_cy; --cy) {  // row 0 = top = max y
     for (int cx = box.min_cx; cx <= box.max_cx(); ++cx) {

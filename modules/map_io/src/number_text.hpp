@@ -9,8 +9,7 @@ namespace raslam::map_io::internal {
 /// of the locale.
 inline std::string ExactNumber(double value) {
   char buffer[32];
-  return std::string(
-      buffer, std::to_chars(buffer, buffer + sizeof(buffer), value, std::chars_format::general).ptr);
+  return std::string(buffer, std::to_chars(buffer, buffer + sizeof(buffer), value, std::chars_format::general).ptr);
 }
 
 }  // namespace raslam::map_io::internal

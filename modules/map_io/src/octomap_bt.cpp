@@ -68,13 +68,13 @@ class BtNodeReader {
         continue;
       }
       if (depth + 1 != 16)
-        throw InputError(path_, 0, "a leaf above the finest depth: the tree was pruned, and raslam reads "
-                                   "the unpruned z = 0 layer it writes");
+        throw InputError(path_, 0,
+                         "a leaf above the finest depth: the tree was pruned, and raslam reads "
+                         "the unpruned z = 0 layer it writes");
       if (cz != 32768)
-        throw InputError(path_, 0, "a cell off the z = 0 layer (z key " + std::to_string(cz) +
-                                       "): not a 2-D map written by raslam");
-      cells_->push_back({static_cast<int>(cx) - 32768, static_cast<int>(cy) - 32768,
-                         bits == 2 ? occupied_ : free_});
+        throw InputError(
+            path_, 0, "a cell off the z = 0 layer (z key " + std::to_string(cz) + "): not a 2-D map written by raslam");
+      cells_->push_back({static_cast<int>(cx) - 32768, static_cast<int>(cy) - 32768, bits == 2 ? occupied_ : free_});
     }
     for (std::size_t k = 0; k < inner_count; ++k) {
       const unsigned child = inner[k], bit = 15 - depth;
@@ -102,8 +102,8 @@ OccupancyGrid GridForMap(const std::string& path, std::size_t line, double resol
     return OccupancyGrid(options);
   } catch (const std::invalid_argument& error) {
     const OccupancyGrid as_given(given);  // throws when `given` itself is invalid
-    throw InputError(path, line, "'res' " + ExactNumber(resolution) +
-                                     " does not suit the grid options: " + error.what());
+    throw InputError(path, line,
+                     "'res' " + ExactNumber(resolution) + " does not suit the grid options: " + error.what());
   }
 }
 
@@ -119,8 +119,7 @@ OccupancyGrid ReadBt(const std::string& path, OccupancyGridOptions options) {
   std::size_t resolution_line = 0;
   bool have_size = false;
   while (true) {
-    if (!std::getline(in, line))
-      throw InputError(path, line_number, "the header ends before its 'data' line");
+    if (!std::getline(in, line)) throw InputError(path, line_number, "the header ends before its 'data' line");
     ++line_number;
     if (line_number == 1 && line.rfind("# Octomap OcTree binary file", 0) != 0)
       throw InputError(path, 1, "not an OctoMap binary file (no '# Octomap OcTree binary file' line)");

@@ -47,8 +47,8 @@ std::string EncodePngRgb8(int width, int height, const std::vector<std::uint8_t>
   uLongf compressed_size = compressBound(static_cast<uLong>(filtered.size()));
   std::string compressed(compressed_size, '\0');
   if (compress2(reinterpret_cast<Bytef*>(compressed.data()), &compressed_size,
-                reinterpret_cast<const Bytef*>(filtered.data()),
-                static_cast<uLong>(filtered.size()), Z_DEFAULT_COMPRESSION) != Z_OK) {
+                reinterpret_cast<const Bytef*>(filtered.data()), static_cast<uLong>(filtered.size()),
+                Z_DEFAULT_COMPRESSION) != Z_OK) {
     throw std::runtime_error("EncodePngRgb8: zlib compress2 failed");
   }
   compressed.resize(compressed_size);

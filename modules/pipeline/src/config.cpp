@@ -2,14 +2,14 @@
 
 #include <charconv>
 #include <cmath>
-#include <cstdio>
 #include <cstdint>
+#include <cstdio>
 #include <functional>
 #include <map>
-#include <string>
-#include <utility>
 #include <sstream>
+#include <string>
 #include <string_view>
+#include <utility>
 #include <variant>
 #include <vector>
 
@@ -56,7 +56,7 @@ struct Binding {
   std::string section;  ///< dotted path of the section, e.g. "scan_match.icp"
   std::string key;
   Value value;
-  std::string unit;     ///< for the comment in ToYaml
+  std::string unit;  ///< for the comment in ToYaml
 };
 
 // The bindings of the motion estimate: preprocessing, odometry, scan matching.
@@ -80,14 +80,18 @@ std::vector<Binding> BindMotion(RunOptions& o) {
       {"odometry_gate", "min_interval_seconds", &og.min_interval_seconds, "s"},
       {"scan_match", "fuse_odometry", &s.fuse_odometry, "bool"},
       {"scan_match", "fuse_prediction", &s.fuse_prediction, "bool"},
-      {"scan_match", "prediction_translation_stddev_meters_per_second", &s.prediction_translation_stddev_meters_per_second, "m/s"},
-      {"scan_match", "prediction_rotation_stddev_radians_per_second", &s.prediction_rotation_stddev_radians_per_second, "rad/s"},
+      {"scan_match", "prediction_translation_stddev_meters_per_second",
+       &s.prediction_translation_stddev_meters_per_second, "m/s"},
+      {"scan_match", "prediction_rotation_stddev_radians_per_second", &s.prediction_rotation_stddev_radians_per_second,
+       "rad/s"},
       {"scan_match", "velocity_window_frames", &s.velocity_window_frames, "count"},
       {"scan_match", "gap_seconds", &s.gap_seconds, "s"},
       {"scan_match", "degenerate_stddev_meters", &s.degenerate_stddev_meters, "m"},
       {"scan_match", "degenerate_anisotropy", &s.degenerate_anisotropy, "ratio of stddevs, 0 = off"},
-      {"scan_match", "odometry_disagreement_chi2", &s.odometry_disagreement_chi2, "squared Mahalanobis distance, 0 = off"},
-      {"scan_match", "prediction_disagreement_chi2", &s.prediction_disagreement_chi2, "squared Mahalanobis distance, 0 = off"},
+      {"scan_match", "odometry_disagreement_chi2", &s.odometry_disagreement_chi2,
+       "squared Mahalanobis distance, 0 = off"},
+      {"scan_match", "prediction_disagreement_chi2", &s.prediction_disagreement_chi2,
+       "squared Mahalanobis distance, 0 = off"},
       {"scan_match", "max_discriminating_fraction", &s.max_discriminating_fraction, "fraction"},
       {"scan_match", "disagreement_margin_meters", &s.disagreement_margin_meters, "m"},
       {"scan_match", "moving_object_memory_seconds", &s.moving_object_memory_seconds, "s"},
@@ -100,13 +104,16 @@ std::vector<Binding> BindMotion(RunOptions& o) {
       {"scan_match.odometry_calibration", "prior_meters", &s.odometry_calibration.prior_meters, "m"},
       {"scan_match.odometry_calibration", "prior_radians", &s.odometry_calibration.prior_radians, "rad"},
       {"scan_match.odometry_calibration", "max_scale_error", &s.odometry_calibration.max_scale_error, "fraction"},
-      {"scan_match.odometry_calibration", "max_drift_radians_per_meter", &s.odometry_calibration.max_drift_radians_per_meter, "rad/m"},
+      {"scan_match.odometry_calibration", "max_drift_radians_per_meter",
+       &s.odometry_calibration.max_drift_radians_per_meter, "rad/m"},
       {"scan_match.odometry_calibration", "max_disagreement", &s.odometry_calibration.max_disagreement, "fraction"},
       {"scan_match", "gap_search_min_gain", &s.gap_search_min_gain, "fraction"},
       {"scan_match.icp", "max_correspondence_distance_meters", &i.max_correspondence_distance_meters, "m"},
-      {"scan_match.icp", "coarse_correspondence_distance_meters", &i.coarse_correspondence_distance_meters, "m, 0 = off"},
+      {"scan_match.icp", "coarse_correspondence_distance_meters", &i.coarse_correspondence_distance_meters,
+       "m, 0 = off"},
       {"scan_match.icp", "max_iterations", &i.max_iterations, "count"},
-      {"scan_match.icp", "weak_axis_keeps_guess_anisotropy", &i.weak_axis_keeps_guess_anisotropy, "ratio of stddevs, 0 = off"},
+      {"scan_match.icp", "weak_axis_keeps_guess_anisotropy", &i.weak_axis_keeps_guess_anisotropy,
+       "ratio of stddevs, 0 = off"},
       {"scan_match.icp", "transformation_epsilon", &i.transformation_epsilon, "squared transform change"},
       {"scan_match.icp", "min_points", &i.min_points, "count"},
       {"scan_match.icp", "inlier_distance_meters", &i.inlier_distance_meters, "m"},
@@ -240,7 +247,8 @@ std::vector<Binding> BindLoopClosure(RunOptions& o) {
       {"loop_closure", "max_loop_chi_square", &c.max_loop_chi_square, "chi-square, 3 dof"},
       {"loop_closure", "rebuild_shift_meters", &c.rebuild_shift_meters, "m"},
       {"loop_closure", "rebuild_shift_radians", &c.rebuild_shift_radians, "rad"},
-      {"loop_closure.icp", "coarse_correspondence_distance_meters", &c.icp.coarse_correspondence_distance_meters, "m, 0 = off"},
+      {"loop_closure.icp", "coarse_correspondence_distance_meters", &c.icp.coarse_correspondence_distance_meters,
+       "m, 0 = off"},
       {"loop_closure.icp", "max_correspondence_distance_meters", &c.icp.max_correspondence_distance_meters, "m"},
       {"loop_closure.icp", "inlier_distance_meters", &c.icp.inlier_distance_meters, "m"},
       {"loop_closure.icp", "min_inlier_fraction", &c.icp.min_inlier_fraction, "fraction"},
@@ -250,7 +258,8 @@ std::vector<Binding> BindLoopClosure(RunOptions& o) {
       {"loop_closure.icp", "min_points", &c.icp.min_points, "count"},
       {"loop_closure.icp", "point_to_line_iterations", &c.icp.point_to_line_iterations, "count, 0 = off"},
       {"loop_closure.icp", "point_to_line_huber_meters", &c.icp.point_to_line_huber_meters, "m"},
-      {"loop_closure.icp", "weak_axis_keeps_guess_anisotropy", &c.icp.weak_axis_keeps_guess_anisotropy, "ratio of stddevs, 0 = off"},
+      {"loop_closure.icp", "weak_axis_keeps_guess_anisotropy", &c.icp.weak_axis_keeps_guess_anisotropy,
+       "ratio of stddevs, 0 = off"},
       {"loop_closure.icp", "normal_radius_meters", &c.icp.normal_radius_meters, "m"},
       {"loop_closure.icp", "normal_max_neighbors", &c.icp.normal_max_neighbors, "count"},
       {"loop_closure.icp", "covariance_scale", &c.icp.covariance_scale, "factor"},
@@ -267,7 +276,8 @@ std::vector<Binding> BindLoopClosure(RunOptions& o) {
        "name"},
       {"loop_closure.optimizer", "kernel_width", &c.optimizer.kernel_width, "Mahalanobis distance"},
       {"loop_closure.optimizer", "max_iterations", &c.optimizer.max_iterations, "count"},
-      {"loop_closure.optimizer", "relative_chi_square_tolerance", &c.optimizer.relative_chi_square_tolerance, "fraction"},
+      {"loop_closure.optimizer", "relative_chi_square_tolerance", &c.optimizer.relative_chi_square_tolerance,
+       "fraction"},
       {"loop_closure.optimizer", "initial_lambda", &c.optimizer.initial_lambda, "relative damping"},
   };
 }
@@ -341,32 +351,31 @@ void Assign(const std::string& path, const std::string& name, const YAML::Node& 
           if constexpr (std::is_same_v<decltype(field), EnumField>) {
             return;  // handled above
           } else {
-          using T = std::remove_pointer_t<decltype(field)>;
-          if constexpr (std::is_same_v<T, std::size_t>) {
-            const long long v = node.as<long long>();
-            if (v < 0) throw InputError(path, LineOf(node), name + " must not be negative");
-            *field = static_cast<std::size_t>(v);
-          } else {
-            *field = node.as<T>();
-          }
+            using T = std::remove_pointer_t<decltype(field)>;
+            if constexpr (std::is_same_v<T, std::size_t>) {
+              const long long v = node.as<long long>();
+              if (v < 0) throw InputError(path, LineOf(node), name + " must not be negative");
+              *field = static_cast<std::size_t>(v);
+            } else {
+              *field = node.as<T>();
+            }
           }
         },
         value);
   } catch (const YAML::Exception&) {
-    throw InputError(path, LineOf(node), "'" + name + "': value '" + node.Scalar() +
-                                             "' has the wrong type");
+    throw InputError(path, LineOf(node), "'" + name + "': value '" + node.Scalar() + "' has the wrong type");
   }
 }
 
 void Walk(const std::string& path, const YAML::Node& node, const std::string& section,
           const std::map<std::string, Value>& fields, const std::map<std::string, bool>& sections) {
   if (!node.IsMap())
-    throw InputError(path, LineOf(node), "'" + (section.empty() ? "top level" : section) +
-                                             "' must be a mapping of option names");
+    throw InputError(path, LineOf(node),
+                     "'" + (section.empty() ? "top level" : section) + "' must be a mapping of option names");
   for (const auto& entry : node) {
     if (!entry.first.IsScalar())
-      throw InputError(path, LineOf(entry.first), "'" + (section.empty() ? "top level" : section) +
-                                                      "' has a key that is not an option name");
+      throw InputError(path, LineOf(entry.first),
+                       "'" + (section.empty() ? "top level" : section) + "' has a key that is not an option name");
     const std::string key = entry.first.Scalar();
     const std::string name = section.empty() ? key : section + "." + key;
     if (const auto field = fields.find(name); field != fields.end()) {
@@ -387,8 +396,7 @@ RunOptions LoadRunOptions(const std::string& path, const RunOptions& defaults) {
   std::map<std::string, bool> sections;
   for (const Binding& b : Bind(options)) {
     fields.emplace(b.section + "." + b.key, b.value);
-    for (std::size_t dot = b.section.find('.'); dot != std::string::npos;
-         dot = b.section.find('.', dot + 1))
+    for (std::size_t dot = b.section.find('.'); dot != std::string::npos; dot = b.section.find('.', dot + 1))
       sections[b.section.substr(0, dot)] = true;
     sections[b.section] = true;
   }
@@ -416,27 +424,27 @@ std::string ValueText(const Value& value) {
         if constexpr (std::is_same_v<decltype(field), EnumField>) {
           return;  // handled above
         } else {
-        using T = std::remove_pointer_t<decltype(field)>;
-        if constexpr (std::is_same_v<T, bool>) {
-          out << (*field ? "true" : "false");
-        } else if constexpr (std::is_same_v<T, double>) {
-          // YAML's names for the values to_chars writes as "inf" and "nan", which read back as
-          // strings.
-          if (std::isnan(*field)) {
-            out << ".nan";
-            return;
+          using T = std::remove_pointer_t<decltype(field)>;
+          if constexpr (std::is_same_v<T, bool>) {
+            out << (*field ? "true" : "false");
+          } else if constexpr (std::is_same_v<T, double>) {
+            // YAML's names for the values to_chars writes as "inf" and "nan", which read back as
+            // strings.
+            if (std::isnan(*field)) {
+              out << ".nan";
+              return;
+            }
+            if (std::isinf(*field)) {
+              out << (*field > 0 ? ".inf" : "-.inf");
+              return;
+            }
+            // The shortest text that reads back to the same double (0.1, not 0.10000000000000001).
+            char buffer[32];
+            const auto end = std::to_chars(buffer, buffer + sizeof buffer, *field).ptr;
+            out << std::string_view(buffer, static_cast<std::size_t>(end - buffer));
+          } else {
+            out << *field;
           }
-          if (std::isinf(*field)) {
-            out << (*field > 0 ? ".inf" : "-.inf");
-            return;
-          }
-          // The shortest text that reads back to the same double (0.1, not 0.10000000000000001).
-          char buffer[32];
-          const auto end = std::to_chars(buffer, buffer + sizeof buffer, *field).ptr;
-          out << std::string_view(buffer, static_cast<std::size_t>(end - buffer));
-        } else {
-          out << *field;
-        }
         }
       },
       value);
@@ -456,10 +464,8 @@ std::string ToYaml(const RunOptions& options) {
     const std::string default_text = ValueText(default_bindings[index++].value);
     const std::vector<std::string> parts = Split(b.section);
     std::size_t common = 0;
-    while (common < parts.size() && common < open_parts.size() && parts[common] == open_parts[common])
-      ++common;
-    for (std::size_t k = common; k < parts.size(); ++k)
-      out << std::string(2 * k, ' ') << parts[k] << ":\n";
+    while (common < parts.size() && common < open_parts.size() && parts[common] == open_parts[common]) ++common;
+    for (std::size_t k = common; k < parts.size(); ++k) out << std::string(2 * k, ' ') << parts[k] << ":\n";
     open_parts = parts;
     const std::string text = ValueText(b.value);
     out << std::string(2 * parts.size(), ' ') << b.key << ": " << text << "  # " << b.unit;

@@ -23,8 +23,7 @@ void GridRefineStage::ProcessFrame(Frame& frame) {
     return;
   }
   const PoseGaussian registered = RegisteredPose(frame);
-  const grid::LikelihoodFieldMatch match =
-      matcher_.Match(*grid_, frame.points_robot, registered.mean, &registered);
+  const grid::LikelihoodFieldMatch match = matcher_.Match(*grid_, frame.points_robot, registered.mean, &registered);
   frame.correction.map_matched = match.accepted;
   frame.correction.failure = match.failure;
   if (match.accepted) frame.map_from_robot.mean = match.map_from_robot;
@@ -47,8 +46,7 @@ void FeatureMapUpdateStage::ProcessFrame(Frame& frame) {
   // after the filter associated (relocalization), associate here, at the final pose.
   if (frame.feature_associations.size() != frame.features.size() || frame.belief_reset)
     frame.feature_associations = features_->Associate(frame.features, frame.map_from_robot);
-  features_->Update(frame.features, frame.feature_associations, frame.map_from_robot,
-                    frame.robot_from_laser);
+  features_->Update(frame.features, frame.feature_associations, frame.map_from_robot, frame.robot_from_laser);
 }
 
 FeatureExtractionStage::FeatureExtractionStage(const FeatureExtractionOptions& options)
@@ -74,8 +72,7 @@ MovingObjectFilterStage::MovingObjectFilterStage(std::shared_ptr<const grid::Occ
   if (!grid_) throw std::invalid_argument("MovingObjectFilterStage needs a grid");
   if (!(options.max_free_probability > 0.0 && options.max_free_probability < 0.5))
     throw std::invalid_argument("MovingObjectFilterOptions.max_free_probability must be in (0, 0.5)");
-  if (options.margin_cells < 0)
-    throw std::invalid_argument("MovingObjectFilterOptions.margin_cells must be >= 0");
+  if (options.margin_cells < 0) throw std::invalid_argument("MovingObjectFilterOptions.margin_cells must be >= 0");
   max_log_odds_ = std::log(options.max_free_probability / (1.0 - options.max_free_probability));
 }
 

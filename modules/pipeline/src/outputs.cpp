@@ -26,9 +26,8 @@ void StageMaps(io::StagedOutputs& outputs, const RunSummary& summary) {
       if (l.confirmed()) landmarks.push_back({l.position, l.radius_meters});
   }
   if (!summary.grid) {  // an input without raw scans has no occupancy map: path and landmarks
-    outputs.Stage("map.png", [&](const std::string& path) {
-      map_io::WriteTrajectoryPng(path, summary.robot_path, landmarks);
-    });
+    outputs.Stage("map.png",
+                  [&](const std::string& path) { map_io::WriteTrajectoryPng(path, summary.robot_path, landmarks); });
     return;
   }
   std::vector<map_io::PngSegment> loops;
@@ -43,16 +42,15 @@ void StageMaps(io::StagedOutputs& outputs, const RunSummary& summary) {
   const grid::OccupancyGrid& map = *summary.grid;
   map_io::WritePgmYaml(map, outputs.Stage("map.pgm"), outputs.Stage("map.yaml"));
   outputs.Stage("map.bt", [&](const std::string& path) { map_io::WriteBt(map, path); });
-  outputs.Stage("map.png", [&](const std::string& path) {
-    map_io::WritePng(path, map, summary.robot_path, landmarks, loops);
-  });
+  outputs.Stage("map.png",
+                [&](const std::string& path) { map_io::WritePng(path, map, summary.robot_path, landmarks, loops); });
 }
 
 }  // namespace
 
 std::string OptionsYaml(const RunOptions& options) {
-  std::string text = "# the options of this run (raslam run --config reads this file)\n# mode: " +
-                     ToString(options.mode) + "\n";
+  std::string text =
+      "# the options of this run (raslam run --config reads this file)\n# mode: " + ToString(options.mode) + "\n";
   if (options.start_map_from_robot) {
     const Pose2& s = *options.start_map_from_robot;
     char line[128];
@@ -66,7 +64,8 @@ void StageRunOutputs(io::StagedOutputs& outputs, const RunSummary& summary, cons
   outputs.Stage("trajectory.tum", [&](const std::string& path) { io::WriteTum(path, summary.laser_trajectory); });
   outputs.Stage("options.yaml", [&](const std::string& path) { io::WriteFileAtomically(path, OptionsYaml(options)); });
   if (options.mode == Mode::kLocalize && summary.grid) {
-    outputs.Stage("map.png", [&](const std::string& path) { map_io::WritePng(path, *summary.grid, summary.robot_path); });
+    outputs.Stage("map.png",
+                  [&](const std::string& path) { map_io::WritePng(path, *summary.grid, summary.robot_path); });
   } else {
     StageMaps(outputs, summary);
   }

@@ -59,7 +59,8 @@ ModePipeline MakeLocalizePipeline(const RunOptions& options, const PriorMap* map
   pipeline.Add(std::make_unique<PreprocessStage>(options.preprocess));
   AddStagesAt(StagePoint::kAfterPreprocessing, plugins, pipeline);
   pipeline.Add(std::make_unique<MotionStage>(scan_match, options.odometry_noise, options.odometry_gate, submap))
-      .Add(std::make_unique<GpfStage>(std::make_shared<gpf::Localizer>(map->grid, nullptr, options.localization, TermsOf(plugins))))
+      .Add(std::make_unique<GpfStage>(
+          std::make_shared<gpf::Localizer>(map->grid, nullptr, options.localization, TermsOf(plugins))))
       .Add(std::make_unique<RelocalizationStage>(mode.tracker));
   AddStagesAt(StagePoint::kAfterLocalization, plugins, pipeline);
   pipeline.Add(std::make_unique<SubmapUpdateStage>(submap));
@@ -79,8 +80,9 @@ ModePipeline MakePipeline(const RunOptions& options, const PriorMap* map, Plugin
   if (resume && (!map->grid || !options.grid_enabled))
     throw std::invalid_argument("going on mapping in a saved map needs its occupancy grid");
   if (resume && options.mode == Mode::kRaslamLc)
-    throw std::invalid_argument("mode raslam+lc cannot go on in a saved map: the saved run keeps no keyframe "
-                                "scans to rebuild the map from after a loop closure (use mode raslam)");
+    throw std::invalid_argument(
+        "mode raslam+lc cannot go on in a saved map: the saved run keeps no keyframe "
+        "scans to rebuild the map from after a loop closure (use mode raslam)");
   auto submap = std::make_shared<registration::LocalSubmap>(options.submap);
   std::shared_ptr<grid::OccupancyGrid> grid;
   if (resume) {
@@ -105,7 +107,8 @@ ModePipeline MakePipeline(const RunOptions& options, const PriorMap* map, Plugin
   if (options.mode == Mode::kIcpGrid && grid)
     pipeline.Add(std::make_unique<GridRefineStage>(grid, options.grid_refine));
   if (UsesFilter(options.mode))
-    pipeline.Add(std::make_unique<GpfStage>(std::make_shared<gpf::Localizer>(grid, features, options.localization, TermsOf(plugins))));
+    pipeline.Add(std::make_unique<GpfStage>(
+        std::make_shared<gpf::Localizer>(grid, features, options.localization, TermsOf(plugins))));
   if (resume) {
     mode.tracker = std::make_shared<relocalization::MapTracker>(grid, submap, options.relocalization,
                                                                 options.start_map_from_robot);
@@ -136,15 +139,15 @@ void ValidateRunOptions(const RunOptions& options) {
   const grid::LikelihoodFieldMatcher grid_refine(options.grid_refine);
   auto grid = std::make_shared<grid::OccupancyGrid>(options.grid);
   const relocalization::MapTracker tracker(grid, std::make_shared<registration::LocalSubmap>(options.submap),
-                                          options.relocalization, std::nullopt);
+                                           options.relocalization, std::nullopt);
 }
 
 RunSummary Run(FrameSource& source, const RunOptions& options, const Progress& progress, const PriorMap* map,
                Plugins* plugins) {
   Plugins none;
   Plugins& added = plugins ? *plugins : none;
-  std::unique_ptr<Slam> slam = map ? std::make_unique<Slam>(options, *map, std::move(added))
-                                   : std::make_unique<Slam>(options, std::move(added));
+  std::unique_ptr<Slam> slam =
+      map ? std::make_unique<Slam>(options, *map, std::move(added)) : std::make_unique<Slam>(options, std::move(added));
   Frame frame;
   while (source.Next(frame)) {
     slam->AddFrame(frame);

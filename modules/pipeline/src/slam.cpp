@@ -33,9 +33,7 @@ Slam::Slam(const RunOptions& options, Plugins plugins) : Slam(options, nullptr, 
 Slam::Slam(const RunOptions& options, const PriorMap& map, Plugins plugins) : Slam(options, &map, std::move(plugins)) {}
 
 Slam::Slam(const RunOptions& options, const std::string& saved_map_directory, Plugins plugins)
-    : Slam(options,
-           ReadSavedMap(saved_map_directory, options, UsesFilter(options.mode)),
-           std::move(plugins)) {}
+    : Slam(options, ReadSavedMap(saved_map_directory, options, UsesFilter(options.mode)), std::move(plugins)) {}
 
 Slam::Slam(const RunOptions& options, const PriorMap* map, Plugins plugins)
     : options_(options), mode_(MakePipeline(options, map, &plugins)), start_(std::chrono::steady_clock::now()) {}
@@ -87,8 +85,10 @@ PoseGaussian Slam::AddScan(const LaserScan& scan, double time_seconds) {
 }
 
 PoseGaussian Slam::AddLandmarks(const std::vector<FeatureObservation>& features, double time_seconds) {
-  if (mode_.grid) throw std::invalid_argument("Slam::AddLandmarks: a run without scans needs the grid off (grid_enabled)");
-  if (!mode_.features) throw std::invalid_argument("Slam::AddLandmarks: mode " + ToString(options_.mode) + " keeps no landmarks");
+  if (mode_.grid)
+    throw std::invalid_argument("Slam::AddLandmarks: a run without scans needs the grid off (grid_enabled)");
+  if (!mode_.features)
+    throw std::invalid_argument("Slam::AddLandmarks: mode " + ToString(options_.mode) + " keeps no landmarks");
   Frame frame = NewFrame(time_seconds);
   frame.features = features;
   AddFrame(frame);

@@ -9,8 +9,7 @@
 
 namespace raslam::pipeline {
 
-PreprocessStage::PreprocessStage(const PreprocessOptions& options)
-    : Stage("preprocess"), options_(options) {
+PreprocessStage::PreprocessStage(const PreprocessOptions& options) : Stage("preprocess"), options_(options) {
   if (!(options.min_range_meters >= 0.0))
     throw std::invalid_argument("PreprocessOptions.min_range_meters must be >= 0");
   if (!(options.max_range_meters > options.min_range_meters))

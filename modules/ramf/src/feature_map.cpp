@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
-#include <string>
 #include <stdexcept>
+#include <string>
 #include <tuple>
 
 #include <Eigen/Cholesky>
@@ -25,8 +25,7 @@ struct FeatureMap::Index {
 };
 
 FeatureMap::FeatureMap(const FeatureMapOptions& options) : options_(options), index_(std::make_unique<Index>()) {
-  if (!(options.gate_chi_square > 0.0))
-    throw std::invalid_argument("FeatureMapOptions.gate_chi_square must be > 0");
+  if (!(options.gate_chi_square > 0.0)) throw std::invalid_argument("FeatureMapOptions.gate_chi_square must be > 0");
   if (!(options.search_radius_meters > 0.0))
     throw std::invalid_argument("FeatureMapOptions.search_radius_meters must be > 0");
   if (options.confirm_observations < 1)
@@ -58,15 +57,14 @@ void FeatureMap::RebuildIndex() const {
   }
   if (!landmarks_.empty()) {
     const flann::Matrix<double> data(index_->positions.data(), landmarks_.size(), 2);
-    index_->tree = std::make_unique<flann::Index<flann::L2_Simple<double>>>(
-        data, flann::KDTreeSingleIndexParams(8));
+    index_->tree = std::make_unique<flann::Index<flann::L2_Simple<double>>>(data, flann::KDTreeSingleIndexParams(8));
     index_->tree->buildIndex();
   }
   index_stale_ = false;
 }
 
-void FeatureMap::ToMap(const FeatureObservation& o, const PoseGaussian& map_from_robot,
-                       Eigen::Vector2d* position, Eigen::Matrix2d* covariance) const {
+void FeatureMap::ToMap(const FeatureObservation& o, const PoseGaussian& map_from_robot, Eigen::Vector2d* position,
+                       Eigen::Matrix2d* covariance) const {
   const Pose2& x = map_from_robot.mean;
   const Eigen::Matrix2d rotation = x.rotation();
   *position = rotation * o.center_robot + x.translation();
@@ -80,20 +78,18 @@ void FeatureMap::ToMap(const FeatureObservation& o, const PoseGaussian& map_from
   pose_covariance(0, 0) = std::max(pose_covariance(0, 0), t2);
   pose_covariance(1, 1) = std::max(pose_covariance(1, 1), t2);
   pose_covariance(2, 2) = std::max(pose_covariance(2, 2), r2);
-  *covariance = rotation * o.covariance * rotation.transpose() +
-                jacobian * pose_covariance * jacobian.transpose();
+  *covariance = rotation * o.covariance * rotation.transpose() + jacobian * pose_covariance * jacobian.transpose();
 }
 
 double Landmark::radius_shape_variance() const {
   if (radius_updates_ == 0) return 0.0;
-  return std::max(0.0, (radius_squared_innovations_ - radius_predicted_variances_) /
-                           static_cast<double>(radius_updates_));
+  return std::max(0.0,
+                  (radius_squared_innovations_ - radius_predicted_variances_) / static_cast<double>(radius_updates_));
 }
 
 FeatureObservation FeatureMap::AsObservationOf(const FeatureObservation& o, const Landmark& landmark) {
   if (!(landmark.radius_variance > 0.0)) return o;
-  return GivenRadius(o, landmark.radius_meters,
-                     landmark.radius_variance + landmark.radius_shape_variance());
+  return GivenRadius(o, landmark.radius_meters, landmark.radius_variance + landmark.radius_shape_variance());
 }
 
 std::vector<long> FeatureMap::Associate(const std::vector<FeatureObservation>& observations,
@@ -136,9 +132,8 @@ std::vector<long> FeatureMap::Associate(const std::vector<FeatureObservation>& o
   return result;
 }
 
-void FeatureMap::Update(const std::vector<FeatureObservation>& observations,
-                        const std::vector<long>& associations, const PoseGaussian& map_from_robot,
-                        const Pose2& robot_from_laser) {
+void FeatureMap::Update(const std::vector<FeatureObservation>& observations, const std::vector<long>& associations,
+                        const PoseGaussian& map_from_robot, const Pose2& robot_from_laser) {
   if (associations.size() != observations.size())
     throw std::invalid_argument("FeatureMap::Update: one association per observation is needed");
   std::vector<bool> seen(landmarks_.size(), false);
@@ -149,36 +144,14 @@ void FeatureMap::Update(const std::vector<FeatureObservation>& observations,
   for (std::size_t i = 0; i < observations.size(); ++i) {
     const FeatureObservation& o = observations[i];
     const long a = associations[i];
-    if (a >= static_cast<long>(existing))
-      throw std::invalid_argument("FeatureMap::Update: association out of range");
+    if (a >= static_cast<long>(existing)) throw std::invalid_argument("FeatureMap::Update: association out of range");
     if (a >= 0) used[i] = AsObservationOf(o, landmarks_[static_cast<std::size_t>(a)]);
     Eigen::Vector2d z;
     Eigen::Matrix2d r;
     ToMap(used[i], map_from_robot, &z, &r);
     if (a >= 0) {
-      // AMF: the observation measures the landmark position directly (H = I).
       Landmark& l = landmarks_[static_cast<std::size_t>(a)];
-      const Eigen::Matrix2d gain = l.covariance * (l.covariance + r).inverse();
-      l.position += gain * (z - l.position);
-      l.covariance = (Eigen::Matrix2d::Identity() - gain) * l.covariance;
-      l.covariance = 0.5 * (l.covariance + l.covariance.transpose()).eval();
-      const double floor = options_.min_landmark_stddev_meters * options_.min_landmark_stddev_meters;
-      l.covariance(0, 0) = std::max(l.covariance(0, 0), floor);
-      l.covariance(1, 1) = std::max(l.covariance(1, 1), floor);
-      ++l.times_seen;
-      if (l.radius_variance > 0.0 && o.radius_variance > 0.0) {
-        const double innovation = o.radius_meters - l.radius_meters;
-        const double noise = o.radius_variance + l.radius_shape_variance();
-        l.radius_squared_innovations_ += innovation * innovation;
-        l.radius_predicted_variances_ += o.radius_variance + l.radius_variance;
-        ++l.radius_updates_;
-        const double radius_gain = l.radius_variance / (l.radius_variance + noise);
-        l.radius_meters += radius_gain * innovation;
-        l.radius_variance *= 1.0 - radius_gain;
-      } else {
-        l.radius_meters += (o.radius_meters - l.radius_meters) / static_cast<double>(l.times_seen);
-      }
-      if (l.times_seen >= options_.confirm_observations) l.confirmed_ = true;
+      UpdateLandmark(o, z, r, &l);
       seen[static_cast<std::size_t>(a)] = true;
       seen_ids.emplace_back(l.id, i);
     } else {
@@ -194,7 +167,40 @@ void FeatureMap::Update(const std::vector<FeatureObservation>& observations,
       seen_ids.emplace_back(l.id, i);
     }
   }
-  // RMF: every pair seen together measures its distance, in the robot frame.
+  UpdatePairs(seen_ids, used);
+  CountMisses(seen, existing, map_from_robot.mean * robot_from_laser);
+  index_stale_ = true;
+  ++updates_;
+  if (options_.fusion_every_updates > 0 && updates_ % options_.fusion_every_updates == 0) Fuse();
+}
+
+void FeatureMap::UpdateLandmark(const FeatureObservation& o, const Eigen::Vector2d& z, const Eigen::Matrix2d& r,
+                                Landmark* l) const {
+  const Eigen::Matrix2d gain = l->covariance * (l->covariance + r).inverse();
+  l->position += gain * (z - l->position);
+  l->covariance = (Eigen::Matrix2d::Identity() - gain) * l->covariance;
+  l->covariance = 0.5 * (l->covariance + l->covariance.transpose()).eval();
+  const double floor = options_.min_landmark_stddev_meters * options_.min_landmark_stddev_meters;
+  l->covariance(0, 0) = std::max(l->covariance(0, 0), floor);
+  l->covariance(1, 1) = std::max(l->covariance(1, 1), floor);
+  ++l->times_seen;
+  if (l->radius_variance > 0.0 && o.radius_variance > 0.0) {
+    const double innovation = o.radius_meters - l->radius_meters;
+    const double noise = o.radius_variance + l->radius_shape_variance();
+    l->radius_squared_innovations_ += innovation * innovation;
+    l->radius_predicted_variances_ += o.radius_variance + l->radius_variance;
+    ++l->radius_updates_;
+    const double radius_gain = l->radius_variance / (l->radius_variance + noise);
+    l->radius_meters += radius_gain * innovation;
+    l->radius_variance *= 1.0 - radius_gain;
+  } else {
+    l->radius_meters += (o.radius_meters - l->radius_meters) / static_cast<double>(l->times_seen);
+  }
+  if (l->times_seen >= options_.confirm_observations) l->confirmed_ = true;
+}
+
+void FeatureMap::UpdatePairs(const std::vector<std::pair<long, std::size_t>>& seen_ids,
+                             const std::vector<FeatureObservation>& used) {
   for (std::size_t p = 0; p < seen_ids.size(); ++p) {
     for (std::size_t q = p + 1; q < seen_ids.size(); ++q) {
       const FeatureObservation& a = used[seen_ids[p].second];
@@ -216,8 +222,10 @@ void FeatureMap::Update(const std::vector<FeatureObservation>& observations,
       ++pair.count;
     }
   }
-  // Misses: a landmark in front of the laser and in range that nobody saw.
-  const Pose2 laser_from_map = (map_from_robot.mean * robot_from_laser).inverse();
+}
+
+void FeatureMap::CountMisses(const std::vector<bool>& seen, std::size_t existing, const Pose2& map_from_laser) {
+  const Pose2 laser_from_map = map_from_laser.inverse();
   std::vector<long> removed;
   for (std::size_t j = 0; j < existing; ++j) {
     if (seen[j]) continue;
@@ -232,15 +240,12 @@ void FeatureMap::Update(const std::vector<FeatureObservation>& observations,
   if (!removed.empty()) {
     std::sort(removed.begin(), removed.end());
     const auto gone = [&](long id) { return std::binary_search(removed.begin(), removed.end(), id); };
-    landmarks_.erase(std::remove_if(landmarks_.begin(), landmarks_.end(),
-                                    [&](const Landmark& l) { return gone(l.id); }),
-                     landmarks_.end());
+    landmarks_.erase(
+        std::remove_if(landmarks_.begin(), landmarks_.end(), [&](const Landmark& l) { return gone(l.id); }),
+        landmarks_.end());
     for (auto it = pairs_.begin(); it != pairs_.end();)
       it = (gone(it->first.first) || gone(it->first.second)) ? pairs_.erase(it) : std::next(it);
   }
-  index_stale_ = true;
-  ++updates_;
-  if (options_.fusion_every_updates > 0 && updates_ % options_.fusion_every_updates == 0) Fuse();
 }
 
 void FeatureMap::MoveLandmark(std::size_t index, const Pose2& correction) {
@@ -325,7 +330,8 @@ void FeatureMap::AddSaved(const Landmark& landmark) {
   if (landmark.id < 0) throw std::invalid_argument("FeatureMap::AddSaved: negative landmark id");
   for (const Landmark& l : landmarks_)
     if (l.id == landmark.id)
-      throw std::invalid_argument("FeatureMap::AddSaved: landmark " + std::to_string(landmark.id) + " is already in the map");
+      throw std::invalid_argument("FeatureMap::AddSaved: landmark " + std::to_string(landmark.id) +
+                                  " is already in the map");
   const Eigen::LLT<Eigen::Matrix2d> factor(landmark.covariance);
   if (!landmark.position.allFinite() || factor.info() != Eigen::Success)
     throw std::invalid_argument("FeatureMap::AddSaved: landmark " + std::to_string(landmark.id) +

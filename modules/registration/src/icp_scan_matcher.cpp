@@ -6,12 +6,12 @@
 #include <stdexcept>
 #include <vector>
 
-#include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 #include <pcl/console/print.h>
 #include <pcl/registration/icp.h>
 #include <pcl/registration/transformation_estimation_2D.h>
 #include <pcl/search/kdtree.h>
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 
 #include "planar_grid_search.hpp"
 
@@ -74,9 +74,9 @@ class IcpScanMatcher::Impl {
   void SetTarget(const Cloud::ConstPtr& target) {
     target_ = target;
     tree_ = std::make_shared<internal::PlanarGridSearch>(
-        kGridCellMeters, std::max({options_.coarse_correspondence_distance_meters,
-                                   options_.max_correspondence_distance_meters,
-                                   options_.inlier_distance_meters, options_.normal_radius_meters}));
+        kGridCellMeters,
+        std::max({options_.coarse_correspondence_distance_meters, options_.max_correspondence_distance_meters,
+                  options_.inlier_distance_meters, options_.normal_radius_meters}));
     tree_->setInputCloud(target_);
     icp_.setInputTarget(target_);
     icp_.setSearchMethodTarget(tree_, /*force_no_recompute=*/true);
@@ -140,8 +140,7 @@ class IcpScanMatcher::Impl {
     return result;
   }
 
-  Discrimination Discriminate(const Cloud& source, const Pose2& match, const Pose2& alternative,
-                              double margin_meters) {
+  Discrimination Discriminate(const Cloud& source, const Pose2& match, const Pose2& alternative, double margin_meters) {
     Discrimination out;
     if (!tree_) return out;
     tree_->SetSearchRadius(options_.inlier_distance_meters);
@@ -156,8 +155,8 @@ class IcpScanMatcher::Impl {
       ++line_inliers;
       const PointT& t = target_->points[index_[0]];
       const Eigen::Vector2d& n = *Normal(index_[0]);
-      const double residual = n.x() * (ca * p.x - sa * p.y + alternative.x() - t.x) +
-                              n.y() * (sa * p.x + ca * p.y + alternative.y() - t.y);
+      const double residual =
+          n.x() * (ca * p.x - sa * p.y + alternative.x() - t.x) + n.y() * (sa * p.x + ca * p.y + alternative.y() - t.y);
       if (std::abs(residual) - std::abs(term.residual) > margin_meters) telling.emplace_back(t.x, t.y);
     }
     if (line_inliers == 0 || telling.empty()) return out;
@@ -270,8 +269,7 @@ class IcpScanMatcher::Impl {
     result->inlier_fraction = static_cast<double>(inliers) / static_cast<double>(source.size());
     result->fitness_square_meters = inliers > 0 ? sum_sq_distance / static_cast<double>(inliers) : 0.0;
 
-    const Eigen::Vector3d floor(options_.min_translation_stddev_meters,
-                                options_.min_translation_stddev_meters,
+    const Eigen::Vector3d floor(options_.min_translation_stddev_meters, options_.min_translation_stddev_meters,
                                 options_.min_rotation_stddev_radians);
     Eigen::Matrix3d covariance = floor.cwiseAbs2().asDiagonal();
     if (line_inliers > 3) {
@@ -279,8 +277,7 @@ class IcpScanMatcher::Impl {
       // Eigen-decompose so that a direction the scan does not constrain (a corridor's axis) gets
       // a large but finite variance, at most covariance_scale (m² or rad²), not an infinite one.
       Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(hessian);
-      const Eigen::Vector3d inverse_eigenvalues =
-          eigen.eigenvalues().cwiseMax(variance).cwiseInverse();
+      const Eigen::Vector3d inverse_eigenvalues = eigen.eigenvalues().cwiseMax(variance).cwiseInverse();
       covariance += options_.covariance_scale * variance * eigen.eigenvectors() * inverse_eigenvalues.asDiagonal() *
                     eigen.eigenvectors().transpose();
     } else {
@@ -318,8 +315,7 @@ class IcpScanMatcher::Impl {
       std::vector<int> neighbors;
       std::vector<float> sq_distances;
       normal_state_[i] = NormalState::kInvalid;
-      const int found = tree_->radiusSearch(target_->points[i], options_.normal_radius_meters,
-                                            neighbors, sq_distances,
+      const int found = tree_->radiusSearch(target_->points[i], options_.normal_radius_meters, neighbors, sq_distances,
                                             static_cast<unsigned int>(options_.normal_max_neighbors));
       if (found >= 4) {
         Eigen::Vector2d mean = Eigen::Vector2d::Zero();
@@ -357,21 +353,21 @@ class IcpScanMatcher::Impl {
 
 IcpScanMatcher::IcpScanMatcher(const IcpOptions& options) : options_(options) {
   RequireOption(kOptions, options.max_correspondence_distance_meters > 0.0, "max_correspondence_distance_meters",
-          "> 0");
-  RequireOption(kOptions, options.coarse_correspondence_distance_meters >= 0.0,
-          "coarse_correspondence_distance_meters", ">= 0");
+                "> 0");
+  RequireOption(kOptions, options.coarse_correspondence_distance_meters >= 0.0, "coarse_correspondence_distance_meters",
+                ">= 0");
   RequireOption(kOptions, options.max_iterations > 0, "max_iterations", "> 0");
   RequireOption(kOptions, options.transformation_epsilon >= 0.0, "transformation_epsilon", ">= 0");
   RequireOption(kOptions, options.min_points >= 3, "min_points", ">= 3");
   RequireOption(kOptions, options.inlier_distance_meters > 0.0, "inlier_distance_meters", "> 0");
   RequireOption(kOptions, options.min_inlier_fraction >= 0.0 && options.min_inlier_fraction <= 1.0,
-          "min_inlier_fraction", "in [0, 1]");
+                "min_inlier_fraction", "in [0, 1]");
   RequireOption(kOptions, options.max_fitness_square_meters > 0.0, "max_fitness_square_meters", "> 0");
   RequireOption(kOptions, options.point_to_line_iterations >= 0, "point_to_line_iterations", ">= 0");
   RequireOption(kOptions, options.point_to_line_huber_meters > 0.0, "point_to_line_huber_meters", "> 0");
   RequireOption(kOptions,
                 options.weak_axis_keeps_guess_anisotropy == 0.0 || options.weak_axis_keeps_guess_anisotropy >= 1.0,
-          "weak_axis_keeps_guess_anisotropy", "0 or >= 1");
+                "weak_axis_keeps_guess_anisotropy", "0 or >= 1");
   RequireOption(kOptions, options.normal_radius_meters > 0.0, "normal_radius_meters", "> 0");
   RequireOption(kOptions, options.normal_max_neighbors >= 4, "normal_max_neighbors", ">= 4");
   RequireOption(kOptions, options.covariance_scale > 0.0, "covariance_scale", "> 0");

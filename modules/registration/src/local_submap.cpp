@@ -7,8 +7,7 @@
 
 namespace raslam::registration {
 
-LocalSubmap::LocalSubmap(const LocalSubmapOptions& options)
-    : options_(options), cloud_(new Cloud) {
+LocalSubmap::LocalSubmap(const LocalSubmapOptions& options) : options_(options), cloud_(new Cloud) {
   if (options.max_scans < 1) throw std::invalid_argument("LocalSubmapOptions.max_scans must be >= 1");
   if (options.min_translation_meters < 0.0)
     throw std::invalid_argument("LocalSubmapOptions.min_translation_meters must be >= 0");

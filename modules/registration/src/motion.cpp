@@ -13,8 +13,7 @@ namespace raslam::registration {
 
 void Validate(const OdometryNoiseOptions& o) {
   const auto require_non_negative = [](double value, const char* field) {
-    if (!(value >= 0.0))
-      throw std::invalid_argument(std::string("OdometryNoiseOptions.") + field + " must be >= 0");
+    if (!(value >= 0.0)) throw std::invalid_argument(std::string("OdometryNoiseOptions.") + field + " must be >= 0");
   };
   require_non_negative(o.translation_stddev_per_meter, "translation_stddev_per_meter");
   require_non_negative(o.translation_stddev_per_radian_meters, "translation_stddev_per_radian_meters");
@@ -34,15 +33,12 @@ PoseGaussian OdometryIncrement(const Pose2& odom_from_previous, const Pose2& odo
   const double turn = std::abs(increment.mean.theta());
   const double translation_stddev =
       std::max(noise.min_translation_stddev_meters,
-               noise.translation_stddev_per_meter * distance +
-                   noise.translation_stddev_per_radian_meters * turn);
+               noise.translation_stddev_per_meter * distance + noise.translation_stddev_per_radian_meters * turn);
   const double rotation_stddev =
       std::max(noise.min_rotation_stddev_radians,
-               noise.rotation_stddev_per_meter_radians * distance +
-                   noise.rotation_stddev_per_radian * turn);
+               noise.rotation_stddev_per_meter_radians * distance + noise.rotation_stddev_per_radian * turn);
   increment.covariance = Eigen::Vector3d(translation_stddev * translation_stddev,
-                                         translation_stddev * translation_stddev,
-                                         rotation_stddev * rotation_stddev)
+                                         translation_stddev * translation_stddev, rotation_stddev * rotation_stddev)
                              .asDiagonal();
   return increment;
 }
@@ -54,8 +50,7 @@ PoseGaussian FuseIndependent(const PoseGaussian& a, const PoseGaussian& b) {
   fused.covariance = (info_a + info_b).inverse();
   Eigen::Vector3d mean_b = b.mean.vector();
   mean_b.z() = a.mean.theta() + NormalizeAngle(b.mean.theta() - a.mean.theta());
-  const Eigen::Vector3d mean =
-      fused.covariance * (info_a * a.mean.vector() + info_b * mean_b);  // Lu & Milios 1997
+  const Eigen::Vector3d mean = fused.covariance * (info_a * a.mean.vector() + info_b * mean_b);  // Lu & Milios 1997
   fused.mean = Pose2::FromVector(mean);
   fused.covariance = 0.5 * (fused.covariance + fused.covariance.transpose());
   return fused;

@@ -11,24 +11,32 @@ namespace raslam::registration {
 
 void Validate(const OdometryGateOptions& gate) {
   RequireOption("OdometryGateOptions", gate.max_speed_meters_per_second > 0.0, "max_speed_meters_per_second", "> 0");
-  RequireOption("OdometryGateOptions", gate.max_turn_rate_radians_per_second > 0.0, "max_turn_rate_radians_per_second", "> 0");
+  RequireOption("OdometryGateOptions", gate.max_turn_rate_radians_per_second > 0.0, "max_turn_rate_radians_per_second",
+                "> 0");
   RequireOption("OdometryGateOptions", gate.min_interval_seconds > 0.0, "min_interval_seconds", "> 0");
 }
 
 void Validate(const ScanMatchOptions& options) {
-  RequireOption("ScanMatchOptions", options.prediction_translation_stddev_meters_per_second > 0.0, "prediction_translation_stddev_meters_per_second", "> 0");
-  RequireOption("ScanMatchOptions", options.prediction_rotation_stddev_radians_per_second > 0.0, "prediction_rotation_stddev_radians_per_second", "> 0");
+  RequireOption("ScanMatchOptions", options.prediction_translation_stddev_meters_per_second > 0.0,
+                "prediction_translation_stddev_meters_per_second", "> 0");
+  RequireOption("ScanMatchOptions", options.prediction_rotation_stddev_radians_per_second > 0.0,
+                "prediction_rotation_stddev_radians_per_second", "> 0");
   RequireOption("ScanMatchOptions", options.velocity_window_frames >= 1, "velocity_window_frames", ">= 1");
   RequireOption("ScanMatchOptions", options.gap_seconds > 0.0, "gap_seconds", "> 0");
   RequireOption("ScanMatchOptions", options.gap_search_step_radians >= 0.0, "gap_search_step_radians", ">= 0");
   RequireOption("ScanMatchOptions", options.gap_search_min_gain >= 0.0, "gap_search_min_gain", ">= 0");
   RequireOption("ScanMatchOptions", options.degenerate_stddev_meters > 0.0, "degenerate_stddev_meters", "> 0");
-  RequireOption("ScanMatchOptions", options.degenerate_anisotropy == 0.0 || options.degenerate_anisotropy >= 1.0, "degenerate_anisotropy", "0 or >= 1");
+  RequireOption("ScanMatchOptions", options.degenerate_anisotropy == 0.0 || options.degenerate_anisotropy >= 1.0,
+                "degenerate_anisotropy", "0 or >= 1");
   RequireOption("ScanMatchOptions", options.odometry_disagreement_chi2 >= 0.0, "odometry_disagreement_chi2", ">= 0");
-  RequireOption("ScanMatchOptions", options.max_discriminating_fraction >= 0.0 && options.max_discriminating_fraction <= 1.0, "max_discriminating_fraction", "in [0, 1]");
+  RequireOption("ScanMatchOptions",
+                options.max_discriminating_fraction >= 0.0 && options.max_discriminating_fraction <= 1.0,
+                "max_discriminating_fraction", "in [0, 1]");
   RequireOption("ScanMatchOptions", options.disagreement_margin_meters >= 0.0, "disagreement_margin_meters", ">= 0");
-  RequireOption("ScanMatchOptions", options.moving_object_memory_seconds >= 0.0, "moving_object_memory_seconds", ">= 0");
-  RequireOption("ScanMatchOptions", options.moving_object_max_extent_meters >= 0.0, "moving_object_max_extent_meters", ">= 0");
+  RequireOption("ScanMatchOptions", options.moving_object_memory_seconds >= 0.0, "moving_object_memory_seconds",
+                ">= 0");
+  RequireOption("ScanMatchOptions", options.moving_object_max_extent_meters >= 0.0, "moving_object_max_extent_meters",
+                ">= 0");
 }
 
 OdometryGate::OdometryGate(const OdometryNoiseOptions& noise, const OdometryGateOptions& gate)
@@ -48,8 +56,7 @@ void OdometryGate::Read(Frame& frame) {
   }
   if (previous_odom_from_robot_) {
     const Pose2 step = Between(*previous_odom_from_robot_, *frame.odom_from_robot);
-    const double interval =
-        std::max(frame.time_seconds - previous_time_seconds_, gate_.min_interval_seconds);
+    const double interval = std::max(frame.time_seconds - previous_time_seconds_, gate_.min_interval_seconds);
     if (step.translation().norm() > gate_.max_speed_meters_per_second * interval ||
         std::abs(NormalizeAngle(step.theta())) > gate_.max_turn_rate_radians_per_second * interval) {
       frame.odometry_fault = OdometryFault::kJump;
@@ -168,8 +175,7 @@ PoseGaussian MotionEstimator::Predict(const Frame& frame) const {
   const double dt = std::max({interval, mean_interval, 0.05});
   const double sigma_t = options_.prediction_translation_stddev_meters_per_second * dt;
   const double sigma_r = options_.prediction_rotation_stddev_radians_per_second * dt;
-  prediction.covariance = Eigen::Vector3d(sigma_t * sigma_t, sigma_t * sigma_t, sigma_r * sigma_r)
-                              .asDiagonal();
+  prediction.covariance = Eigen::Vector3d(sigma_t * sigma_t, sigma_t * sigma_t, sigma_r * sigma_r).asDiagonal();
   return prediction;
 }
 
@@ -239,9 +245,9 @@ bool MotionEstimator::TakeMatch(Frame& frame, const IcpScanMatcher::Cloud& sourc
   // The anisotropy test only with odometry: without it the weak match is the best there is,
   // unless the matcher kept the constant-velocity guess along a direction the scan does not
   // constrain (IcpOptions::weak_axis_keeps_guess_anisotropy).
-  std::optional<Eigen::Vector2d> axis = DegenerateTranslationAxis(
-      result->covariance, frame.odometry_increment ? options_.degenerate_anisotropy : 0.0,
-      options_.degenerate_stddev_meters);
+  std::optional<Eigen::Vector2d> axis =
+      DegenerateTranslationAxis(result->covariance, frame.odometry_increment ? options_.degenerate_anisotropy : 0.0,
+                                options_.degenerate_stddev_meters);
   const bool velocity_along_axis =
       !frame.odometry_increment && !result->guess_kept_along.isZero() && recent_poses_.size() >= 2;
   if (velocity_along_axis) axis = result->guess_kept_along;
@@ -277,9 +283,9 @@ bool MotionEstimator::TakeMatch(Frame& frame, const IcpScanMatcher::Cloud& sourc
 }
 
 std::optional<Eigen::Vector2d> MotionEstimator::MovesWithTheRobot(const Frame& frame,
-                                                                   const IcpScanMatcher::Cloud& source,
-                                                                   const Pose2& match_map_pose,
-                                                                   const PoseGaussian& matched, const Pose2& prior) {
+                                                                  const IcpScanMatcher::Cloud& source,
+                                                                  const Pose2& match_map_pose,
+                                                                  const PoseGaussian& matched, const Pose2& prior) {
   // A match and an odometry increment that cannot both be right, where only a few points tell
   // them apart: something in view moved with the robot (a person walking ahead in a corridor
   // holds the match still). Where most of the scan tells them apart, the odometry is wrong (a

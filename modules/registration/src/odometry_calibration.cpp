@@ -71,7 +71,8 @@ bool OdometryCalibration::Observe(const Pose2& odometry, const Pose2& matched) {
 
 void OdometryCalibration::StartFrame(const Pose2& previous_final_pose) {
   if (!options_.enabled) return;
-  if (span_ && (span_->odometry.translation().norm() >= kSpanMeters || std::abs(span_->odometry.theta()) >= kSpanRadians)) {
+  if (span_ &&
+      (span_->odometry.translation().norm() >= kSpanMeters || std::abs(span_->odometry.theta()) >= kSpanRadians)) {
     Observe(span_->odometry, Between(span_->start, previous_final_pose));
     span_.reset();
   }

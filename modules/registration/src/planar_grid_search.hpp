@@ -81,12 +81,15 @@ class PlanarGridSearch : public pcl::search::KdTree<pcl::PointXYZ> {
                      std::vector<float>& k_sqr_distances) const override {
     best_.clear();
     if (k > 0 && !points_.empty()) {
-      Search(query, [&](const Entry& e, float d2) {
-        if (static_cast<int>(best_.size()) == k && d2 >= best_.back().first) return;
-        const auto at = std::upper_bound(best_.begin(), best_.end(), std::make_pair(d2, e.index));
-        best_.insert(at, {d2, e.index});
-        if (static_cast<int>(best_.size()) > k) best_.pop_back();
-      }, [&]() { return static_cast<int>(best_.size()) == k ? best_.back().first : kInfinity; });
+      Search(
+          query,
+          [&](const Entry& e, float d2) {
+            if (static_cast<int>(best_.size()) == k && d2 >= best_.back().first) return;
+            const auto at = std::upper_bound(best_.begin(), best_.end(), std::make_pair(d2, e.index));
+            best_.insert(at, {d2, e.index});
+            if (static_cast<int>(best_.size()) > k) best_.pop_back();
+          },
+          [&]() { return static_cast<int>(best_.size()) == k ? best_.back().first : kInfinity; });
     }
     if (best_.empty() && k > 0) best_.emplace_back(kInfinity, 0);  // the sentinel, see above
     Copy(k_indices, k_sqr_distances);
@@ -100,9 +103,12 @@ class PlanarGridSearch : public pcl::search::KdTree<pcl::PointXYZ> {
     if (!points_.empty()) {
       const int rings = max_rings_;
       max_rings_ = std::max(rings, static_cast<int>(std::ceil(radius / cell_)));
-      Search(query, [&](const Entry& e, float d2) {
-        if (d2 <= r2) best_.emplace_back(d2, e.index);
-      }, [&]() { return r2; });
+      Search(
+          query,
+          [&](const Entry& e, float d2) {
+            if (d2 <= r2) best_.emplace_back(d2, e.index);
+          },
+          [&]() { return r2; });
       max_rings_ = rings;
     }
     if (max_nn > 0 && best_.size() > max_nn) {

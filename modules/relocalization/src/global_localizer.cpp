@@ -17,9 +17,9 @@ constexpr const char* kOptions = "GlobalLocalizerOptions";
 
 const GlobalLocalizerOptions& Validated(const GlobalLocalizerOptions& o) {
   RequireOption(kOptions, o.position_step_meters > 0.0 && std::isfinite(o.position_step_meters), "position_step_meters",
-          "positive");
+                "positive");
   RequireOption(kOptions, o.heading_step_radians > 0.0 && o.heading_step_radians <= M_PI, "heading_step_radians",
-          "in (0, pi]");
+                "in (0, pi]");
   RequireOption(kOptions, o.min_obstacle_distance_meters >= 0.0, "min_obstacle_distance_meters", ">= 0");
   RequireOption(kOptions, o.search_points >= 3, "search_points", ">= 3");
   RequireOption(kOptions, o.search_sigma_meters > 0.0, "search_sigma_meters", "positive");
@@ -96,7 +96,7 @@ struct ScoreField {
   int height;                        ///< cells
   double origin_x;                   ///< metres, the box's corner
   double origin_y;
-  double inverse_resolution;         ///< cells per metre
+  double inverse_resolution;  ///< cells per metre
 };
 
 ScoreField MakeScoreField(const grid::OccupancyGrid& grid, const grid::CellBox& known, double sigma_meters) {
@@ -159,7 +159,8 @@ std::vector<Candidate> BestCandidates(const Points& points, const std::vector<Ei
     const double c = std::cos(theta), s = std::sin(theta);
     for (std::size_t i = 0; i < points.size(); ++i)  // in cells, from the known box's corner
       rotated[i] = Eigen::Vector2d(c * points[i].x() - s * points[i].y() - field.origin_x,
-                                   s * points[i].x() + c * points[i].y() - field.origin_y) * inverse_resolution;
+                                   s * points[i].x() + c * points[i].y() - field.origin_y) *
+                   inverse_resolution;
     for (const Eigen::Vector2d& position : positions) {
       const double threshold = best.size() < keep ? -1.0 : best.top().score;
       const double score = ScorePlacement(field, rotated, position * inverse_resolution, threshold);
@@ -215,8 +216,7 @@ double MapAgreement(const grid::OccupancyGrid& grid, const Points& points_robot,
   return static_cast<double>(inliers) / static_cast<double>(points_robot.size());
 }
 
-GlobalLocalizer::GlobalLocalizer(std::shared_ptr<const grid::OccupancyGrid> grid,
-                                 const GlobalLocalizerOptions& options)
+GlobalLocalizer::GlobalLocalizer(std::shared_ptr<const grid::OccupancyGrid> grid, const GlobalLocalizerOptions& options)
     : grid_(std::move(grid)), options_(Validated(options)), refiner_(options.refine) {
   if (!grid_) throw std::invalid_argument("GlobalLocalizer: the grid is null");
 }
@@ -263,9 +263,9 @@ void GlobalLocalizer::Normalize() {
   const double log_total = std::log(total);
   for (Hypothesis& h : hypotheses_) h.log_weight -= log_total;  // now log probabilities
   const double drop = std::log(std::max(options_.drop_probability, 1e-300));
-  hypotheses_.erase(std::remove_if(hypotheses_.begin(), hypotheses_.end(),
-                                   [&](const Hypothesis& h) { return h.log_weight < drop; }),
-                    hypotheses_.end());
+  hypotheses_.erase(
+      std::remove_if(hypotheses_.begin(), hypotheses_.end(), [&](const Hypothesis& h) { return h.log_weight < drop; }),
+      hypotheses_.end());
   std::stable_sort(hypotheses_.begin(), hypotheses_.end(),
                    [](const Hypothesis& a, const Hypothesis& b) { return a.log_weight > b.log_weight; });
 }
@@ -303,8 +303,8 @@ std::optional<PoseGaussian> GlobalLocalizer::Update(const Points& points_robot, 
   const bool any_agrees = std::any_of(hypotheses_.begin(), hypotheses_.end(), [&](const Hypothesis& h) {
     return h.mean_recent_agreement() >= options_.min_agreement;
   });
-  const bool due = !last_search_time_seconds_ ||
-                   time_seconds - *last_search_time_seconds_ >= options_.research_interval_seconds;
+  const bool due =
+      !last_search_time_seconds_ || time_seconds - *last_search_time_seconds_ >= options_.research_interval_seconds;
   if (hypotheses_.empty() || (!any_agrees && due)) {
     std::vector<Hypothesis> found = Search(points_robot);
     if (!found.empty() || hypotheses_.empty()) {

@@ -77,7 +77,8 @@ void MapTracker::Track(Frame& frame) {
   }
   if (!tracking_) {
     const Pose2 increment = frame.previous_map_from_robot ? frame.increment.mean : Pose2();
-    if (const std::optional<PoseGaussian> found = localizer_.Update(frame.points_robot, increment, frame.time_seconds)) {
+    if (const std::optional<PoseGaussian> found =
+            localizer_.Update(frame.points_robot, increment, frame.time_seconds)) {
       Reset(frame, *found);
       agreement.reset();  // the pose moved
       tracking_ = true;
@@ -89,8 +90,8 @@ void MapTracker::Track(Frame& frame) {
     frame.localization = MapLocalization::kTracking;
   }
   frame.map_agreement = agreement ? *agreement
-                                   : MapAgreement(*grid_, frame.points_robot, frame.map_from_robot.mean,
-                                                  options_.global.inlier_distance_meters);
+                                  : MapAgreement(*grid_, frame.points_robot, frame.map_from_robot.mean,
+                                                 options_.global.inlier_distance_meters);
 }
 
 }  // namespace raslam::relocalization

@@ -34,33 +34,31 @@ void Validate(const SimulatorOptions& options, std::size_t waypoint_count) {
   RequireOption(kOptions, laser.angle_increment_radians > 0.0, "laser.angle_increment_radians", "> 0");
   RequireOption(kOptions, laser.max_range_meters > 0.0, "laser.max_range_meters", "> 0");
   RequireOption(kOptions, laser.no_return_range_meters >= laser.max_range_meters, "laser.no_return_range_meters",
-          ">= laser.max_range_meters");
+                ">= laser.max_range_meters");
   RequireOption(kOptions, laser.range_noise_stddev_meters >= 0.0, "laser.range_noise_stddev_meters", ">= 0");
   RequireOption(kOptions, laser.dropout_probability >= 0.0 && laser.dropout_probability <= 1.0,
-          "laser.dropout_probability", "in [0, 1]");
+                "laser.dropout_probability", "in [0, 1]");
   RequireOption(kOptions, laser.range_noise_fraction_of_range >= 0.0, "laser.range_noise_fraction_of_range", ">= 0");
   RequireOption(kOptions, laser.short_return_probability >= 0.0 && laser.short_return_probability <= 1.0,
-          "laser.short_return_probability", "in [0, 1]");
+                "laser.short_return_probability", "in [0, 1]");
   const OdometryModelOptions& odometry = options.odometry;
-  RequireOption(kOptions, odometry.translation_noise_per_meter >= 0.0, "odometry.translation_noise_per_meter",
-          ">= 0");
+  RequireOption(kOptions, odometry.translation_noise_per_meter >= 0.0, "odometry.translation_noise_per_meter", ">= 0");
   RequireOption(kOptions, odometry.rotation_noise_per_radian >= 0.0, "odometry.rotation_noise_per_radian", ">= 0");
-  RequireOption(kOptions, odometry.rotation_noise_per_meter_radians >= 0.0,
-          "odometry.rotation_noise_per_meter_radians", ">= 0");
+  RequireOption(kOptions, odometry.rotation_noise_per_meter_radians >= 0.0, "odometry.rotation_noise_per_meter_radians",
+                ">= 0");
   for (const auto& [bias, name] : {std::pair{&odometry.bias, "odometry.bias"},
                                    std::pair{&odometry.bias_after_change, "odometry.bias_after_change"}}) {
     const std::string field(name);
     RequireOption(kOptions, std::isfinite(bias->translation_scale_error) && bias->translation_scale_error > -1.0,
-            field + ".translation_scale_error", "finite and > -1");
+                  field + ".translation_scale_error", "finite and > -1");
     RequireOption(kOptions, std::isfinite(bias->rotation_scale_error) && bias->rotation_scale_error > -1.0,
-            field + ".rotation_scale_error", "finite and > -1");
+                  field + ".rotation_scale_error", "finite and > -1");
     RequireOption(kOptions, std::isfinite(bias->heading_drift_radians_per_meter),
-                  field + ".heading_drift_radians_per_meter",
-            "finite");
+                  field + ".heading_drift_radians_per_meter", "finite");
   }
   RequireOption(kOptions, odometry.bias_change_after_meters >= 0.0, "odometry.bias_change_after_meters", ">= 0");
   RequireOption(kOptions, odometry.slips_per_100_meters >= 0.0 && std::isfinite(odometry.slips_per_100_meters),
-          "odometry.slips_per_100_meters", "finite and >= 0");
+                "odometry.slips_per_100_meters", "finite and >= 0");
   RequireOption(kOptions, odometry.slip_translation_meters >= 0.0, "odometry.slip_translation_meters", ">= 0");
   RequireOption(kOptions, odometry.slip_rotation_radians >= 0.0, "odometry.slip_rotation_radians", ">= 0");
   RequireOption(kOptions, options.scan_period_seconds > 0.0, "scan_period_seconds", "> 0");
@@ -91,8 +89,7 @@ Simulator::Simulator(World world, std::vector<Eigen::Vector2d> waypoints, Simula
       timing_rng_(MakeTimingRng(options.seed)) {
   Validate(options_, waypoints_.size());
   const Eigen::Vector2d first_leg = waypoints_[1] - waypoints_[0];
-  map_from_robot_ = Pose2(waypoints_[0].x(), waypoints_[0].y(),
-                          std::atan2(first_leg.y(), first_leg.x()));
+  map_from_robot_ = Pose2(waypoints_[0].x(), waypoints_[0].y(), std::atan2(first_leg.y(), first_leg.x()));
   odom_from_robot_ = map_from_robot_;
 }
 
@@ -110,10 +107,10 @@ bool Simulator::Next(Frame& frame) {
   frame = Frame{};
   frame.index = frames_emitted_;
   // Without jitter the stamps are multiples of the period exactly (no summed rounding).
-  frame.time_seconds = options_.scan_period_jitter_stddev_seconds > 0.0
-                           ? options_.start_time_seconds + elapsed_seconds_
-                           : options_.start_time_seconds +
-                                 static_cast<double>(frames_emitted_) * options_.scan_period_seconds;
+  frame.time_seconds =
+      options_.scan_period_jitter_stddev_seconds > 0.0
+          ? options_.start_time_seconds + elapsed_seconds_
+          : options_.start_time_seconds + static_cast<double>(frames_emitted_) * options_.scan_period_seconds;
   char text[64];
   std::snprintf(text, sizeof(text), "%.6f", frame.time_seconds);
   frame.timestamp = text;
@@ -147,8 +144,7 @@ bool Simulator::Advance(double dt) {
     if (std::abs(heading_error) > kHeadingToleranceRadians) {
       const double max_turn = options_.turn_rate_radians_per_second * dt;
       const double turn = std::clamp(heading_error, -max_turn, max_turn);
-      map_from_robot_ =
-          Pose2(map_from_robot_.x(), map_from_robot_.y(), map_from_robot_.theta() + turn);
+      map_from_robot_ = Pose2(map_from_robot_.x(), map_from_robot_.y(), map_from_robot_.theta() + turn);
       return true;
     }
     const double step = options_.speed_meters_per_second * dt;
@@ -156,8 +152,7 @@ bool Simulator::Advance(double dt) {
       map_from_robot_ = Pose2(target.x(), target.y(), bearing);
       ++next_waypoint_;
     } else {
-      const Eigen::Vector2d position =
-          map_from_robot_.translation() + (step / distance) * to_target;
+      const Eigen::Vector2d position = map_from_robot_.translation() + (step / distance) * to_target;
       map_from_robot_ = Pose2(position.x(), position.y(), bearing);
     }
     return true;
@@ -179,14 +174,15 @@ LaserScan Simulator::CastScan(double time_seconds) {
   const std::vector<Pillar> walkers = world_.WalkersAt(time_seconds);
   const std::vector<Pillar>* moving = walkers.empty() ? nullptr : &walkers;
   for (int i = 0; i < laser.beam_count; ++i) {
-    const double angle = map_from_robot_.theta() + laser.angle_min_radians +
-                         static_cast<double>(i) * laser.angle_increment_radians;
+    const double angle =
+        map_from_robot_.theta() + laser.angle_min_radians + static_cast<double>(i) * laser.angle_increment_radians;
     const std::optional<double> hit = world_.CastRay(origin, angle, laser.max_range_meters, moving);
     // These draws happen for every beam, so the random stream does not depend on the world; the
     // short-return draws only when short returns are on, so that runs without them stay as they were.
     const double unit_noise = unit_normal(laser_rng_);
     const bool dropout = uniform(laser_rng_) < laser.dropout_probability;
-    const bool short_return = laser.short_return_probability > 0.0 && uniform(laser_rng_) < laser.short_return_probability;
+    const bool short_return =
+        laser.short_return_probability > 0.0 && uniform(laser_rng_) < laser.short_return_probability;
     const double short_fraction = short_return ? uniform(laser_rng_) : 0.0;
     double range = laser.no_return_range_meters;
     if (dropout) {
@@ -211,11 +207,11 @@ Pose2 Simulator::NoisyOdometryIncrement(const Pose2& true_increment) {
   const double distance = true_increment.translation().norm();
   const double rotation = std::abs(true_increment.theta());
   const double translation_sigma = model.translation_noise_per_meter * distance;
-  const double rotation_sigma = std::hypot(model.rotation_noise_per_radian * rotation,
-                                           model.rotation_noise_per_meter_radians * distance);
+  const double rotation_sigma =
+      std::hypot(model.rotation_noise_per_radian * rotation, model.rotation_noise_per_meter_radians * distance);
   const double scale = 1.0 + bias.translation_scale_error;
-  const double biased_theta = (1.0 + bias.rotation_scale_error) * true_increment.theta() +
-                              bias.heading_drift_radians_per_meter * distance;
+  const double biased_theta =
+      (1.0 + bias.rotation_scale_error) * true_increment.theta() + bias.heading_drift_radians_per_meter * distance;
   std::normal_distribution<double> unit_normal(0.0, 1.0);
   double x = scale * true_increment.x() + translation_sigma * unit_normal(odometry_rng_);
   double y = scale * true_increment.y() + translation_sigma * unit_normal(odometry_rng_);
@@ -238,14 +234,12 @@ Pose2 Simulator::NoisyOdometryIncrement(const Pose2& true_increment) {
 // to the north-west and south-west rooms, crosses the hall in an S between the pillars, and comes
 // back down the east corridor to 1 m from the start. 122 m.
 std::vector<Eigen::Vector2d> MakeDemoPath() {
-  return {{18.75, 7.0},  {18.75, 18.75}, {6.25, 18.75}, {6.25, 14.0},  {6.25, 18.75},
-          {1.25, 18.75}, {1.25, 6.0},    {5.0, 6.0},    {1.25, 6.0},   {1.25, 1.25},
-          {18.75, 1.25}, {18.75, 4.25},  {28.0, 4.25},  {28.0, 10.0},  {22.5, 10.0},
-          {22.5, 15.75}, {18.75, 15.75}, {18.75, 8.0}};
+  return {{18.75, 7.0}, {18.75, 18.75}, {6.25, 18.75}, {6.25, 14.0},  {6.25, 18.75},  {1.25, 18.75},
+          {1.25, 6.0},  {5.0, 6.0},     {1.25, 6.0},   {1.25, 1.25},  {18.75, 1.25},  {18.75, 4.25},
+          {28.0, 4.25}, {28.0, 10.0},   {22.5, 10.0},  {22.5, 15.75}, {18.75, 15.75}, {18.75, 8.0}};
 }
 
-std::vector<Relation> RelationsFromTruth(const Trajectory& truth, int step,
-                                         double loop_distance_meters) {
+std::vector<Relation> RelationsFromTruth(const Trajectory& truth, int step, double loop_distance_meters) {
   if (step < 1) throw std::invalid_argument("RelationsFromTruth: step must be >= 1");
   if (!(loop_distance_meters >= 0.0)) {
     throw std::invalid_argument("RelationsFromTruth: loop_distance_meters must be >= 0");
@@ -253,16 +247,13 @@ std::vector<Relation> RelationsFromTruth(const Trajectory& truth, int step,
   std::vector<Relation> relations;
   const std::size_t gap = static_cast<std::size_t>(step);
   for (std::size_t i = 0; i + gap < truth.size(); ++i) {
-    relations.push_back({truth[i].timestamp, truth[i + gap].timestamp,
-                         Between(truth[i].pose, truth[i + gap].pose)});
+    relations.push_back({truth[i].timestamp, truth[i + gap].timestamp, Between(truth[i].pose, truth[i + gap].pose)});
   }
   for (std::size_t i = 0; i < truth.size(); i += kLoopSampleEvery) {
     for (std::size_t j = i + kLoopMinSeparationFrames + 1; j < truth.size(); ++j) {
-      const double distance =
-          (truth[j].pose.translation() - truth[i].pose.translation()).norm();
+      const double distance = (truth[j].pose.translation() - truth[i].pose.translation()).norm();
       if (distance <= loop_distance_meters) {
-        relations.push_back(
-            {truth[i].timestamp, truth[j].timestamp, Between(truth[i].pose, truth[j].pose)});
+        relations.push_back({truth[i].timestamp, truth[j].timestamp, Between(truth[i].pose, truth[j].pose)});
         break;
       }
     }

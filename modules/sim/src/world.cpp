@@ -47,9 +47,7 @@ void AddPolyline(World& world, std::initializer_list<Eigen::Vector2d> points) {
   }
 }
 
-void AddWall(World& world, double x0, double y0, double x1, double y1) {
-  world.walls.push_back({{x0, y0}, {x1, y1}});
-}
+void AddWall(World& world, double x0, double y0, double x1, double y1) { world.walls.push_back({{x0, y0}, {x1, y1}}); }
 
 void AddBox(World& world, double x_min, double y_min, double x_max, double y_max) {
   AddPolyline(world, {{x_min, y_min}, {x_max, y_min}, {x_max, y_max}, {x_min, y_max}, {x_min, y_min}});
@@ -98,7 +96,8 @@ std::vector<Walker> MakeWalkersAlong(const std::vector<Eigen::Vector2d>& route, 
   std::mt19937 rng(sequence);
   const auto unit = [&rng] { return static_cast<double>(rng()) / 4294967296.0; };  // [0, 1)
   for (int k = 0; k < count; ++k) {
-    const double length = std::min(at.back(), kShortestWalkMeters + unit() * (kLongestWalkMeters - kShortestWalkMeters));
+    const double length =
+        std::min(at.back(), kShortestWalkMeters + unit() * (kLongestWalkMeters - kShortestWalkMeters));
     const double start = unit() * (at.back() - length);
     Walker walker;
     walker.path.push_back(PointAlong(route, at, start));
@@ -106,7 +105,8 @@ std::vector<Walker> MakeWalkersAlong(const std::vector<Eigen::Vector2d>& route, 
       if (at[i] > start && at[i] < start + length) walker.path.push_back(route[i]);
     }
     walker.path.push_back(PointAlong(route, at, start + length));
-    walker.speed_meters_per_second = kSlowestMetersPerSecond + unit() * (kFastestMetersPerSecond - kSlowestMetersPerSecond);
+    walker.speed_meters_per_second =
+        kSlowestMetersPerSecond + unit() * (kFastestMetersPerSecond - kSlowestMetersPerSecond);
     walker.start_offset_meters = unit() * 2.0 * length;
     walkers.push_back(walker);
   }
@@ -120,8 +120,8 @@ std::vector<Pillar> World::WalkersAt(double time_seconds) const {
   return now;
 }
 
-std::optional<double> World::CastRay(const Eigen::Vector2d& origin, double angle_radians,
-                                     double max_range_meters, const std::vector<Pillar>* moving) const {
+std::optional<double> World::CastRay(const Eigen::Vector2d& origin, double angle_radians, double max_range_meters,
+                                     const std::vector<Pillar>* moving) const {
   const double ox = origin.x(), oy = origin.y();
   const double dx = std::cos(angle_radians), dy = std::sin(angle_radians);
   std::optional<double> nearest;
@@ -148,23 +148,34 @@ World MakeDemoWorld() {
   World world;
 
   // Outer walls, counter-clockwise from the south-west corner; recesses go outward.
-  AddPolyline(world, {{0, 0}, {6, 0}, {6, -0.3}, {7, -0.3}, {7, 0}, {13, 0}, {13, -0.3},
-                      {14, -0.3}, {14, 0}, {30, 0}});
+  AddPolyline(world, {{0, 0}, {6, 0}, {6, -0.3}, {7, -0.3}, {7, 0}, {13, 0}, {13, -0.3}, {14, -0.3}, {14, 0}, {30, 0}});
   AddPolyline(world, {{30, 0}, {30, 15}, {30.3, 15}, {30.3, 16.5}, {30, 16.5}, {30, 20}});
-  AddPolyline(world, {{30, 20}, {16.5, 20}, {16.5, 20.3}, {15.5, 20.3}, {15.5, 20}, {12, 20},
-                      {12, 20.3}, {11, 20.3}, {11, 20}, {4.5, 20}, {4.5, 20.3}, {3.5, 20.3},
-                      {3.5, 20}, {0, 20}});
-  AddPolyline(world, {{0, 20}, {0, 14.5}, {-0.3, 14.5}, {-0.3, 13.5}, {0, 13.5}, {0, 10},
-                      {-0.3, 10}, {-0.3, 9}, {0, 9}, {0, 0}});
+  AddPolyline(world, {{30, 20},
+                      {16.5, 20},
+                      {16.5, 20.3},
+                      {15.5, 20.3},
+                      {15.5, 20},
+                      {12, 20},
+                      {12, 20.3},
+                      {11, 20.3},
+                      {11, 20},
+                      {4.5, 20},
+                      {4.5, 20.3},
+                      {3.5, 20.3},
+                      {3.5, 20},
+                      {0, 20}});
+  AddPolyline(
+      world,
+      {{0, 20}, {0, 14.5}, {-0.3, 14.5}, {-0.3, 13.5}, {0, 13.5}, {0, 10}, {-0.3, 10}, {-0.3, 9}, {0, 9}, {0, 0}});
   AddWall(world, 30, 10, 29.6, 10);  // stub into the hall
 
   // Wall between the east corridor and the hall, with openings at y in [3, 5.5] and [14.5, 17].
   AddWall(world, 20, 0, 20, 3);
   AddWall(world, 20, 5.5, 20, 14.5);
   AddWall(world, 20, 17, 20, 20);
-  AddWall(world, 20, 8.5, 19.7, 8.5);   // stubs into the east corridor
+  AddWall(world, 20, 8.5, 19.7, 8.5);  // stubs into the east corridor
   AddWall(world, 20, 11.5, 19.7, 11.5);
-  AddWall(world, 20, 9.5, 20.4, 9.5);   // and one into the hall
+  AddWall(world, 20, 9.5, 20.4, 9.5);  // and one into the hall
 
   // Central block, recesses go inward, doorways are gaps between polylines.
   // South side: recess at x in [5.5, 6.5], doorway to the south-east room at x in [14, 15.2].
@@ -176,8 +187,7 @@ World MakeDemoWorld() {
   AddWall(world, 17.5, 13.2, 17.5, 17.5);
   AddWall(world, 17.5, 15.5, 17.8, 15.5);
   // North side: recess at x in [12.5, 13.5], doorway to the north-west room at x in [5.45, 7.05].
-  AddPolyline(world, {{17.5, 17.5}, {13.5, 17.5}, {13.5, 17.2}, {12.5, 17.2}, {12.5, 17.5},
-                      {7.05, 17.5}});
+  AddPolyline(world, {{17.5, 17.5}, {13.5, 17.5}, {13.5, 17.2}, {12.5, 17.2}, {12.5, 17.5}, {7.05, 17.5}});
   AddWall(world, 5.45, 17.5, 2.5, 17.5);
   AddWall(world, 15, 17.5, 15, 17.8);
   AddWall(world, 9, 17.5, 9, 17.8);
@@ -198,7 +208,7 @@ World MakeDemoWorld() {
   AddBox(world, 3, 15.5, 4, 16.5);
   AddBox(world, 7, 4, 8, 5);
 
-  world.pillars = {{{21.5, 7.5}, 0.15}, {{24.0, 7.0}, 0.3},  {{26.5, 7.5}, 0.2},
+  world.pillars = {{{21.5, 7.5}, 0.15}, {{24.0, 7.0}, 0.3},   {{26.5, 7.5}, 0.2},
                    {{25.5, 13.0}, 0.4}, {{27.5, 16.5}, 0.25}, {{24.5, 17.5}, 0.3}};
   return world;
 }

@@ -19,10 +19,9 @@ using Eigen::Vector2d;
 // Shared by every kind.
 constexpr double kCorridorWidthMeters = 2.0;
 constexpr double kHalfCorridorMeters = kCorridorWidthMeters / 2.0;
-constexpr double kDoorWidthMeters =
-    1.2;  // the route through a door's middle passes 0.6 m from its jambs
-constexpr double kDoorJambMeters = 0.5;  // wall kept between a door and a corner or partition
-constexpr double kMinLegMeters = 1e-6;   // shorter legs are dropped: they have no heading
+constexpr double kDoorWidthMeters = 1.2;  // the route through a door's middle passes 0.6 m from its jambs
+constexpr double kDoorJambMeters = 0.5;   // wall kept between a door and a corner or partition
+constexpr double kMinLegMeters = 1e-6;    // shorter legs are dropped: they have no heading
 constexpr double kMinTreeRadiusMeters = 0.1;
 constexpr double kMaxTreeRadiusMeters = 0.5;
 constexpr double kTreeClearanceFromRouteMeters = 1.0;  // trunk surface to the route
@@ -124,14 +123,11 @@ struct Interval {
   double high = 0.0;
 };
 
-Interval Door(double middle, double width = kDoorWidthMeters) {
-  return {middle - width / 2.0, middle + width / 2.0};
-}
+Interval Door(double middle, double width = kDoorWidthMeters) { return {middle - width / 2.0, middle + width / 2.0}; }
 
 // [from, to] without the openings (which may come in any order).
 std::vector<Interval> SolidParts(double from, double to, std::vector<Interval> openings) {
-  std::sort(openings.begin(), openings.end(),
-            [](const Interval& a, const Interval& b) { return a.low < b.low; });
+  std::sort(openings.begin(), openings.end(), [](const Interval& a, const Interval& b) { return a.low < b.low; });
   std::vector<Interval> parts;
   double start = from;
   for (const Interval& opening : openings) {
@@ -142,14 +138,12 @@ std::vector<Interval> SolidParts(double from, double to, std::vector<Interval> o
   return parts;
 }
 
-void AddHorizontalWall(World& world, double y, double x_from, double x_to,
-                       const std::vector<Interval>& openings = {}) {
+void AddHorizontalWall(World& world, double y, double x_from, double x_to, const std::vector<Interval>& openings = {}) {
   for (const Interval& part : SolidParts(x_from, x_to, openings))
     world.walls.push_back({{part.low, y}, {part.high, y}});
 }
 
-void AddVerticalWall(World& world, double x, double y_from, double y_to,
-                     const std::vector<Interval>& openings = {}) {
+void AddVerticalWall(World& world, double x, double y_from, double y_to, const std::vector<Interval>& openings = {}) {
   for (const Interval& part : SolidParts(y_from, y_to, openings))
     world.walls.push_back({{x, part.low}, {x, part.high}});
 }
@@ -176,15 +170,13 @@ double DistanceToPath(const Vector2d& p, const std::vector<Vector2d>& path) {
 
 double DistanceToWalls(const Vector2d& p, const World& world) {
   double nearest = std::numeric_limits<double>::infinity();
-  for (const Wall& wall : world.walls)
-    nearest = std::min(nearest, DistanceToSegment(p, wall.from, wall.to));
+  for (const Wall& wall : world.walls) nearest = std::min(nearest, DistanceToSegment(p, wall.from, wall.to));
   return nearest;
 }
 
 // Cuts [from, to] into rooms of min_width to max_width (max_width >= 2 min_width, so the rest
 // after a room can always hold another); returns the boundaries, from and to included.
-std::vector<double> SplitIntoRooms(double from, double to, double min_width, double max_width,
-                                   Draws& draws) {
+std::vector<double> SplitIntoRooms(double from, double to, double min_width, double max_width, Draws& draws) {
   std::vector<double> bounds{from};
   while (to - bounds.back() > max_width) {
     const double rest = to - bounds.back();
@@ -228,16 +220,15 @@ std::vector<Vector2d> DriveLaps(const std::vector<Vector2d>& lap, int laps) {
 
 // Trunks stay off the route and the walls, so the route keeps its clearance and no trunk is
 // half inside a wall, and apart from each other, so the laser sees separate trunks.
-bool TreeFits(const World& world, const std::vector<Vector2d>& lap,
-              const std::vector<Box>& keep_out, const Pillar& tree) {
+bool TreeFits(const World& world, const std::vector<Vector2d>& lap, const std::vector<Box>& keep_out,
+              const Pillar& tree) {
   const double r = tree.radius_meters;
   for (const Box& box : keep_out)
     if (box.exteriorDistance(tree.center) < r) return false;
   if (DistanceToPath(tree.center, lap) - r < kTreeClearanceFromRouteMeters) return false;
   if (DistanceToWalls(tree.center, world) - r < kTreeClearanceFromWallsMeters) return false;
   for (const Pillar& other : world.pillars)
-    if ((other.center - tree.center).norm() - other.radius_meters - r < kMinTreeGapMeters)
-      return false;
+    if ((other.center - tree.center).norm() - other.radius_meters - r < kMinTreeGapMeters) return false;
   return true;
 }
 
@@ -252,8 +243,8 @@ bool TryPlantTree(World& world, const std::vector<Vector2d>& lap, const std::vec
 
 // Up to `count` trees at uniform positions in `region`, as many as fit in a bounded number of
 // attempts.
-void ScatterTrees(World& world, const std::vector<Vector2d>& lap, const Box& region,
-                  const std::vector<Box>& keep_out, int count, Draws& draws) {
+void ScatterTrees(World& world, const std::vector<Vector2d>& lap, const Box& region, const std::vector<Box>& keep_out,
+                  int count, Draws& draws) {
   int planted = 0;
   for (int attempt = 0; attempt < kTreeAttemptsPerTree * count && planted < count; ++attempt) {
     const double x = draws.Uniform(region.min().x(), region.max().x());
@@ -277,8 +268,7 @@ struct NorthRoom {
 // about kCoreBlockDepthMeters, spaced evenly and then shifted a little.
 std::vector<double> PlaceCrossCorridors(double core_bottom, double core_top, Draws& draws) {
   const double depth = core_top - core_bottom;
-  const int count = std::max(
-      1, static_cast<int>(std::floor((depth + kCorridorWidthMeters) / kCoreBlockDepthMeters)));
+  const int count = std::max(1, static_cast<int>(std::floor((depth + kCorridorWidthMeters) / kCoreBlockDepthMeters)));
   std::vector<double> centers;
   for (int k = 1; k <= count; ++k) {
     const double shift = draws.Uniform(-kCrossCorridorJitterMeters, kCrossCorridorJitterMeters);
@@ -289,11 +279,10 @@ std::vector<double> PlaceCrossCorridors(double core_bottom, double core_top, Dra
 
 // A block of the core between two corridors, split into rooms with one door each onto the
 // corridor above or below. Doors below are allowed unless `doors_below` is false.
-void AddCoreBlock(World& world, double bottom_y, double top_y, double west_x, double east_x,
-                  bool doors_below, Draws& draws, std::vector<Box>& rooms) {
+void AddCoreBlock(World& world, double bottom_y, double top_y, double west_x, double east_x, bool doors_below,
+                  Draws& draws, std::vector<Box>& rooms) {
   std::vector<Interval> doors_top, doors_bottom;
-  const std::vector<double> bounds =
-      SplitIntoRooms(west_x, east_x, kMinRoomWidthMeters, kMaxRoomWidthMeters, draws);
+  const std::vector<double> bounds = SplitIntoRooms(west_x, east_x, kMinRoomWidthMeters, kMaxRoomWidthMeters, draws);
   for (std::size_t k = 0; k + 1 < bounds.size(); ++k) {
     rooms.emplace_back(Vector2d(bounds[k], bottom_y), Vector2d(bounds[k + 1], top_y));
     if (k > 0) AddVerticalWall(world, bounds[k], bottom_y, top_y);
@@ -322,10 +311,9 @@ std::vector<bool> ChooseSome(int n, int count, Draws& draws) {
 // The band of rooms between the north corridor and the north outer wall. Each room has two
 // doors onto the corridor; about half are chosen for the route (at least kMinVisitedRooms),
 // and get a column north of where the route crosses them; the others get a desk.
-std::vector<NorthRoom> AddNorthRooms(World& world, double width, double band_y, double top_y,
-                                     Draws& draws, std::vector<Box>& rooms) {
-  const std::vector<double> bounds =
-      SplitIntoRooms(0.0, width, kMinRoomWidthMeters, kMaxRoomWidthMeters, draws);
+std::vector<NorthRoom> AddNorthRooms(World& world, double width, double band_y, double top_y, Draws& draws,
+                                     std::vector<Box>& rooms) {
+  const std::vector<double> bounds = SplitIntoRooms(0.0, width, kMinRoomWidthMeters, kMaxRoomWidthMeters, draws);
   const int count = static_cast<int>(bounds.size()) - 1;
   const std::vector<bool> visited = ChooseSome(count, std::max(kMinVisitedRooms, count / 2), draws);
   std::vector<NorthRoom> north_rooms;
@@ -353,8 +341,8 @@ std::vector<NorthRoom> AddNorthRooms(World& world, double width, double band_y, 
       world.pillars.push_back({{middle_x + offset, top_y - 1.0 - radius}, radius});
     } else {
       const double offset = draws.Uniform(-1.0, 1.0);
-      AddBox(world, Box(Vector2d(middle_x + offset - 0.8, top_y - 1.3),
-                        Vector2d(middle_x + offset + 0.8, top_y - 0.5)));
+      AddBox(world,
+             Box(Vector2d(middle_x + offset - 0.8, top_y - 1.3), Vector2d(middle_x + offset + 0.8, top_y - 0.5)));
     }
     north_rooms.push_back(room);
   }
@@ -477,10 +465,8 @@ Box AddPavilion(World& world, double center_x, double path_y, Draws& draws) {
   const Box box(Vector2d(center_x - length / 2.0, path_y - depth / 2.0),
                 Vector2d(center_x + length / 2.0, path_y + depth / 2.0));
   const double side_margin = kDoorJambMeters + kPavilionSideOpeningMeters / 2.0;
-  const double south_opening =
-      draws.Uniform(box.min().x() + side_margin, box.max().x() - side_margin);
-  const double north_opening =
-      draws.Uniform(box.min().x() + side_margin, box.max().x() - side_margin);
+  const double south_opening = draws.Uniform(box.min().x() + side_margin, box.max().x() - side_margin);
+  const double north_opening = draws.Uniform(box.min().x() + side_margin, box.max().x() - side_margin);
   AddHorizontalWall(world, box.min().y(), box.min().x(), box.max().x(),
                     {Door(south_opening, kPavilionSideOpeningMeters)});
   AddHorizontalWall(world, box.max().y(), box.min().x(), box.max().x(),
@@ -495,15 +481,15 @@ Box AddPavilion(World& world, double center_x, double path_y, Draws& draws) {
 std::array<Vector2d, 4> BenchCorners(const Vector2d& center, const Vector2d& along) {
   const Vector2d half_length = along * (kBenchLengthMeters / 2.0);
   const Vector2d half_depth = Vector2d(-along.y(), along.x()) * (kBenchDepthMeters / 2.0);
-  return {center - half_length - half_depth, center + half_length - half_depth,
-          center + half_length + half_depth, center - half_length + half_depth};
+  return {center - half_length - half_depth, center + half_length - half_depth, center + half_length + half_depth,
+          center - half_length + half_depth};
 }
 
 // Whether a bench keeps kBenchClearanceMeters from the route, the pavilion and other benches.
 // Checking the corners is enough for the route: a leg passing through a bench would come nearer to
 // a corner than half the bench's diagonal, which is less than the clearance.
-bool BenchFits(const std::array<Vector2d, 4>& corners, const std::vector<Vector2d>& lap,
-               const Box& pavilion, const std::vector<Box>& benches) {
+bool BenchFits(const std::array<Vector2d, 4>& corners, const std::vector<Vector2d>& lap, const Box& pavilion,
+               const std::vector<Box>& benches) {
   Box bounds;
   for (const Vector2d& corner : corners) {
     if (DistanceToPath(corner, lap) < kBenchClearanceMeters) return false;
@@ -564,8 +550,7 @@ GeneratedWorld MakePark(const WorldSpec& spec, Draws& draws) {
   AddParkFence(world, w, h, draws);
 
   // Trunks wholly inside the park.
-  const Box park(Vector2d::Constant(kMaxTreeRadiusMeters),
-                 Vector2d(w, h) - Vector2d::Constant(kMaxTreeRadiusMeters));
+  const Box park(Vector2d::Constant(kMaxTreeRadiusMeters), Vector2d(w, h) - Vector2d::Constant(kMaxTreeRadiusMeters));
   const int tree_count = static_cast<int>(w * h / kParkSquareMetersPerTree);
   ScatterTrees(world, lap, park, {pavilion}, tree_count, draws);
 
@@ -585,19 +570,15 @@ struct BuildingFrame {
 
   double Y(double v) const { return front_y + inward * v; }
   Vector2d At(double x, double v) const { return {x, Y(v)}; }
-  Interval YInterval(double v0, double v1) const {
-    return {std::min(Y(v0), Y(v1)), std::max(Y(v0), Y(v1))};
-  }
+  Interval YInterval(double v0, double v1) const { return {std::min(Y(v0), Y(v1)), std::max(Y(v0), Y(v1))}; }
   Box Region(double x0, double x1, double v0, double v1) const {
     const Interval y = YInterval(v0, v1);
     return Box(Vector2d(x0, y.low), Vector2d(x1, y.high));
   }
-  void Horizontal(World& world, double v, double x0, double x1,
-                  const std::vector<Interval>& openings = {}) const {
+  void Horizontal(World& world, double v, double x0, double x1, const std::vector<Interval>& openings = {}) const {
     AddHorizontalWall(world, Y(v), x0, x1, openings);
   }
-  void Vertical(World& world, double x, double v0, double v1,
-                const std::vector<Interval>& openings_v = {}) const {
+  void Vertical(World& world, double x, double v0, double v1, const std::vector<Interval>& openings_v = {}) const {
     std::vector<Interval> openings;
     for (const Interval& o : openings_v) openings.push_back(YInterval(o.low, o.high));
     const Interval y = YInterval(v0, v1);
@@ -617,11 +598,9 @@ struct CampusBuilding {
 
 // A band of rooms along x in [x0, x1], between depths v_wall (the outer wall) and v_ring (the
 // ring's wall, where each room's door is); rooms are split at partitions.
-void AddBandRooms(World& world, const BuildingFrame& frame, double x0, double x1, double v_wall,
-                  double v_ring, Draws& draws, std::vector<Box>& rooms,
-                  std::vector<Interval>& doors) {
-  const std::vector<double> bounds =
-      SplitIntoRooms(x0, x1, kMinBandRoomWidthMeters, kMaxBandRoomWidthMeters, draws);
+void AddBandRooms(World& world, const BuildingFrame& frame, double x0, double x1, double v_wall, double v_ring,
+                  Draws& draws, std::vector<Box>& rooms, std::vector<Interval>& doors) {
+  const std::vector<double> bounds = SplitIntoRooms(x0, x1, kMinBandRoomWidthMeters, kMaxBandRoomWidthMeters, draws);
   for (std::size_t k = 0; k + 1 < bounds.size(); ++k) {
     if (k > 0) frame.Vertical(world, bounds[k], v_wall, v_ring);
     rooms.push_back(frame.Region(bounds[k], bounds[k + 1], v_wall, v_ring));
@@ -635,8 +614,7 @@ void AddBandRooms(World& world, const BuildingFrame& frame, double x0, double x1
 //   along the back, v in [D - b, D], each room with a door onto the ring;
 //   the ring corridor: [x0, x1] x [b, D - b] around the core [x0 + 2, x1 - 2] x [b + 2, D - b - 2],
 //   whose two rooms have a door each onto the ring.
-void AddRingBuilding(World& world, const CampusBuilding& building, Draws& draws,
-                     std::vector<Box>& rooms) {
+void AddRingBuilding(World& world, const CampusBuilding& building, Draws& draws, std::vector<Box>& rooms) {
   const BuildingFrame& frame = building.frame;
   const double x0 = building.west_x, x1 = building.east_x;
   const double d = building.depth, b = building.band_depth;
@@ -726,18 +704,15 @@ std::vector<Interval> PlaceRow(int count, double x_from, double x_to, Draws& dra
 }
 
 // A row of buildings whose fronts are at front_y, growing inward (+1 north, -1 south).
-std::vector<CampusBuilding> PlanRow(int count, double w, double front_y, double inward,
-                                    double depth, Draws& draws) {
+std::vector<CampusBuilding> PlanRow(int count, double w, double front_y, double inward, double depth, Draws& draws) {
   std::vector<CampusBuilding> buildings;
-  for (const Interval& span :
-       PlaceRow(count, kCampusMarginMeters, w - kCampusMarginMeters, draws)) {
+  for (const Interval& span : PlaceRow(count, kCampusMarginMeters, w - kCampusMarginMeters, draws)) {
     CampusBuilding building;
     building.frame = {front_y, inward};
     building.west_x = span.low;
     building.east_x = span.high;
     building.depth = depth;
-    const double max_band =
-        std::min(kMaxBandDepthMeters, (depth - kMinCoreDepthMeters) / 2.0 - kCorridorWidthMeters);
+    const double max_band = std::min(kMaxBandDepthMeters, (depth - kMinCoreDepthMeters) / 2.0 - kCorridorWidthMeters);
     building.band_depth = draws.Uniform(kMinBandDepthMeters, max_band);
     const double west_inset = draws.Uniform(kMinEntranceInsetMeters, kMaxEntranceInsetMeters);
     const double east_inset = draws.Uniform(kMinEntranceInsetMeters, kMaxEntranceInsetMeters);
@@ -749,8 +724,8 @@ std::vector<CampusBuilding> PlanRow(int count, double w, double front_y, double 
 }
 
 // Trees lining a lane from a to b on both sides, every 6-9 m, where they fit.
-void PlantAvenue(World& world, const std::vector<Vector2d>& lap, const Vector2d& a,
-                 const Vector2d& b, const std::vector<Box>& keep_out, Draws& draws) {
+void PlantAvenue(World& world, const std::vector<Vector2d>& lap, const Vector2d& a, const Vector2d& b,
+                 const std::vector<Box>& keep_out, Draws& draws) {
   const Vector2d along = (b - a).normalized();
   const Vector2d left(-along.y(), along.x());
   for (double side : {1.0, -1.0}) {
@@ -774,18 +749,16 @@ struct CampusPlan {
 // their ends into a loop. The lap: north along the west end, east along the north lane into each
 // north building, south along the east end, west along the south lane into each south building.
 CampusPlan PlanCampus(double w, double h, Draws& draws) {
-  const double max_depth = std::min(kMaxBuildingDepthMeters,
-                                    (h - 2.0 * kCampusMarginMeters - kMinYardDepthMeters) / 2.0);
+  const double max_depth =
+      std::min(kMaxBuildingDepthMeters, (h - 2.0 * kCampusMarginMeters - kMinYardDepthMeters) / 2.0);
   const double north_depth = draws.Uniform(kMinBuildingDepthMeters, max_depth);
   const double south_depth = draws.Uniform(kMinBuildingDepthMeters, max_depth);
   const int north_count = draws.Integer(1, 2);
   const int south_count = north_count == 2 ? 1 : draws.Integer(1, 2);
   const double north_front_y = h - kCampusMarginMeters - north_depth;
   const double south_front_y = kCampusMarginMeters + south_depth;
-  const std::vector<CampusBuilding> north =
-      PlanRow(north_count, w, north_front_y, 1.0, north_depth, draws);
-  const std::vector<CampusBuilding> south =
-      PlanRow(south_count, w, south_front_y, -1.0, south_depth, draws);
+  const std::vector<CampusBuilding> north = PlanRow(north_count, w, north_front_y, 1.0, north_depth, draws);
+  const std::vector<CampusBuilding> south = PlanRow(south_count, w, south_front_y, -1.0, south_depth, draws);
   const double north_lane_offset = draws.Uniform(kMinLaneOffsetMeters, kMaxLaneOffsetMeters);
   const double south_lane_offset = draws.Uniform(kMinLaneOffsetMeters, kMaxLaneOffsetMeters);
 
@@ -804,8 +777,7 @@ CampusPlan PlanCampus(double w, double h, Draws& draws) {
 
   Append(plan.lap, plan.lane_south_west);
   Append(plan.lap, plan.lane_north_west);
-  for (const CampusBuilding& building : north)
-    AppendAll(plan.lap, BuildingVisit(building, -north_lane_offset));
+  for (const CampusBuilding& building : north) AppendAll(plan.lap, BuildingVisit(building, -north_lane_offset));
   Append(plan.lap, plan.lane_north_east);
   Append(plan.lap, plan.lane_south_east);
   for (auto building = south.rbegin(); building != south.rend(); ++building) {
@@ -827,8 +799,8 @@ GeneratedWorld MakeCampus(const WorldSpec& spec, Draws& draws) {
   CampusPlan plan = PlanCampus(w, h, draws);
   for (int attempt = 1; PathLengthMeters(plan.lap) > kMaxLapMeters; ++attempt) {
     if (attempt == kMaxCampusPlanAttempts) {
-      throw std::logic_error("MakeWorld: no campus plan with a lap under 400 m for " +
-                             std::to_string(w) + " x " + std::to_string(h) + " m");
+      throw std::logic_error("MakeWorld: no campus plan with a lap under 400 m for " + std::to_string(w) + " x " +
+                             std::to_string(h) + " m");
     }
     plan = PlanCampus(w, h, draws);
   }
@@ -839,8 +811,7 @@ GeneratedWorld MakeCampus(const WorldSpec& spec, Draws& draws) {
   double built_area = 0.0;
   for (const CampusBuilding& building : plan.buildings) {
     AddRingBuilding(world, building, draws, out.rooms);
-    out.buildings.push_back(
-        building.frame.Region(building.west_x, building.east_x, 0.0, building.depth));
+    out.buildings.push_back(building.frame.Region(building.west_x, building.east_x, 0.0, building.depth));
     built_area += out.buildings.back().volume();
   }
 
@@ -849,8 +820,7 @@ GeneratedWorld MakeCampus(const WorldSpec& spec, Draws& draws) {
   PlantAvenue(world, plan.lap, plan.lane_south_west, plan.lane_north_west, out.buildings, draws);
   PlantAvenue(world, plan.lap, plan.lane_south_east, plan.lane_north_east, out.buildings, draws);
   const int scattered = static_cast<int>((w * h - built_area) / kCampusSquareMetersPerTree);
-  ScatterTrees(world, plan.lap, Box(Vector2d(0.0, 0.0), Vector2d(w, h)), out.buildings, scattered,
-               draws);
+  ScatterTrees(world, plan.lap, Box(Vector2d(0.0, 0.0), Vector2d(w, h)), out.buildings, scattered, draws);
 
   out.lap_length_meters = PathLengthMeters(plan.lap);
   out.route = DriveLaps(plan.lap, spec.laps);
@@ -864,27 +834,25 @@ void Validate(const WorldSpec& spec) {
   const auto check = [&spec](double value, double low, double high, const char* field) {
     if (value >= low && value <= high) return;  // written so that NaN fails
     std::ostringstream message;
-    message << "WorldSpec::" << field << " must be in [" << low << ", " << high << "] for "
-            << WorldKindName(spec.kind) << ", got " << value;
+    message << "WorldSpec::" << field << " must be in [" << low << ", " << high << "] for " << WorldKindName(spec.kind)
+            << ", got " << value;
     throw std::invalid_argument(message.str());
   };
   check(spec.width_meters, range.min_width_meters, range.max_width_meters, "width_meters");
   check(spec.height_meters, range.min_height_meters, range.max_height_meters, "height_meters");
   if (spec.laps < 2) {
-    throw std::invalid_argument(
-        "WorldSpec::laps must be at least 2 (the loop is driven forward and reversed), got " +
-        std::to_string(spec.laps));
+    throw std::invalid_argument("WorldSpec::laps must be at least 2 (the loop is driven forward and reversed), got " +
+                                std::to_string(spec.laps));
   }
 }
 
 std::string Describe(const WorldSpec& spec, const GeneratedWorld& generated) {
   std::ostringstream line;
-  line << std::fixed << std::setprecision(1) << WorldKindName(spec.kind) << " seed " << spec.seed
-       << ", " << spec.width_meters << " x " << spec.height_meters << " m: lap "
-       << generated.lap_length_meters << " m, " << spec.laps << " laps, route "
-       << PathLengthMeters(generated.route) << " m; walls " << generated.world.walls.size()
-       << ", pillars " << generated.world.pillars.size() << ", rooms " << generated.rooms.size()
-       << ", buildings " << generated.buildings.size();
+  line << std::fixed << std::setprecision(1) << WorldKindName(spec.kind) << " seed " << spec.seed << ", "
+       << spec.width_meters << " x " << spec.height_meters << " m: lap " << generated.lap_length_meters << " m, "
+       << spec.laps << " laps, route " << PathLengthMeters(generated.route) << " m; walls "
+       << generated.world.walls.size() << ", pillars " << generated.world.pillars.size() << ", rooms "
+       << generated.rooms.size() << ", buildings " << generated.buildings.size();
   return line.str();
 }
 
@@ -899,8 +867,7 @@ SizeRange SizeRangeOf(WorldKind kind) {
     case WorldKind::kCampus:
       return {70.0, 100.0, 60.0, 80.0};
   }
-  throw std::invalid_argument("WorldSpec::kind is not a WorldKind: " +
-                              std::to_string(static_cast<int>(kind)));
+  throw std::invalid_argument("WorldSpec::kind is not a WorldKind: " + std::to_string(static_cast<int>(kind)));
 }
 
 const char* WorldKindName(WorldKind kind) {
@@ -912,8 +879,7 @@ const char* WorldKindName(WorldKind kind) {
     case WorldKind::kCampus:
       return "campus";
   }
-  throw std::invalid_argument("WorldSpec::kind is not a WorldKind: " +
-                              std::to_string(static_cast<int>(kind)));
+  throw std::invalid_argument("WorldSpec::kind is not a WorldKind: " + std::to_string(static_cast<int>(kind)));
 }
 
 GeneratedWorld MakeWorld(const WorldSpec& spec) {

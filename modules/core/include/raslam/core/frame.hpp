@@ -27,7 +27,8 @@ struct LaserScan {
 enum class MotionSource {
   kNone,            ///< first frame: nothing to be relative to
   kScanMatch,       ///< scan matching alone
-  kScanMatchFused,  ///< scan matching fused with odometry, or without it with the constant-velocity prediction (information addition)
+  kScanMatchFused,  ///< scan matching fused with odometry, or without it with the constant-velocity prediction
+                    ///< (information addition)
   kPrediction,      ///< the match failed; the prediction (odometry or constant velocity) stands
   kOdometry,        ///< odometry alone, not matched by choice (ScanMatchOptions::match_with_odometry)
 };
@@ -63,7 +64,7 @@ struct MatchSummary {
 /// One point feature (a tree trunk, a pole, a column) seen in a scan, in the robot frame.
 struct FeatureObservation {
   Eigen::Vector2d center_robot = Eigen::Vector2d::Zero();  ///< trunk centre, metres
-  double range_meters = 0.0;     ///< from the laser to the centre
+  double range_meters = 0.0;                               ///< from the laser to the centre
   double bearing_radians = 0.0;  ///< of the centre in the laser frame, 0 = straight ahead, left positive
   double radius_meters = 0.0;
   /// Covariance of center_robot (m²), from the range and bearing noise of the detection.
@@ -81,8 +82,7 @@ struct FeatureObservation {
 ///   c' = c + k (r − ρ),  Σ' = Σ − k Σ_cρᵀ,  k = Σ_cρ / (σ_ρ² + var(r)),
 /// which to first order is the fit with the radius fixed. `o` unchanged when it carries no
 /// radius variance.
-FeatureObservation GivenRadius(const FeatureObservation& o, double radius_meters,
-                               double radius_variance);
+FeatureObservation GivenRadius(const FeatureObservation& o, double radius_meters, double radius_variance);
 
 /// What the map-based correction (grid refinement or the particle filter) did with this frame.
 struct CorrectionSummary {
@@ -109,11 +109,11 @@ enum class MapLocalization {
 /// fields; stages fill the estimated ones. Poses are of the robot unless a name says otherwise.
 struct Frame {
   // Recorded.
-  std::size_t index = 0;       ///< 0-based position in the input sequence
-  std::string timestamp;       ///< the log's timestamp text, exactly as written
-  double time_seconds = 0.0;   ///< the same timestamp as a number
+  std::size_t index = 0;      ///< 0-based position in the input sequence
+  std::string timestamp;      ///< the log's timestamp text, exactly as written
+  double time_seconds = 0.0;  ///< the same timestamp as a number
   LaserScan scan;
-  Pose2 robot_from_laser;      ///< laser mounting
+  Pose2 robot_from_laser;                ///< laser mounting
   std::optional<Pose2> odom_from_robot;  ///< wheel odometry, absent without odometry
 
   // Carried from the previous frame by the runner; absent for the first frame.
@@ -140,16 +140,16 @@ struct Frame {
   std::vector<long> feature_associations;
   std::optional<PoseGaussian> odometry_increment;  ///< previous robot -> this robot, from odometry
   OdometryFault odometry_fault = OdometryFault::kNone;
-  PoseGaussian increment;                          ///< u_k: previous robot -> this robot, as used
+  PoseGaussian increment;  ///< u_k: previous robot -> this robot, as used
   MotionSource motion_source = MotionSource::kNone;
   MatchSummary match;
   CorrectionSummary correction;
-  PoseGaussian map_from_robot;                     ///< pose belief N(x̂_k, P_k)
+  PoseGaussian map_from_robot;  ///< pose belief N(x̂_k, P_k)
   MapLocalization localization = MapLocalization::kOff;
   /// Against a saved map: the fraction of the scan's points within reach of the map's walls at the
   /// final pose (relocalization::MapAgreement); NaN otherwise.
   double map_agreement = std::numeric_limits<double>::quiet_NaN();
-  bool belief_reset = false;  ///< a stage replaced the belief (see previous_belief_reset)
+  bool belief_reset = false;          ///< a stage replaced the belief (see previous_belief_reset)
   std::optional<Pose2> belief_moved;  ///< a stage moved the belief rigidly (see previous_belief_moved)
 
   Pose2 map_from_laser() const { return map_from_robot.mean * robot_from_laser; }

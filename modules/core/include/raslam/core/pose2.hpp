@@ -16,9 +16,7 @@ class Pose2 {
  public:
   Pose2() = default;
   Pose2(double x, double y, double theta) : x_(x), y_(y), theta_(NormalizeAngle(theta)) {}
-  static Pose2 FromVector(const Eigen::Vector3d& xytheta) {
-    return {xytheta.x(), xytheta.y(), xytheta.z()};
-  }
+  static Pose2 FromVector(const Eigen::Vector3d& xytheta) { return {xytheta.x(), xytheta.y(), xytheta.z()}; }
   /// Pose of a homogeneous 3x3 matrix; the rotation part must be orthonormal.
   static Pose2 FromMatrix(const Eigen::Matrix3d& m);
 

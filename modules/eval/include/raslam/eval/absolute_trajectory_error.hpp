@@ -35,19 +35,19 @@ struct AbsoluteTrajectoryOptions {
 
 /// Absolute trajectory error against positions (Sturm et al. 2012's ATE, on SE(2), no scale).
 struct AbsoluteTrajectoryErrors {
-  std::size_t fixes = 0;                ///< fixes given
-  std::size_t outside_trajectory = 0;   ///< before, after, or in a gap of the trajectory
-  std::size_t gated_by_speed = 0;       ///< of the fixes inside the trajectory
+  std::size_t fixes = 0;               ///< fixes given
+  std::size_t outside_trajectory = 0;  ///< before, after, or in a gap of the trajectory
+  std::size_t gated_by_speed = 0;      ///< of the fixes inside the trajectory
   std::size_t gated_by_residual = 0;
-  std::size_t used = 0;                 ///< fixes the statistics are over
+  std::size_t used = 0;  ///< fixes the statistics are over
   std::size_t gated() const { return gated_by_speed + gated_by_residual; }
   /// False when fewer than two fixes were left to align; then the statistics are 0 and the
   /// transform the identity.
   bool aligned = false;
-  int residual_rounds = 0;              ///< alignments after the first one
+  int residual_rounds = 0;  ///< alignments after the first one
   /// Maps the trajectory's frame onto the fixes' frame: fix ≈ reference_from_trajectory · position.
   Pose2 reference_from_trajectory;
-  double rmse_meters = 0.0;             ///< of the residuals |fix − reference_from_trajectory · p|
+  double rmse_meters = 0.0;  ///< of the residuals |fix − reference_from_trajectory · p|
   double mean_meters = 0.0;
   double median_meters = 0.0;
   double max_meters = 0.0;
@@ -77,15 +77,13 @@ struct AbsoluteTrajectoryErrors {
 /// The statistics are of the residuals of the fixes in use under the final alignment.
 /// Throws std::invalid_argument naming the field on invalid options. Note that the residual
 /// gate also trims the real error's tail: on a drifting trajectory, ATE reads lower than it is.
-AbsoluteTrajectoryErrors EvaluateAbsoluteTrajectory(const Trajectory& trajectory,
-                                                    const std::vector<PositionFix>& fixes,
+AbsoluteTrajectoryErrors EvaluateAbsoluteTrajectory(const Trajectory& trajectory, const std::vector<PositionFix>& fixes,
                                                     const AbsoluteTrajectoryOptions& options = {});
 
 /// The rigid motion T minimizing Σ |T · from_i − to_i|² (Umeyama 1991, 2D, no scale). With one
 /// pair, or when all `from` points coincide, the rotation is undetermined and taken as 0 (T
 /// translates centroid onto centroid); with none, T is the identity. Throws
 /// std::invalid_argument when the sizes differ.
-Pose2 AlignRigid2D(const std::vector<Eigen::Vector2d>& from,
-                   const std::vector<Eigen::Vector2d>& to);
+Pose2 AlignRigid2D(const std::vector<Eigen::Vector2d>& from, const std::vector<Eigen::Vector2d>& to);
 
 }  // namespace raslam::eval

@@ -94,8 +94,8 @@ enum class SegmentVerdict {
   kRadiusOutOfBounds,  ///< includes a straight piece, whose circle grows without bound
   kConcave,            ///< the centre is not behind the points: the inside of an arc
   kResidualTooLarge,
-  kStraight,           ///< a line explains the points about as well as the circle
-  kImplausibleArc,     ///< the points' angular extent does not fit the circle's silhouette
+  kStraight,        ///< a line explains the points about as well as the circle
+  kImplausibleArc,  ///< the points' angular extent does not fit the circle's silhouette
 };
 
 /// Lower-case name of the verdict, for messages ("tree", "concave", ...).
@@ -115,9 +115,9 @@ struct SegmentReport {
 /// The scan is cut into segments at range jumps, bearing gaps and beams without a point. In a
 /// segment whose size and width could be a trunk, RANSAC over PCL's SampleConsensusModelCircle2D
 /// picks the points on a circle; an algebraic (Kasa) fit of those starts Gauss-Newton on their
-/// geometric distances. The circle is kept when its radius is within bounds, its centre lies behind the points (convex, as seen
-/// from the laser), its residual is small, a line does not explain the points about as well,
-/// and the points cover the angular width the circle shows the laser.
+/// geometric distances. The circle is kept when its radius is within bounds, its centre lies behind the points (convex,
+/// as seen from the laser), its residual is small, a line does not explain the points about as well, and the points
+/// cover the angular width the circle shows the laser.
 ///
 /// Everything is in the frame of the input (the laser frame for Extract()): a caller whose laser
 /// is mounted off the robot origin maps center_robot into the robot frame. The covariance of the

@@ -13,10 +13,10 @@ namespace raslam::gpf {
 
 /// One observed point feature paired with the map landmark it was associated with.
 struct FeatureMatch {
-  Eigen::Vector2d observed_robot;                                      ///< centre, robot frame (m)
+  Eigen::Vector2d observed_robot;                                        ///< centre, robot frame (m)
   Eigen::Matrix2d observation_covariance = Eigen::Matrix2d::Identity();  ///< of observed_robot (m²)
-  Eigen::Vector2d landmark_map;                                        ///< landmark mean, map frame
-  Eigen::Matrix2d landmark_covariance = Eigen::Matrix2d::Zero();       ///< (m²)
+  Eigen::Vector2d landmark_map;                                          ///< landmark mean, map frame
+  Eigen::Matrix2d landmark_covariance = Eigen::Matrix2d::Zero();         ///< (m²)
   EIGEN_MAKE_ALIGNED_OPERATOR_NEW
 };
 

@@ -19,9 +19,7 @@ class LikelihoodTerm {
   /// log p(z | map_from_robot) up to a constant offset that is the same for every pose (the
   /// filter normalises the weights). Returns a finite value, or −inf for an impossible pose; the
   /// filter drops a sample whose weight is NaN or +inf as if it were −inf.
-  double LogLikelihood(const Pose2& map_from_robot) const {
-    return ComputeLogLikelihood(map_from_robot);
-  }
+  double LogLikelihood(const Pose2& map_from_robot) const { return ComputeLogLikelihood(map_from_robot); }
 
   /// A short name for reports ("grid", "features").
   virtual std::string name() const = 0;
@@ -36,8 +34,7 @@ class GaussianLikelihoodTerm : public LikelihoodTerm {
  public:
   /// Throws std::invalid_argument unless the covariance is finite and symmetric positive
   /// definite.
-  explicit GaussianLikelihoodTerm(const PoseGaussian& measurement,
-                                  std::string name = "gaussian_pose");
+  explicit GaussianLikelihoodTerm(const PoseGaussian& measurement, std::string name = "gaussian_pose");
 
   std::string name() const override { return name_; }
   const PoseGaussian& measurement() const { return measurement_; }

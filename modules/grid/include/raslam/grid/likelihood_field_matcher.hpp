@@ -54,8 +54,7 @@ class LikelihoodFieldMatcher {
 
   /// Starts at `initial_map_from_robot`; `prior`, when not null, adds its Gaussian term (its
   /// covariance must be positive definite).
-  LikelihoodFieldMatch Match(const OccupancyGrid& grid, const Points& points_robot,
-                             const Pose2& initial_map_from_robot,
+  LikelihoodFieldMatch Match(const OccupancyGrid& grid, const Points& points_robot, const Pose2& initial_map_from_robot,
                              const PoseGaussian* prior = nullptr) const;
 
  private:

@@ -152,16 +152,14 @@ class OccupancyGrid {
   /// are at the truncation (outside the window, or far from every obstacle) or the point is not
   /// finite. Unknown cells are not special: a distance that jumps at the edge of what the map has
   /// seen would make the likelihood rugged.
-  double EndpointDistanceMeters(const Eigen::Vector2d& point_map,
-                                Eigen::Vector2d* gradient = nullptr) const;
+  double EndpointDistanceMeters(const Eigen::Vector2d& point_map, Eigen::Vector2d* gradient = nullptr) const;
 
   /// log p(z | x) up to a constant under the endpoint model: −Σ ρ(d)/σ² over the scan endpoints
   /// `points_robot` placed at `map_from_robot`, d = EndpointDistanceMeters of the endpoint, ρ the
   /// Huber loss with threshold `huber_meters` (d²/2 below it, linear beyond; infinity gives the
   /// plain Gaussian Σ −d²/(2σ²)). Throws std::invalid_argument unless sigma_meters > 0 and
   /// huber_meters > 0.
-  double ScanLogLikelihood(const Points& points_robot, const Pose2& map_from_robot,
-                           double sigma_meters,
+  double ScanLogLikelihood(const Points& points_robot, const Pose2& map_from_robot, double sigma_meters,
                            double huber_meters = std::numeric_limits<double>::infinity()) const;
 
   /// The tree itself (leaf log-odds, inner nodes = max of children, clamping and thresholds set

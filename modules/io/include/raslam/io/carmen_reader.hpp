@@ -30,12 +30,12 @@ struct CarmenReaderOptions {
 /// Counts of what the reader saw, for the run report.
 struct CarmenStats {
   std::size_t lines = 0;
-  std::size_t frames = 0;           ///< laser messages of the chosen laser, returned as frames
+  std::size_t frames = 0;  ///< laser messages of the chosen laser, returned as frames
   std::size_t other_laser_scans = 0;
   std::size_t odometry_messages = 0;
   std::size_t params = 0;
-  std::size_t comments = 0;          ///< '#' lines and blank lines
-  std::size_t skipped_unknown = 0;   ///< lines of unknown message types
+  std::size_t comments = 0;         ///< '#' lines and blank lines
+  std::size_t skipped_unknown = 0;  ///< lines of unknown message types
   std::map<std::string, std::size_t> unknown_types;
   /// Laser messages stamped earlier than the previous message of the same laser (tolerated).
   std::size_t time_regressions = 0;

@@ -28,13 +28,13 @@ struct PcdDirectoryReaderOptions {
 
 /// Counts of what the reader saw, for a summary.
 struct PcdDirectoryStats {
-  std::size_t scans = 0;           ///< files in the sequence (all of them, read or not)
-  std::size_t frames = 0;          ///< frames returned so far
-  bool times_from_file = false;    ///< times.txt gave the times and the order
+  std::size_t scans = 0;             ///< files in the sequence (all of them, read or not)
+  std::size_t frames = 0;            ///< frames returned so far
+  bool times_from_file = false;      ///< times.txt gave the times and the order
   std::size_t odometry_samples = 0;  ///< poses of odometry.tum (0 without it)
   /// Frames stamped before the first or after the last odometry sample: no odometry.
   std::size_t frames_outside_odometry = 0;
-  std::size_t points = 0;          ///< points read (finite x and y, not at the origin)
+  std::size_t points = 0;  ///< points read (finite x and y, not at the origin)
   /// Points dropped because a nearer point fell into the same beam.
   std::size_t points_behind_nearer = 0;
 };

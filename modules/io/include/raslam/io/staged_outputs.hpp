@@ -27,7 +27,7 @@ class StagedOutputs {
 
  private:
   std::string directory_;
-  std::string staging_;  ///< the hidden folder, created on the first Stage
+  std::string staging_;                                      ///< the hidden folder, created on the first Stage
   std::vector<std::pair<std::string, std::string>> staged_;  ///< temporary path, final path
 };
 

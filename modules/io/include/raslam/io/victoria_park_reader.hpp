@@ -20,7 +20,7 @@ struct VictoriaParkReaderOptions {
   /// the detector estimates from a diameter which changes with the viewpoint.
   double range_stddev_meters = 0.25;
   double bearing_stddev_radians = 0.0087;  ///< 0.5 degree: one laser beam
-  double wheelbase_meters = 2.83;           ///< L: rear axle to front axle
+  double wheelbase_meters = 2.83;          ///< L: rear axle to front axle
   /// H: the wheel encoder's rear wheel, from the centre line, left positive. car.bmp puts the
   /// encoder and the laser on the same side; with the car drawn from above heading left, that
   /// is the car's left side. The data agree: the same trees seen five scans apart across a turn
@@ -38,8 +38,8 @@ struct VictoriaParkReaderOptions {
 /// Counts of what the reader saw, for the run report.
 struct VictoriaParkStats {
   std::size_t frames = 0;
-  std::size_t detections = 0;         ///< tree detections returned as features
-  std::size_t odometry_samples = 0;   ///< aa3_dr rows read (all of them once Next returned false)
+  std::size_t detections = 0;        ///< tree detections returned as features
+  std::size_t odometry_samples = 0;  ///< aa3_dr rows read (all of them once Next returned false)
   /// Frames stamped before the first dead-reckoning sample (odometry at its origin) or after
   /// the last one (the last sample's speed and steering held).
   std::size_t frames_before_odometry = 0;
@@ -122,7 +122,7 @@ class VictoriaParkReader : public FrameSource {
 /// One fix of the Victoria Park GPS (aa3_gpsx): local metric coordinates, x = Lo_m (east-ish),
 /// y = La_m (north-ish). The antenna sits at the laser (car.bmp).
 struct VictoriaParkGpsFix {
-  std::string timestamp;    ///< aa3 milliseconds / 1000 with three decimals, as frames are stamped
+  std::string timestamp;  ///< aa3 milliseconds / 1000 with three decimals, as frames are stamped
   double time_seconds = 0.0;
   Eigen::Vector2d position_meters = Eigen::Vector2d::Zero();
 };

@@ -134,8 +134,7 @@ class LoopCloser {
   /// A loop edge from elsewhere (a place recogniser, a test): keyframe `to` in the frame of
   /// keyframe `from`. It is optimized and checked like the closer's own; returns whether it was
   /// kept. Throws std::out_of_range for a keyframe that does not exist.
-  bool AddLoopEdge(std::size_t from, std::size_t to, const Pose2& measurement,
-                   const Eigen::Matrix3d& information);
+  bool AddLoopEdge(std::size_t from, std::size_t to, const Pose2& measurement, const Eigen::Matrix3d& information);
 
   /// Every frame's map_from_robot as the graph now places it. A frame between keyframes k and
   /// k + 1 is placed relative to both (k's pose · its pose relative to k, and k + 1's pose · its

@@ -35,8 +35,7 @@ struct PoseGraph {
   /// Appends a vertex and returns its index.
   std::size_t AddVertex(long id, const Pose2& pose);
   /// Appends an edge; throws std::invalid_argument when an index is not a vertex or from == to.
-  void AddEdge(std::size_t from, std::size_t to, const Pose2& measurement,
-               const Eigen::Matrix3d& information);
+  void AddEdge(std::size_t from, std::size_t to, const Pose2& measurement, const Eigen::Matrix3d& information);
   std::size_t size() const { return poses.size(); }
 };
 
@@ -52,8 +51,8 @@ Eigen::Vector3d EdgeError(const Pose2& map_from_i, const Pose2& map_from_j, cons
 /// Analytic Jacobians of EdgeError(xi, xj, z) with respect to the coordinates (x, y, θ) of xi
 /// (`d_xi`) and of xj (`d_xj`). The optimizer's update is additive in these coordinates
 /// (x += δx, y += δy, θ = wrap(θ + δθ)), so these are the Jacobians it linearises with.
-void EdgeJacobians(const Pose2& map_from_i, const Pose2& map_from_j, const Pose2& measurement,
-                   Eigen::Matrix3d* d_xi, Eigen::Matrix3d* d_xj);
+void EdgeJacobians(const Pose2& map_from_i, const Pose2& map_from_j, const Pose2& measurement, Eigen::Matrix3d* d_xi,
+                   Eigen::Matrix3d* d_xj);
 
 /// Robust kernels, applied to an edge's squared Mahalanobis distance s = eᵀ I e by iteratively
 /// reweighted least squares. With width k: Huber ρ(s) = s for √s ≤ k, 2k√s − k² beyond (weight
@@ -84,11 +83,11 @@ struct OptimizerOptions {
 };
 
 struct OptimizationResult {
-  double initial_chi_square = 0.0;  ///< ChiSquare before, without the kernel
-  double final_chi_square = 0.0;    ///< ChiSquare after, without the kernel
+  double initial_chi_square = 0.0;         ///< ChiSquare before, without the kernel
+  double final_chi_square = 0.0;           ///< ChiSquare after, without the kernel
   double initial_robust_chi_square = 0.0;  ///< the minimised cost (RobustChiSquare) before
   double final_robust_chi_square = 0.0;    ///< and after
-  int iterations = 0;  ///< linear systems solved
+  int iterations = 0;                      ///< linear systems solved
   /// The cost stopped falling by more than the tolerance, or a step moved no coordinate by more
   /// than 1e-10 m or rad, or (LM) no damping up to λ = 1e16 found a step that lowers the cost (or
   /// there was nothing to optimise).

@@ -22,8 +22,7 @@ struct PngWindow {
 };
 constexpr int kPngMaxPixels = 4000;
 constexpr double kPngMarginMeters = 1.0;
-PngWindow ComputePngWindow(const grid::OccupancyGrid& grid,
-                           const std::vector<Pose2>& trajectory_map_from_robot);
+PngWindow ComputePngWindow(const grid::OccupancyGrid& grid, const std::vector<Pose2>& trajectory_map_from_robot);
 
 /// A point landmark to draw: a green disc of its radius (at least 2 pixels), map frame.
 struct PngLandmark {
@@ -60,8 +59,7 @@ double ScaleBarMeters(double width_meters);
 /// the landmarks, each only when some of it was drawn. The band widens the picture when the map
 /// is narrower than the band's widest entry; the map stays at the top left.
 void WritePng(const std::string& path, const grid::OccupancyGrid& grid,
-              const std::vector<Pose2>& trajectory_map_from_robot,
-              const std::vector<PngLandmark>& landmarks = {},
+              const std::vector<Pose2>& trajectory_map_from_robot, const std::vector<PngLandmark>& landmarks = {},
               const std::vector<PngSegment>& segments = {});
 
 /// The same picture without an occupancy map (inputs without raw scans): a white field around

@@ -29,8 +29,7 @@ constexpr double kYamlFreeThresh = 0.196;
 /// (kPgmFree / kPgmOccupied / kPgmUnknown, row 0 at the top = max y), then `yaml_path` naming
 /// the image relative to the YAML's folder, with resolution, origin [x, y, 0.0] (the lower-left
 /// corner of the image in the map frame), occupied_thresh, free_thresh, negate: 0, mode: trinary.
-void WritePgmYaml(const grid::OccupancyGrid& grid, const std::string& pgm_path,
-                  const std::string& yaml_path);
+void WritePgmYaml(const grid::OccupancyGrid& grid, const std::string& pgm_path, const std::string& yaml_path);
 
 /// A map_server map as read back.
 struct PgmYamlMap {
@@ -49,8 +48,7 @@ struct PgmYamlMap {
   std::vector<grid::Occupancy> cells;
 
   grid::Occupancy At(int col, int row) const {
-    return cells[static_cast<std::size_t>(row) * static_cast<std::size_t>(width) +
-                 static_cast<std::size_t>(col)];
+    return cells[static_cast<std::size_t>(row) * static_cast<std::size_t>(width) + static_cast<std::size_t>(col)];
   }
 };
 

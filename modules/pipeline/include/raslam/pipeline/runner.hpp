@@ -53,12 +53,12 @@ struct RunOptions {
   registration::LocalSubmapOptions submap;
   grid::OccupancyGridOptions grid;
   grid::LikelihoodFieldMatcherOptions grid_refine;  ///< mode icp+grid
-  LocalizationOptions localization;                  ///< mode raslam
-  FeatureExtractionOptions features;                 ///< mode raslam
-  ramf::FeatureMapOptions feature_map;               ///< mode raslam
-  loop_closure::LoopCloserOptions loop_closure;      ///< mode raslam+lc
-  LocalizeOptions localize;                          ///< mode localize
-  RelocalizationOptions relocalization;              ///< mode localize, and a run going on in a saved map
+  LocalizationOptions localization;                 ///< mode raslam
+  FeatureExtractionOptions features;                ///< mode raslam
+  ramf::FeatureMapOptions feature_map;              ///< mode raslam
+  loop_closure::LoopCloserOptions loop_closure;     ///< mode raslam+lc
+  LocalizeOptions localize;                         ///< mode localize
+  RelocalizationOptions relocalization;             ///< mode localize, and a run going on in a saved map
   /// Mode localize: the first frame's map_from_robot, or none to find it in the whole map.
   /// Not part of the YAML configuration (the command line's --start).
   std::optional<Pose2> start_map_from_robot;
@@ -97,8 +97,8 @@ struct Plugins {
 /// A mode's stages and the map they build.
 struct ModePipeline {
   Pipeline pipeline;
-  std::shared_ptr<const grid::OccupancyGrid> grid;       ///< null when grid_enabled is false
-  std::shared_ptr<const ramf::FeatureMap> features;      ///< mode raslam; null otherwise
+  std::shared_ptr<const grid::OccupancyGrid> grid;              ///< null when grid_enabled is false
+  std::shared_ptr<const ramf::FeatureMap> features;             ///< mode raslam; null otherwise
   std::shared_ptr<const loop_closure::LoopCloser> loop_closer;  ///< mode raslam+lc; null otherwise
   /// Mode raslam+lc: puts the path on the optimized graph; null otherwise.
   std::shared_ptr<const loop_closure::MapCorrector> map_corrector;
@@ -123,13 +123,11 @@ struct InputFaults {
   /// and the longest interval of the run.
   std::size_t time_gaps = 0;
   double longest_interval_seconds = 0.0;
-  std::size_t scans_without_returns = 0;   ///< scans with beams but not one usable: no match, no map update
-  std::size_t non_finite_odometry = 0;     ///< NaN or infinite readings, ignored
-  std::size_t odometry_jumps = 0;          ///< increments the odometry gate rejected
+  std::size_t scans_without_returns = 0;  ///< scans with beams but not one usable: no match, no map update
+  std::size_t non_finite_odometry = 0;    ///< NaN or infinite readings, ignored
+  std::size_t odometry_jumps = 0;         ///< increments the odometry gate rejected
 
-  std::size_t total() const {
-    return time_gaps + scans_without_returns + non_finite_odometry + odometry_jumps;
-  }
+  std::size_t total() const { return time_gaps + scans_without_returns + non_finite_odometry + odometry_jumps; }
 };
 
 /// Mode localize: how the belief fared against the saved map.
@@ -166,13 +164,13 @@ struct RunSummary {
   /// filter's threshold.
   double median_effective_sample_size = 0.0;
   std::size_t low_effective_sample_size_updates = 0;
-  double log_duration_seconds = 0.0;   ///< last minus first timestamp
+  double log_duration_seconds = 0.0;  ///< last minus first timestamp
   double wall_seconds = 0.0;
   /// Seconds of log per second of wall time; 0 before any wall time has passed.
   double real_time_factor() const { return wall_seconds > 0.0 ? log_duration_seconds / wall_seconds : 0.0; }
-  Trajectory laser_trajectory;         ///< map_from_laser of every frame, stamped as the input
-  std::vector<Pose2> robot_path;       ///< map_from_robot of every frame, for the map picture
-  std::shared_ptr<const grid::OccupancyGrid> grid;  ///< the occupancy map at the end, or null
+  Trajectory laser_trajectory;                       ///< map_from_laser of every frame, stamped as the input
+  std::vector<Pose2> robot_path;                     ///< map_from_robot of every frame, for the map picture
+  std::shared_ptr<const grid::OccupancyGrid> grid;   ///< the occupancy map at the end, or null
   std::shared_ptr<const ramf::FeatureMap> features;  ///< the landmark map (mode raslam), or null
   /// Mode raslam+lc: the keyframes and the pose graph (laser_trajectory and robot_path already
   /// follow it), or null.

@@ -4,8 +4,8 @@
 #include <limits>
 #include <map>
 #include <memory>
-#include <utility>
 #include <optional>
+#include <utility>
 
 #include "raslam/core/stage.hpp"
 #include "raslam/features/tree_extractor.hpp"
@@ -111,8 +111,7 @@ struct MovingObjectFilterOptions {
 /// points, and marks their beams so that the grid update skips them.
 class MovingObjectFilterStage : public Stage {
  public:
-  MovingObjectFilterStage(std::shared_ptr<const grid::OccupancyGrid> grid,
-                          const MovingObjectFilterOptions& options);
+  MovingObjectFilterStage(std::shared_ptr<const grid::OccupancyGrid> grid, const MovingObjectFilterOptions& options);
 
  protected:
   void ProcessFrame(Frame& frame) override;
@@ -127,8 +126,7 @@ class MovingObjectFilterStage : public Stage {
 /// occupancy grid's likelihood field; an unaccepted refinement leaves the pose as it was.
 class GridRefineStage : public Stage {
  public:
-  GridRefineStage(std::shared_ptr<const grid::OccupancyGrid> grid,
-                  const grid::LikelihoodFieldMatcherOptions& options);
+  GridRefineStage(std::shared_ptr<const grid::OccupancyGrid> grid, const grid::LikelihoodFieldMatcherOptions& options);
 
  protected:
   void ProcessFrame(Frame& frame) override;

@@ -50,7 +50,7 @@ struct FeatureMapOptions {
 
 struct Landmark {
   long id = 0;
-  Eigen::Vector2d position = Eigen::Vector2d::Zero();      ///< map frame (m)
+  Eigen::Vector2d position = Eigen::Vector2d::Zero();        ///< map frame (m)
   Eigen::Matrix2d covariance = Eigen::Matrix2d::Identity();  ///< (m²)
   /// The observed radii weighted by their inverse variances, or their plain mean when the
   /// observations carry no radius variance (then radius_variance stays 0).
@@ -108,9 +108,8 @@ class FeatureMap {
   /// in view and not seen count a miss. `associations` are Associate's result for these
   /// observations (indices into landmarks() before this call). Runs the fusion every
   /// fusion_every_updates calls.
-  void Update(const std::vector<FeatureObservation>& observations,
-              const std::vector<long>& associations, const PoseGaussian& map_from_robot,
-              const Pose2& robot_from_laser);
+  void Update(const std::vector<FeatureObservation>& observations, const std::vector<long>& associations,
+              const PoseGaussian& map_from_robot, const Pose2& robot_from_laser);
 
   /// `o` as an observation of `landmark`: its centre conditioned on the landmark's radius
   /// (GivenRadius) when both carry a radius variance, else `o` itself. The radius of one
@@ -149,8 +148,19 @@ class FeatureMap {
 
   void RebuildIndex() const;
   /// The observation in the map frame and its covariance (observation + pose uncertainty).
-  void ToMap(const FeatureObservation& o, const PoseGaussian& map_from_robot,
-             Eigen::Vector2d* position, Eigen::Matrix2d* covariance) const;
+  void ToMap(const FeatureObservation& o, const PoseGaussian& map_from_robot, Eigen::Vector2d* position,
+             Eigen::Matrix2d* covariance) const;
+  /// AMF: observation `o` (at `z` with covariance `r` in the map frame) measures landmark `l`'s
+  /// position directly (H = I), and its radius.
+  void UpdateLandmark(const FeatureObservation& o, const Eigen::Vector2d& z, const Eigen::Matrix2d& r,
+                      Landmark* l) const;
+  /// RMF: every pair seen together (landmark id, index into `used`) measures its distance, in the
+  /// robot frame.
+  void UpdatePairs(const std::vector<std::pair<long, std::size_t>>& seen_ids,
+                   const std::vector<FeatureObservation>& used);
+  /// Misses: the first `existing` landmarks not `seen`, in front of the laser and in range, count
+  /// a miss; those missed too often are removed with their pairs.
+  void CountMisses(const std::vector<bool>& seen, std::size_t existing, const Pose2& map_from_laser);
 
   const FeatureMapOptions options_;
   Landmarks landmarks_;

@@ -4,9 +4,9 @@
 #include <memory>
 #include <string>
 
-#include <Eigen/Core>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
+#include <Eigen/Core>
 
 #include "raslam/core/points.hpp"
 #include "raslam/core/pose2.hpp"
@@ -66,9 +66,9 @@ struct MatchResult {
   bool accepted = false;
   std::string failure;
   int iterations = 0;
-  std::size_t correspondences = 0;    ///< inliers used for fitness and covariance
+  std::size_t correspondences = 0;  ///< inliers used for fitness and covariance
   double inlier_fraction = 0.0;
-  double fitness_square_meters = 0.0; ///< mean squared distance of the inliers
+  double fitness_square_meters = 0.0;  ///< mean squared distance of the inliers
   Pose2 target_from_source;
   /// Covariance of target_from_source in (x, y, theta): σ² H⁻¹ of the point-to-line cost at the
   /// solution, σ² the residual variance (Bengtsson & Baerveldt 2003), floored by the options.
@@ -81,14 +81,14 @@ struct MatchResult {
 
 /// What IcpScanMatcher::Discriminate finds.
 struct Discrimination {
-  double fraction = 0.0;       ///< of the line inliers at the match
+  double fraction = 0.0;  ///< of the line inliers at the match
   /// Twice the 80th percentile of their distances from their coordinate-wise median.
   double extent_meters = 0.0;
 };
 
 /// Planar ICP on pcl::IterativeClosestPoint restricted to SE(2) with
-/// pcl::registration::TransformationEstimation2D, refined by point-to-line Gauss-Newton steps. Follows PCL's shape: set a target once (its
-/// kd-tree is built once and kept), then align any number of sources against it.
+/// pcl::registration::TransformationEstimation2D, refined by point-to-line Gauss-Newton steps. Follows PCL's shape: set
+/// a target once (its kd-tree is built once and kept), then align any number of sources against it.
 class IcpScanMatcher {
  public:
   using PointT = pcl::PointXYZ;
@@ -114,8 +114,7 @@ class IcpScanMatcher {
   /// the points that tell the two poses apart. When a match and the odometry disagree, a few
   /// points in one place say something there carried the match away (a person walking ahead
   /// in a corridor); most of the scan, or points all over it, say the odometry is wrong.
-  Discrimination Discriminate(const Cloud& source, const Pose2& match, const Pose2& alternative,
-                              double margin_meters);
+  Discrimination Discriminate(const Cloud& source, const Pose2& match, const Pose2& alternative, double margin_meters);
 
   const IcpOptions& options() const { return options_; }
 

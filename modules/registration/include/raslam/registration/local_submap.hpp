@@ -3,9 +3,9 @@
 #include <cstddef>
 #include <deque>
 
-#include <Eigen/Core>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
+#include <Eigen/Core>
 
 #include "raslam/core/frame.hpp"
 #include "raslam/core/pose2.hpp"

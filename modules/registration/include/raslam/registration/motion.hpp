@@ -12,10 +12,10 @@ namespace raslam::registration {
 /// Wheel-odometry noise: the standard deviation of each component of an increment grows with the
 /// distance driven and the angle turned, plus a floor for standing still.
 struct OdometryNoiseOptions {
-  double translation_stddev_per_meter = 0.1;        ///< metres of error per metre driven
+  double translation_stddev_per_meter = 0.1;           ///< metres of error per metre driven
   double translation_stddev_per_radian_meters = 0.02;  ///< metres of error per radian turned
-  double rotation_stddev_per_meter_radians = 0.05;  ///< radians of error per metre driven
-  double rotation_stddev_per_radian = 0.1;          ///< radians of error per radian turned
+  double rotation_stddev_per_meter_radians = 0.05;     ///< radians of error per metre driven
+  double rotation_stddev_per_radian = 0.1;             ///< radians of error per radian turned
   double min_translation_stddev_meters = 0.01;
   double min_rotation_stddev_radians = 0.005;
 };

@@ -173,8 +173,8 @@ class MotionEstimator {
                              const PoseGaussian& prediction, MatchResult* match);
   /// An accepted match: degeneracy, the moving-object check, then the fusion into
   /// frame.increment. Returns whether the frame is well matched for the odometry calibration.
-  bool TakeMatch(Frame& frame, const IcpScanMatcher::Cloud& source, const Pose2& prior,
-                 const PoseGaussian& prediction, bool has_odometry_reading, MatchResult* result);
+  bool TakeMatch(Frame& frame, const IcpScanMatcher::Cloud& source, const Pose2& prior, const PoseGaussian& prediction,
+                 bool has_odometry_reading, MatchResult* result);
   /// With odometry: the match disagrees with the odometry, only a few of its points in one
   /// place tell the two apart, and it is the second such frame within
   /// moving_object_memory_seconds. Then the direction of the disagreement (a unit vector in the

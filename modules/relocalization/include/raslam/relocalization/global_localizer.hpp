@@ -18,8 +18,8 @@ using Points = std::vector<Eigen::Vector2f, Eigen::aligned_allocator<Eigen::Vect
 /// The fraction of `points_robot` placed at `map_from_robot` that lie within
 /// `inlier_distance_meters` of an occupied cell of `grid` (the distance field's nearest-cell
 /// value): how well a scan agrees with the map at a pose, in [0, 1]; 0 for no points.
-double MapAgreement(const grid::OccupancyGrid& grid, const Points& points_robot,
-                    const Pose2& map_from_robot, double inlier_distance_meters);
+double MapAgreement(const grid::OccupancyGrid& grid, const Points& points_robot, const Pose2& map_from_robot,
+                    double inlier_distance_meters);
 
 struct GlobalLocalizerOptions {
   // The search: every pose of a lattice over the map's free cells is scored against the scan.
@@ -68,7 +68,7 @@ struct GlobalLocalizerOptions {
 struct Hypothesis {
   Pose2 map_from_robot;
   double log_weight = 0.0;
-  std::size_t frames = 0;               ///< frames tracked, the search's included
+  std::size_t frames = 0;                ///< frames tracked, the search's included
   std::vector<double> recent_agreement;  ///< of the last min_frames frames, oldest first
   double mean_recent_agreement() const;
 };

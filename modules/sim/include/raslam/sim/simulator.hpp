@@ -16,8 +16,8 @@ struct LaserModelOptions {
   int beam_count = 180;
   double angle_min_radians = -M_PI / 2.0;
   double angle_increment_radians = M_PI / 180.0;
-  double max_range_meters = 30.0;          ///< beyond this the laser sees nothing
-  double no_return_range_meters = 50.0;    ///< value written for a beam that saw nothing
+  double max_range_meters = 30.0;        ///< beyond this the laser sees nothing
+  double no_return_range_meters = 50.0;  ///< value written for a beam that saw nothing
   double range_noise_stddev_meters = 0.01;
   /// A beam randomly reports an invalid reading (range 0, as lasers report a failed
   /// measurement): it carries no information. A dropout written as a no-return would tell the
@@ -42,8 +42,8 @@ struct OdometryBias {
 };
 
 struct OdometryModelOptions {
-  double translation_noise_per_meter = 0.05;     ///< stddev of translation error per metre driven
-  double rotation_noise_per_radian = 0.05;       ///< stddev of heading error per radian turned
+  double translation_noise_per_meter = 0.05;       ///< stddev of translation error per metre driven
+  double rotation_noise_per_radian = 0.05;         ///< stddev of heading error per radian turned
   double rotation_noise_per_meter_radians = 0.01;  ///< stddev of heading error per metre driven
   OdometryBias bias;
   /// After this distance driven the bias becomes bias_after_change (a load put on the robot, a
@@ -122,16 +122,15 @@ std::vector<Eigen::Vector2d> MakeDemoPath();
 /// within `loop_distance_meters` of each other (a sample of them, deterministic: every 10th frame
 /// with the earliest frame more than 50 frames later that is that close). Throws
 /// std::invalid_argument for step < 1.
-std::vector<Relation> RelationsFromTruth(const Trajectory& truth, int step = 1,
-                                         double loop_distance_meters = 2.0);
+std::vector<Relation> RelationsFromTruth(const Trajectory& truth, int step = 1, double loop_distance_meters = 2.0);
 
 /// Which relations RelationsBySeconds makes, by time rather than by frame count, so that logs of
 /// lasers at 5 Hz and at 40 Hz are scored on the same pairs.
 struct RelationSpec {
-  double consecutive_seconds = 1.0;  ///< each pose to the first pose at least this much later
-  double loop_min_seconds = 60.0;    ///< a loop pair is at least this far apart in time ...
+  double consecutive_seconds = 1.0;       ///< each pose to the first pose at least this much later
+  double loop_min_seconds = 60.0;         ///< a loop pair is at least this far apart in time ...
   double loop_max_distance_meters = 2.5;  ///< ... and at most this far apart in space
-  double loop_sample_seconds = 1.0;  ///< one pose per this interval looks for a loop partner
+  double loop_sample_seconds = 1.0;       ///< one pose per this interval looks for a loop partner
 };
 
 /// Exact relations from the truth: every pose to the first pose at least consecutive_seconds

@@ -39,8 +39,8 @@ struct World {
   /// Distance from `origin` along the unit direction at `angle_radians` to the first surface
   /// within `max_range_meters`, or nullopt when the ray hits nothing. `moving`: more round
   /// obstacles for this ray (the walkers where they are now); the static world alone when null.
-  std::optional<double> CastRay(const Eigen::Vector2d& origin, double angle_radians,
-                                double max_range_meters, const std::vector<Pillar>* moving = nullptr) const;
+  std::optional<double> CastRay(const Eigen::Vector2d& origin, double angle_radians, double max_range_meters,
+                                const std::vector<Pillar>* moving = nullptr) const;
 
   /// The walkers at `time_seconds`, as pillars.
   std::vector<Pillar> WalkersAt(double time_seconds) const;
