@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "landmark_fixtures.hpp"
 #include "raslam/core/errors.hpp"
 #include "raslam/ramf/feature_map.hpp"
 #include "test_support.hpp"
@@ -16,32 +17,13 @@
 namespace raslam::map_io {
 namespace {
 
+using raslam::testing::ExactPose;
+using raslam::testing::NoFusion;
+using raslam::testing::Observe;
+
 using ramf::FeatureMap;
 using ramf::FeatureMapOptions;
 using ramf::Landmark;
-
-// A tree trunk of `radius` seen at (x, y) in the robot frame, `sigma` (m) per axis.
-FeatureObservation Observe(double x, double y, double sigma = 0.1, double radius = 0.2) {
-  FeatureObservation o;
-  o.center_robot = {x, y};
-  o.range_meters = std::hypot(x, y);
-  o.bearing_radians = std::atan2(y, x);
-  o.radius_meters = radius;
-  o.covariance = Eigen::Matrix2d::Identity() * sigma * sigma;
-  return o;
-}
-
-PoseGaussian ExactPose() { return PoseGaussian{Pose2(), Eigen::Matrix3d::Zero()}; }
-
-// Landmarks confirmed on their second sighting, no fusion, no pose-noise floor.
-FeatureMapOptions NoFusion() {
-  FeatureMapOptions options;
-  options.fusion_every_updates = 0;
-  options.confirm_observations = 2;
-  options.min_pose_stddev_meters = 0.0;
-  options.min_pose_stddev_radians = 0.0;
-  return options;
-}
 
 TEST(LandmarksCsv, HoldsTheConfirmedOnes) {
   FeatureMap map(NoFusion());

@@ -4,34 +4,16 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "landmark_fixtures.hpp"
 #include "raslam/ramf/feature_map.hpp"
 #include "test_support.hpp"
 
 namespace raslam::ramf {
 namespace {
 
-FeatureObservation Observe(double x, double y, double sigma = 0.1, double radius = 0.2) {
-  FeatureObservation o;
-  o.center_robot = {x, y};
-  o.range_meters = std::hypot(x, y);
-  o.bearing_radians = std::atan2(y, x);
-  o.radius_meters = radius;
-  o.covariance = Eigen::Matrix2d::Identity() * sigma * sigma;
-  return o;
-}
-
-PoseGaussian ExactPose(double x = 0.0, double y = 0.0, double theta = 0.0) {
-  return PoseGaussian{Pose2(x, y, theta), Eigen::Matrix3d::Zero()};
-}
-
-FeatureMapOptions NoFusion() {
-  FeatureMapOptions options;
-  options.fusion_every_updates = 0;
-  options.confirm_observations = 2;
-  options.min_pose_stddev_meters = 0.0;
-  options.min_pose_stddev_radians = 0.0;
-  return options;
-}
+using raslam::testing::ExactPose;
+using raslam::testing::NoFusion;
+using raslam::testing::Observe;
 
 // A second observation of a landmark is the EKF update with H = I: for equal variances the mean
 // is the average and the variance halves.
