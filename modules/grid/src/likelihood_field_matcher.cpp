@@ -43,12 +43,12 @@ LikelihoodFieldMatch LikelihoodFieldMatcher::Match(const OccupancyGrid& grid, co
     std::size_t used = 0;
     sum_distance = 0.0;
     for (const Eigen::Vector2f& p : points_robot) {
-      const Eigen::Vector2d q(c * p.x() - s * p.y() + pose.x(), s * p.x() + c * p.y() + pose.y());
+      const Eigen::Vector2d q = endpoint_model::Place(p, c, s, pose.x(), pose.y());
       Eigen::Vector2d g;
       const double d = grid.EndpointDistanceMeters(q, &g);
       if (g.x() == 0.0 && g.y() == 0.0) continue;  // unknown or truncated: no information
       const Eigen::Vector3d jacobian(g.x(), g.y(), g.x() * (-s * p.x() - c * p.y()) + g.y() * (c * p.x() - s * p.y()));
-      const double weight = (d <= huber ? 1.0 : huber / d) * inverse_variance;
+      const double weight = endpoint_model::Weight(d, huber, inverse_variance);
       hessian += weight * jacobian * jacobian.transpose();
       gradient_sum += weight * d * jacobian;
       sum_distance += d;

@@ -298,14 +298,10 @@ double OccupancyGrid::ScanLogLikelihood(const Points& points_robot, const Pose2&
   const double s = std::sin(map_from_robot.theta());
   double sum_squared = 0.0;
   for (const Eigen::Vector2f& p : points_robot) {
-    const Eigen::Vector2d point_map(c * p.x() - s * p.y() + map_from_robot.x(),
-                                    s * p.x() + c * p.y() + map_from_robot.y());
-    const double distance = EndpointDistanceMeters(point_map);
-    // Huber: 2ρ(d) = d² near the map, 2k|d| − k² beyond k (k = ∞: the plain Gaussian).
-    sum_squared += distance <= huber_meters ? distance * distance : huber_meters * (2.0 * distance - huber_meters);
+    const double distance =
+        EndpointDistanceMeters(endpoint_model::Place(p, c, s, map_from_robot.x(), map_from_robot.y()));
+    sum_squared += endpoint_model::TwiceHuberLoss(distance, huber_meters);
   }
-  // Probabilistic Robotics, Table 6.3: the Gaussian term of likelihood_field_range_finder_model,
-  // made robust by the Huber loss.
   return -sum_squared / (2.0 * sigma_meters * sigma_meters);
 }
 

@@ -210,7 +210,7 @@ double MapAgreement(const grid::OccupancyGrid& grid, const Points& points_robot,
   const double c = std::cos(map_from_robot.theta()), s = std::sin(map_from_robot.theta());
   std::size_t inliers = 0;
   for (const Eigen::Vector2f& p : points_robot) {
-    const Eigen::Vector2d q(c * p.x() - s * p.y() + map_from_robot.x(), s * p.x() + c * p.y() + map_from_robot.y());
+    const Eigen::Vector2d q = grid::endpoint_model::Place(p, c, s, map_from_robot.x(), map_from_robot.y());
     if (grid.DistanceToObstacleMeters(q) <= inlier_distance_meters) ++inliers;
   }
   return static_cast<double>(inliers) / static_cast<double>(points_robot.size());

@@ -49,6 +49,27 @@ struct CellBox {
   }
 };
 
+/// The endpoint model of the likelihood field, the one grid likelihood that the particle filter
+/// weighs (OccupancyGrid::ScanLogLikelihood) and the Gauss-Newton matcher maximises
+/// (LikelihoodFieldMatcher): an endpoint at distance d from the nearest occupied cell has
+/// log-likelihood −ρ(d)/σ², ρ the Huber loss with threshold k (Probabilistic Robotics, Table 6.3:
+/// the Gaussian term of likelihood_field_range_finder_model, made robust).
+namespace endpoint_model {
+/// 2ρ(d) (m²): d² near the map, 2k d − k² beyond k (k = ∞: the plain Gaussian).
+inline double TwiceHuberLoss(double distance_meters, double huber_meters) {
+  return distance_meters <= huber_meters ? distance_meters * distance_meters
+                                         : huber_meters * (2.0 * distance_meters - huber_meters);
+}
+/// The iteratively reweighted least-squares weight of an endpoint, ρ'(d)/d · (1/σ²).
+inline double Weight(double distance_meters, double huber_meters, double inverse_variance) {
+  return (distance_meters <= huber_meters ? 1.0 : huber_meters / distance_meters) * inverse_variance;
+}
+/// `point_robot` in the map frame at a pose with heading cosine `c`, sine `s` and position `x`, `y`.
+inline Eigen::Vector2d Place(const Eigen::Vector2f& point_robot, double c, double s, double x, double y) {
+  return Eigen::Vector2d(c * point_robot.x() - s * point_robot.y() + x, s * point_robot.x() + c * point_robot.y() + y);
+}
+}  // namespace endpoint_model
+
 /// A 2D occupancy grid kept in an octomap::OcTree (the z = 0 layer of cells) and mirrored in a
 /// dense log-odds slice, with a truncated distance field over the slice for the endpoint
 /// (likelihood-field) sensor model of Thrun, Burgard & Fox, Probabilistic Robotics, §6.4.
