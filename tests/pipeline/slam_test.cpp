@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "raslam/core/errors.hpp"
+#include "raslam/pipeline/outputs.hpp"
 #include "raslam/pipeline/runner.hpp"
 #include "raslam/pipeline/slam.hpp"
 #include "raslam/sim/simulator.hpp"
@@ -250,6 +251,46 @@ TEST(Slam, SaveWritesTheRunsFolder) {
   const std::filesystem::path file = std::filesystem::path(testing::MakeTempDir()) / "taken";
   std::ofstream(file) << "x";
   EXPECT_THROW(slam.Save(file.string()), OutputError);
+}
+
+// A saved folder is a way to construct Slam: localizing on it gives what the same map read by
+// hand gives, frame by frame; going on mapping in mode raslam takes its landmarks too; a folder
+// without a map.bt is an InputError naming that file.
+TEST(Slam, ConstructsFromASavedFolder) {
+  std::vector<Frame> frames = DemoFrames(true);
+  frames.resize(200);
+  RunOptions mapping;
+  mapping.mode = Mode::kRaslam;
+  Slam first(mapping);
+  for (Frame frame : frames) first.AddFrame(frame);
+  const std::string dir = (std::filesystem::path(testing::MakeTempDir()) / "saved").string();
+  first.Save(dir);
+
+  RunOptions localizing;
+  localizing.mode = Mode::kLocalize;
+  localizing.start_map_from_robot = Pose2();
+  Slam from_folder(localizing, dir);
+  Slam from_map(localizing, ReadSavedMap(dir, localizing, false));
+  for (std::size_t i = 0; i < 50; ++i) {
+    Frame a = frames[i], b = frames[i];
+    from_folder.AddFrame(a);
+    from_map.AddFrame(b);
+  }
+  ExpectSamePaths(from_folder.RobotPath(), from_map.RobotPath());
+  EXPECT_EQ(from_folder.Landmarks(), nullptr);
+
+  Slam resumed(mapping, dir);
+  ASSERT_NE(resumed.Landmarks(), nullptr);
+  EXPECT_EQ(resumed.Landmarks()->landmarks().size(), first.Landmarks()->confirmed_count());  // the saved ones
+  EXPECT_GT(resumed.Landmarks()->landmarks().size(), 0u);
+
+  const std::string empty = testing::MakeTempDir();
+  try {
+    Slam missing(localizing, empty);
+    FAIL() << "a folder without map.bt was accepted";
+  } catch (const InputError& error) {
+    EXPECT_NE(std::string(error.what()).find("map.bt"), std::string::npos) << error.what();
+  }
 }
 
 }  // namespace
