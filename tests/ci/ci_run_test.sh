@@ -33,7 +33,7 @@ run_ci() {
   local tree="$work/tree.$1"
   mkdir -p "$tree/.ci" "$tree/scripts"
   cp "$source_dir/.ci/run" "$tree/.ci/run"
-  cp "$source_dir/scripts/setup" "$source_dir/scripts/sanitize" "$tree/scripts/"
+  cp "$source_dir/scripts/test" "$source_dir/scripts/setup" "$source_dir/scripts/sanitize" "$tree/scripts/"
   # The style check reads the git tree, which the scratch copy has not: a stub in its place.
   printf '#!/usr/bin/env bash\necho "check_style" >>"$STUB_LOG"\nexit "${STUB_STYLE_STATUS:-0}"\n' \
     >"$tree/scripts/check_style"
