@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <limits>
+#include <mutex>
 #include <new>
 #include <sstream>
 #include <stdexcept>
@@ -126,6 +127,8 @@ struct OccupancyGrid::Arrays {
   std::vector<std::size_t> became_occupied;
   std::vector<std::size_t> stopped_occupied;
   std::vector<std::size_t> sites;
+
+  std::mutex tree_mutex;  ///< tree() brings the tree up to date under it
 };
 
 OccupancyGrid::OccupancyGrid(const OccupancyGridOptions& options)
@@ -171,6 +174,7 @@ OccupancyGrid::OccupancyGrid(const OccupancyGridOptions& options)
 
 void OccupancyGrid::Clear() {
   tree_->clear();
+  tree_stale_ = false;
   Arrays& a = *arrays_;
   std::fill(a.log_odds.begin(), a.log_odds.end(), 0.0f);
   std::fill(a.flags.begin(), a.flags.end(), std::uint8_t{0});
@@ -453,13 +457,12 @@ void OccupancyGrid::CastFreeCells(const Eigen::Vector2d& origin_cells, const Bea
   }
 }
 
-octomap::OcTreeNode* OccupancyGrid::LeafOf(int cx, int cy, octomap::OcTreeNode** path, bool* new_block) {
+octomap::OcTreeNode* OccupancyGrid::LeafOf(int cx, int cy, octomap::OcTreeNode** path) const {
   const std::size_t block = static_cast<std::size_t>((cy - bounds_.min_cy) >> kBlockShift) *
                                 static_cast<std::size_t>(bounds_.width >> kBlockShift) +
                             static_cast<std::size_t>((cx - bounds_.min_cx) >> kBlockShift);
   const octomap::OcTreeKey key = KeyOf(cx, cy);
   octomap::OcTreeNode*& block_node = arrays_->block_nodes[block];
-  *new_block = block_node == nullptr;
   if (block_node == nullptr) {
     // A zero update creates the root and the path without changing any value.
     tree_->updateNode(key, 0.0f, /*lazy_eval=*/true);
@@ -475,48 +478,21 @@ octomap::OcTreeNode* OccupancyGrid::LeafOf(int cx, int cy, octomap::OcTreeNode**
   return node;
 }
 
-// One leaf update as OcTree::updateNode(key, hit, lazy_eval = true) makes it, followed by what
-// updateInnerOccupancy() would do for this leaf: every ancestor becomes the maximum of its
-// children, bottom-up, stopping at the first ancestor whose value did not change (its own
-// ancestors then see no change either).
+// One leaf update as OcTree::updateNode(key, hit) makes it (OccupancyOcTreeBase::updateNodeLogOdds:
+// add the update, then clamp), on the slice alone; the tree follows in SyncTree.
 void OccupancyGrid::ApplyUpdate(std::size_t index, bool hit) {
   // As updateNode's early abort: a leaf already clamped in the update's direction stays as it is.
-  // The slice holds the leaf's value, so most of a mapped area never touches the tree.
   float& value = arrays_->log_odds[index];
   const float old_value = value;
   if (hit ? old_value >= clamp_max_log_odds_ : old_value <= clamp_min_log_odds_) return;
-  const int width = bounds_.width;
-  const int cx = bounds_.min_cx + static_cast<int>(index % static_cast<std::size_t>(width));
-  const int cy = bounds_.min_cy + static_cast<int>(index / static_cast<std::size_t>(width));
-  octomap::OcTreeNode* path[kTreeDepth - kBlockDepth + 1];
-  bool new_block = false;
-  octomap::OcTreeNode* leaf = LeafOf(cx, cy, path, &new_block);
-  tree_->updateNodeLogOdds(leaf, hit ? hit_log_odds_ : miss_log_odds_);
-
-  bool changed = true;
-  for (int level = static_cast<int>(kTreeDepth - kBlockDepth) - 1; level >= 0; --level) {
-    const float before = path[level]->getLogOdds();
-    path[level]->updateOccupancyChildren();
-    changed = path[level]->getLogOdds() != before;
-    if (!changed && !new_block) break;
+  float new_value = old_value + (hit ? hit_log_odds_ : miss_log_odds_);
+  if (new_value < clamp_min_log_odds_) {
+    new_value = clamp_min_log_odds_;
+  } else if (new_value > clamp_max_log_odds_) {
+    new_value = clamp_max_log_odds_;
   }
-  if (changed || new_block) {
-    const octomap::OcTreeKey key = KeyOf(cx, cy);
-    octomap::OcTreeNode* ancestors[kBlockDepth];
-    octomap::OcTreeNode* node = tree_->getRoot();
-    for (unsigned depth = 0; depth < kBlockDepth; ++depth) {
-      ancestors[depth] = node;
-      node = tree_->getNodeChild(node, octomap::computeChildIdx(key, static_cast<int>(kTreeDepth - 1 - depth)));
-    }
-    for (int depth = static_cast<int>(kBlockDepth) - 1; depth >= 0; --depth) {
-      const float before = ancestors[depth]->getLogOdds();
-      ancestors[depth]->updateOccupancyChildren();
-      if (ancestors[depth]->getLogOdds() == before && !new_block) break;
-    }
-  }
-
-  const float new_value = leaf->getLogOdds();
   value = new_value;
+  tree_stale_ = true;
   if (IsOccupied(old_value) != IsOccupied(new_value)) {
     if (IsOccupied(new_value)) {
       arrays_->became_occupied.push_back(index);
@@ -526,6 +502,29 @@ void OccupancyGrid::ApplyUpdate(std::size_t index, bool hit) {
       --occupied_cells_;
     }
   }
+}
+
+const octomap::OcTree& OccupancyGrid::tree() const {
+  const std::lock_guard<std::mutex> lock(arrays_->tree_mutex);
+  if (tree_stale_) SyncTree();
+  return *tree_;
+}
+
+// The tree from the slice: a leaf per observed cell holding its log-odds, inner nodes the maximum
+// of their children; the same tree that updating every leaf and its ancestors scan by scan builds.
+void OccupancyGrid::SyncTree() const {
+  tree_->clear();
+  Arrays& a = *arrays_;
+  std::fill(a.block_nodes.begin(), a.block_nodes.end(), nullptr);
+  for (std::size_t index = 0; index < a.flags.size(); ++index) {
+    if ((a.flags[index] & kObserved) == 0) continue;
+    const int cx = bounds_.min_cx + static_cast<int>(index % static_cast<std::size_t>(bounds_.width));
+    const int cy = bounds_.min_cy + static_cast<int>(index / static_cast<std::size_t>(bounds_.width));
+    octomap::OcTreeNode* path[kTreeDepth - kBlockDepth + 1];
+    LeafOf(cx, cy, path)->setLogOdds(a.log_odds[index]);
+  }
+  tree_->updateInnerOccupancy();
+  tree_stale_ = false;
 }
 
 // Cells that stopped being occupied: reset their disc to the truncation distance, then splat
@@ -601,15 +600,12 @@ void OccupancyGrid::Restore(const std::vector<CellValue>& cells) {
   for (const CellValue& cell : cells) {
     const std::size_t index = IndexOfCell(cell.cx, cell.cy);
     const float value = std::clamp(cell.log_odds, clamp_min_log_odds_, clamp_max_log_odds_);
-    octomap::OcTreeNode* path[kTreeDepth - kBlockDepth + 1];
-    bool new_block = false;
-    LeafOf(cell.cx, cell.cy, path, &new_block)->setLogOdds(value);
     if ((a.flags[index] & kObserved) != 0 && IsOccupied(a.log_odds[index])) --occupied_cells_;
     a.log_odds[index] = value;
     a.flags[index] = kObserved;
     if (IsOccupied(value)) ++occupied_cells_;
   }
-  tree_->updateInnerOccupancy();
+  tree_stale_ = true;
   RecomputeDistanceField();
   known_ = box;
 }

@@ -78,8 +78,9 @@ inline Eigen::Vector2d Place(const Eigen::Vector2f& point_robot, double c, doubl
 /// resolution_meters); it is the OcTree leaf with key (cx + 32768, cy + 32768, 32768), the cell
 /// just above z = 0. The representable square is |cx|, |cy| < 32768 (±1638 m at 5 cm).
 ///
-/// The slice, the distance field and the tree's inner nodes are updated incrementally at the cells
-/// a scan touched. The tree is never pruned (in a single layer no eight siblings exist).
+/// The slice and the distance field are updated incrementally at the cells a scan touched; the
+/// tree is built from the slice when it is asked for (tree()). The tree is never pruned (in a
+/// single layer no eight siblings exist).
 /// Not thread-safe for concurrent InsertScan; const queries may run concurrently with each other.
 class OccupancyGrid {
  public:
@@ -185,7 +186,10 @@ class OccupancyGrid {
 
   /// The tree itself (leaf log-odds, inner nodes = max of children, clamping and thresholds set
   /// from the options). Use writeBinaryConst, not writeBinary, which prunes and thresholds it.
-  const octomap::OcTree& tree() const { return *tree_; }
+  /// Scans update the slice only; the first call after an update brings the tree up to date
+  /// from it (one pass over the window: a leaf per observed cell, then the inner nodes). Safe to
+  /// call concurrently with other const queries; the reference stays valid until the next update.
+  const octomap::OcTree& tree() const;
   const OccupancyGridOptions& options() const { return options_; }
   std::size_t scans_inserted() const { return scans_inserted_; }
   /// Cells whose occupancy is kOccupied now.
@@ -204,7 +208,9 @@ class OccupancyGrid {
   void EnsureCovers(const CellBox& box);
   void CastFreeCells(const Eigen::Vector2d& origin_cells, const Beam& beam);
   void ApplyUpdate(std::size_t index, bool hit);
-  octomap::OcTreeNode* LeafOf(int cx, int cy, octomap::OcTreeNode** path, bool* new_block);
+  octomap::OcTreeNode* LeafOf(int cx, int cy, octomap::OcTreeNode** path) const;
+  /// Rebuilds the tree from the slice (tree() calls it when an update made it stale).
+  void SyncTree() const;
   void UpdateDistanceField();
   /// The whole field from the occupied cells of the window.
   void RecomputeDistanceField();
@@ -230,6 +236,7 @@ class OccupancyGrid {
   std::size_t scans_inserted_ = 0;
   std::size_t occupied_cells_ = 0;
   bool defer_distance_field_ = false;  ///< inside InsertScans
+  mutable bool tree_stale_ = false;    ///< the slice changed since the tree was last built from it
 };
 
 }  // namespace raslam::grid
