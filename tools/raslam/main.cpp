@@ -40,10 +40,11 @@ constexpr const char* kUsage =
     "usage:\n"
     "  raslam run LOG --out DIR [--format carmen|victoria-park|pcd] [--mode icp|icp+grid|raslam|raslam+lc] "
     "[--no-odometry]\n"
-    "             [--config FILE] [--max-scans N] [--quiet]\n"
+    "             [--config FILE] [--max-scans N] [--quiet] [--scan-times]\n"
     "      LOG is a CARMEN log (--format carmen, the default), the Victoria Park folder, or a folder of\n"
     "      PCD scans (--format pcd: times from times.txt, else from the file names; odometry.tum if there);\n"
-    "      --max-scans N reads only the first N scans\n"
+    "      --max-scans N reads only the first N scans; --scan-times also writes scan_times.csv (each\n"
+    "      scan's wall seconds, whole and per stage)\n"
     "  raslam run LOG --out DIR --mode localize --map MAP_DIR [--start X,Y,THETA] [--no-odometry] [--config FILE]\n"
     "      localizes against the map.bt a run wrote to MAP_DIR, without changing it; without --start\n"
     "      (metres, metres, radians, in the map's frame) the pose is searched for in the whole map\n"
@@ -135,6 +136,26 @@ double PeakRssMebibytes() {
   return static_cast<double>(usage.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB on Linux
 }
 
+/// --scan-times: one row per scan, its wall seconds through the pipeline and in each stage.
+std::string ScanTimesCsv(const pipeline::FrameTimes& times) {
+  std::string csv = "scan,seconds";
+  for (const std::string& name : times.stage_names) csv += "," + name + "_seconds";
+  csv += "\n";
+  const std::size_t stages = times.stage_names.size();
+  char number[32];
+  for (std::size_t i = 0; i < times.seconds.size(); ++i) {
+    csv += std::to_string(i);
+    std::snprintf(number, sizeof number, ",%.7f", times.seconds[i]);
+    csv += number;
+    for (std::size_t k = 0; k < stages; ++k) {
+      std::snprintf(number, sizeof number, ",%.7f", times.stage_seconds[i * stages + k]);
+      csv += number;
+    }
+    csv += "\n";
+  }
+  return csv;
+}
+
 void WriteSummaryJson(JsonWriter& json, const pipeline::RunSummary& summary) {
   json.Field("scans", summary.frames)
       .Field("scans_with_odometry", summary.frames_with_odometry)
@@ -174,6 +195,24 @@ void WriteSummaryJson(JsonWriter& json, const pipeline::RunSummary& summary) {
       .Field("scans_without_returns", f.scans_without_returns)
       .Field("non_finite_odometry", f.non_finite_odometry)
       .Field("odometry_jumps", f.odometry_jumps)
+      .EndObject();
+  const pipeline::Latency latency = pipeline::LatencyOf(summary.frame_times);
+  json.BeginObject("scan_latency")
+      .Field("median_seconds", latency.median_seconds)
+      .Field("p99_seconds", latency.p99_seconds)
+      .Field("max_seconds", latency.max_seconds)
+      .Field("max_scan", latency.max_frame)
+      .Field("first_tenth_mean_seconds", latency.first_tenth_mean_seconds)
+      .Field("last_tenth_mean_seconds", latency.last_tenth_mean_seconds)
+      .Field("last_over_first_tenth", latency.growth())
+      .EndObject();
+  const pipeline::LoopClosureTimes& lc = summary.loop_closure_times;
+  json.BeginObject("loop_closure_steps")
+      .Field("candidate_search_seconds", lc.candidate_search_seconds)
+      .Field("verification_seconds", lc.verification_seconds)
+      .Field("optimization_seconds", lc.optimization_seconds)
+      .Field("map_rebuild_seconds", lc.map_rebuild_seconds)
+      .Field("path_correction_seconds", lc.path_correction_seconds)
       .EndObject();
   json.BeginArray("stages");
   for (const StageTiming& t : summary.timings) {
@@ -447,6 +486,9 @@ int Run(const Args& args) {
       log, options, use_odometry, summary, readers.carmen ? &readers.carmen->stats() : nullptr, nullptr,
       readers.victoria_park ? &readers.victoria_park->stats() : nullptr, readers.pcd ? &readers.pcd->stats() : nullptr);
   outputs.Stage("report.json", [&](const std::string& path) { io::WriteFileAtomically(path, report); });
+  if (args.Has("--scan-times"))
+    outputs.Stage("scan_times.csv",
+                  [&](const std::string& path) { io::WriteFileAtomically(path, ScanTimesCsv(summary.frame_times)); });
 
   PrintRunSummary(summary);
   if ((localize || resume) && !summary.laser_trajectory.empty())
@@ -603,7 +645,7 @@ int Dispatch(int argc, char** argv) {
   if (command == "run")
     return Run(Args(argc, argv, 2,
                     {"--out", "--mode", "--config", "--format", "--map", "--start", "--resume", "--max-scans"},
-                    {"--no-odometry", "--quiet"}));
+                    {"--no-odometry", "--quiet", "--scan-times"}));
   if (command == "eval") return Eval(Args(argc, argv, 2, {"--gps", "--residual-gate-rounds"}, {"--json"}));
   if (command == "demo")
     return Demo(Args(argc, argv, 2, {"--out", "--mode", "--config", "--world"}, {"--no-odometry"}));

@@ -10,7 +10,8 @@ void Stage::Process(Frame& frame) {
   CheckInputs(frame);
   const auto start = std::chrono::steady_clock::now();
   ProcessFrame(frame);
-  timing_.total_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  timing_.last_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  timing_.total_seconds += timing_.last_seconds;
   ++timing_.calls;
 }
 

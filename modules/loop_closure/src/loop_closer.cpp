@@ -199,10 +199,12 @@ std::vector<std::size_t> LoopCloser::Candidates(std::size_t current) const {
 }
 
 void LoopCloser::CloseLoops(std::size_t current, LoopClosureEvent* event) {
+  const auto search_start = std::chrono::steady_clock::now();
   const std::vector<std::size_t> chosen = Candidates(current);
   const std::size_t first_new_edge = graph_.edges.size();
   const double chi_square_before = ChiSquare(graph_);
   const auto verification_start = std::chrono::steady_clock::now();
+  candidate_search_seconds_ += std::chrono::duration<double>(verification_start - search_start).count();
   for (const std::size_t c : chosen) {
     ++event->proposed;
     ++proposed_;

@@ -1,5 +1,6 @@
 #include "raslam/loop_closure/map_corrector.hpp"
 
+#include <chrono>
 #include <stdexcept>
 #include <utility>
 
@@ -21,7 +22,9 @@ LoopClosureEvent MapCorrector::Update(Frame& frame) {
   frame.map_from_robot = Compose(PoseGaussian{event.correction, Eigen::Matrix3d::Zero()}, frame.map_from_robot);
   frame.belief_moved = event.correction;
   submap_->Transform(event.correction);
+  const auto start = std::chrono::steady_clock::now();
   MoveMaps(event);
+  map_rebuild_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return event;
 }
 

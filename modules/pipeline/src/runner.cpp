@@ -1,6 +1,9 @@
 #include "raslam/pipeline/runner.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <memory>
+#include <numeric>
 #include <stdexcept>
 
 #include "raslam/pipeline/slam.hpp"
@@ -129,6 +132,27 @@ ModePipeline MakePipeline(const RunOptions& options, const PriorMap* map, Plugin
   mode.loop_closer = closer;
   mode.map_corrector = corrector;
   return mode;
+}
+
+Latency LatencyOf(const FrameTimes& times) {
+  Latency latency;
+  const std::vector<float>& s = times.seconds;
+  if (s.empty()) return latency;
+  const auto longest = std::max_element(s.begin(), s.end());
+  latency.max_seconds = *longest;
+  latency.max_frame = static_cast<std::size_t>(longest - s.begin());
+  std::vector<float> sorted = s;
+  std::sort(sorted.begin(), sorted.end());
+  latency.median_seconds = sorted[sorted.size() / 2];
+  const std::size_t rank = static_cast<std::size_t>(std::ceil(0.99 * static_cast<double>(sorted.size())));
+  latency.p99_seconds = sorted[std::max<std::size_t>(rank, 1) - 1];
+  const std::size_t tenth = std::max<std::size_t>(1, s.size() / 10);
+  const auto mean = [](auto first, auto last) {
+    return std::accumulate(first, last, 0.0) / static_cast<double>(last - first);
+  };
+  latency.first_tenth_mean_seconds = mean(s.begin(), s.begin() + static_cast<std::ptrdiff_t>(tenth));
+  latency.last_tenth_mean_seconds = mean(s.end() - static_cast<std::ptrdiff_t>(tenth), s.end());
+  return latency;
 }
 
 void ValidateRunOptions(const RunOptions& options) {

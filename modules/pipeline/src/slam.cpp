@@ -102,7 +102,9 @@ void Slam::AddFrame(Frame& frame) {
   frame.previous_time_seconds = previous_time_;
   frame.previous_belief_reset = previous_belief_reset_;
   frame.previous_belief_moved = previous_belief_moved_;
+  const auto start = std::chrono::steady_clock::now();
   mode_.pipeline.Process(frame);
+  RecordTimes(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   previous_belief_reset_ = frame.belief_reset;
   previous_belief_moved_ = frame.belief_moved;
 
@@ -156,6 +158,15 @@ void Slam::AddFrame(Frame& frame) {
   summary.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
 }
 
+void Slam::RecordTimes(double seconds) {
+  FrameTimes& times = summary_.frame_times;
+  const auto& stages = mode_.pipeline.stages();
+  if (times.stage_names.empty())
+    for (const auto& stage : stages) times.stage_names.push_back(stage->name());
+  times.seconds.push_back(static_cast<float>(seconds));
+  for (const auto& stage : stages) times.stage_seconds.push_back(static_cast<float>(stage->timing().last_seconds));
+}
+
 std::vector<Pose2> Slam::RobotPath() const {
   std::vector<Pose2> path = summary_.robot_path;
   if (mode_.map_corrector) mode_.map_corrector->CorrectTrajectory(&path, nullptr);
@@ -168,7 +179,17 @@ RunSummary Slam::Summary() const {
   summary.localization.median_map_agreement = UpperMedian(map_agreements_);
   if (mode_.tracker) summary.localization.searches = mode_.tracker->localizer().searches();
   // Every pose follows the optimized graph: the laser keeps its mounting on the robot.
-  if (mode_.map_corrector) mode_.map_corrector->CorrectTrajectory(&summary.robot_path, &summary.laser_trajectory);
+  if (mode_.map_corrector) {
+    const auto start = std::chrono::steady_clock::now();
+    mode_.map_corrector->CorrectTrajectory(&summary.robot_path, &summary.laser_trajectory);
+    LoopClosureTimes& lc = summary.loop_closure_times;
+    lc.path_correction_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const loop_closure::LoopCloser& closer = mode_.map_corrector->closer();
+    lc.candidate_search_seconds = closer.candidate_search_seconds();
+    lc.verification_seconds = closer.verification_seconds();
+    lc.optimization_seconds = closer.optimization_seconds();
+    lc.map_rebuild_seconds = mode_.map_corrector->map_rebuild_seconds();
+  }
   summary.timings = mode_.pipeline.Timings();
   summary.grid = mode_.grid;
   summary.features = mode_.features;

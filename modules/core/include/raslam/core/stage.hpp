@@ -14,6 +14,7 @@ struct StageTiming {
   std::string name;
   std::size_t calls = 0;
   double total_seconds = 0.0;
+  double last_seconds = 0.0;  ///< the most recent call
 };
 
 /// One step of the per-scan pipeline. `Process` is the public, non-virtual entry point: it checks
@@ -21,7 +22,7 @@ struct StageTiming {
 /// Stages are thin adapters over typed components; the logic lives in the components.
 class Stage {
  public:
-  explicit Stage(std::string name) : timing_{std::move(name), 0, 0.0} {}
+  explicit Stage(std::string name) : timing_{std::move(name), 0, 0.0, 0.0} {}
   virtual ~Stage() = default;
   Stage(const Stage&) = delete;
   Stage& operator=(const Stage&) = delete;

@@ -161,7 +161,9 @@ class LoopCloser {
   std::size_t rejected_through_walls() const { return rejected_through_walls_; }
   std::size_t rejected_inconsistent() const { return rejected_inconsistent_; }
   std::size_t optimizations() const { return optimizations_; }
-  /// Wall time spent verifying candidates (ICP) and optimizing the graph (with its checks).
+  /// Wall time spent finding candidates, verifying them (ICP) and optimizing the graph (with its
+  /// checks).
+  double candidate_search_seconds() const { return candidate_search_seconds_; }
   double verification_seconds() const { return verification_seconds_; }
   double optimization_seconds() const { return optimization_seconds_; }
   const LoopCloserOptions& options() const { return options_; }
@@ -214,7 +216,7 @@ class LoopCloser {
   std::size_t rejected_no_match_ = 0, rejected_ambiguous_ = 0, rejected_inconsistent_ = 0;
   std::size_t degenerate_loops_ = 0;
   std::size_t rejected_through_walls_ = 0;
-  double verification_seconds_ = 0.0, optimization_seconds_ = 0.0;
+  double candidate_search_seconds_ = 0.0, verification_seconds_ = 0.0, optimization_seconds_ = 0.0;
   std::unique_ptr<registration::IcpScanMatcher> matcher_;
 };
 

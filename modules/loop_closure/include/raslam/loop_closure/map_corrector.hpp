@@ -39,6 +39,8 @@ class MapCorrector {
   void CorrectTrajectory(std::vector<Pose2>* robot_path, Trajectory* laser_trajectory) const;
 
   const LoopCloser& closer() const { return *closer_; }
+  /// Wall time spent moving the landmarks and rebuilding the grid after optimizations.
+  double map_rebuild_seconds() const { return map_rebuild_seconds_; }
 
  private:
   /// A landmark seen in this frame now follows this frame's keyframe.
@@ -55,6 +57,7 @@ class MapCorrector {
   std::shared_ptr<ramf::FeatureMap> features_;
   std::shared_ptr<registration::LocalSubmap> submap_;
   std::map<long, LandmarkAnchor> landmark_anchors_;  ///< by landmark id
+  double map_rebuild_seconds_ = 0.0;
 };
 
 }  // namespace raslam::loop_closure

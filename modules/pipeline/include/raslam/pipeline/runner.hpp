@@ -146,6 +146,38 @@ struct LocalizationSummary {
   double median_map_agreement = 0.0;  ///< over the tracked frames
 };
 
+/// The wall time of each frame through the pipeline, whole and per stage (seconds).
+struct FrameTimes {
+  std::vector<std::string> stage_names;
+  std::vector<float> seconds;        ///< per frame
+  std::vector<float> stage_seconds;  ///< per frame, one per stage in stage_names' order
+};
+
+/// What a robot waiting for each pose sees: how long one frame takes.
+struct Latency {
+  double median_seconds = 0.0;
+  double p99_seconds = 0.0;  ///< the 99th percentile (nearest rank)
+  double max_seconds = 0.0;
+  std::size_t max_frame = 0;  ///< the frame that took max_seconds
+  /// Mean time of a frame in the first and in the last tenth of the run (all frames when fewer
+  /// than 10), and last over first (0 when the first is 0).
+  double first_tenth_mean_seconds = 0.0;
+  double last_tenth_mean_seconds = 0.0;
+  double growth() const {
+    return first_tenth_mean_seconds > 0.0 ? last_tenth_mean_seconds / first_tenth_mean_seconds : 0.0;
+  }
+};
+Latency LatencyOf(const FrameTimes& times);
+
+/// Where loop closure's time went (mode raslam+lc), seconds over the run.
+struct LoopClosureTimes {
+  double candidate_search_seconds = 0.0;
+  double verification_seconds = 0.0;     ///< the ICP of the candidates
+  double optimization_seconds = 0.0;     ///< the graph, with its consistency checks
+  double map_rebuild_seconds = 0.0;      ///< the grid rebuilt from the keyframes, the landmarks moved
+  double path_correction_seconds = 0.0;  ///< every frame's pose put on the graph, at the end
+};
+
 struct RunSummary {
   std::size_t frames = 0;
   std::size_t failed_matches = 0;      ///< frames where the prediction stood in for the match
@@ -176,6 +208,8 @@ struct RunSummary {
   /// follow it), or null.
   std::shared_ptr<const loop_closure::LoopCloser> loop_closer;
   std::vector<StageTiming> timings;
+  FrameTimes frame_times;
+  LoopClosureTimes loop_closure_times;
   LocalizationSummary localization;  ///< mode localize
 };
 

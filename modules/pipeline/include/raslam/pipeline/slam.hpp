@@ -96,6 +96,8 @@ class Slam {
   std::optional<Pose2> OdometryAt(double time_seconds) const;
   /// A frame for AddScan and AddLandmarks: the next index, the stamp, the mounting, the odometry.
   Frame NewFrame(double time_seconds) const;
+  /// Appends the frame just processed to summary_.frame_times (`seconds` through the pipeline).
+  void RecordTimes(double seconds);
 
   const RunOptions options_;
   ModePipeline mode_;
