@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <memory>
 #include <vector>
@@ -75,12 +76,24 @@ class PlanarGridSearch : public pcl::search::KdTree<pcl::PointXYZ> {
       const pcl::PointXYZ& p = (*cloud)[members[m]];
       points_[fill[cell_of[m]]++] = {p.x, p.y, members[m]};
     }
+    ComputeEmptyRings();
   }
 
   int nearestKSearch(const pcl::PointXYZ& query, int k, pcl::Indices& k_indices,
                      std::vector<float>& k_sqr_distances) const override {
     best_.clear();
-    if (k > 0 && !points_.empty()) {
+    if (k == 1 && !points_.empty()) {
+      // The nearest point alone; of equally near ones the first visited, as the general path keeps it.
+      std::pair<float, int> nearest(kInfinity, 0);
+      bool found = false;
+      Search(
+          query,
+          [&](const Entry& e, float d2) {
+            if (!found || d2 < nearest.first) nearest = {d2, e.index}, found = true;
+          },
+          [&]() { return found ? nearest.first : kInfinity; });
+      if (found) best_.push_back(nearest);
+    } else if (k > 0 && !points_.empty()) {
       Search(
           query,
           [&](const Entry& e, float d2) {
@@ -135,27 +148,71 @@ class PlanarGridSearch : public pcl::search::KdTree<pcl::PointXYZ> {
   }
 
   // Visits the points of ring 0, 1, 2, ... around the query's cell; after ring r every unseen
-  // point is farther than r cells, so the search stops once bound() (the squared distance that
-  // still matters) is no more than (r * cell)².
+  // point is farther than r cells plus the query's distance to its own cell's nearest side, so
+  // the search stops once bound() (the squared distance that still matters) is no more than that.
   template <typename Visit, typename Bound>
   void Search(const pcl::PointXYZ& q, Visit visit, Bound bound) const {
-    const int column = Column(q.x), row = Row(q.y);
-    for (int ring = 0; ring <= max_rings_; ++ring) {
+    // In cells from the origin, as Column and Row compute them.
+    const double fx = (q.x - origin_x_) / cell_, fy = (q.y - origin_y_) / cell_;
+    const int column = static_cast<int>(std::floor(fx)), row = static_cast<int>(std::floor(fy));
+    const double ux = fx - column, uy = fy - row;
+    // In cells, kept a little short of the exact side so that rounding never cuts off a point.
+    const float side = static_cast<float>(std::max(0.0, std::min({ux, 1.0 - ux, uy, 1.0 - uy}) - 1e-3));
+    // Rings that hold no point change nothing: not even the stop, which needs a point found
+    // (radius searches, whose bound is fixed, only keep points within it).
+    for (int ring = EmptyRings(column, row); ring <= max_rings_; ++ring) {
       for (int r = row - ring; r <= row + ring; ++r) {
         if (r < 0 || r >= rows_) continue;
         const bool edge_row = (r == row - ring || r == row + ring);
         for (int c = column - ring; c <= column + ring; c += (edge_row || ring == 0) ? 1 : 2 * ring) {
           if (c < 0 || c >= columns_) continue;
           const int cell = r * columns_ + c;
+          if (cell_start_[cell] == cell_start_[cell + 1]) continue;
+          // A cell all of whose points lie at or beyond what still matters is passed over.
+          const double gap_x = std::max(0.0, std::max(c - fx, fx - (c + 1)) - 1e-3);
+          const double gap_y = std::max(0.0, std::max(r - fy, fy - (r + 1)) - 1e-3);
+          if (ring > 0 && static_cast<float>((gap_x * gap_x + gap_y * gap_y) * cell_ * cell_) >= bound()) continue;
           for (int i = cell_start_[cell]; i < cell_start_[cell + 1]; ++i) {
             const float dx = points_[i].x - q.x, dy = points_[i].y - q.y;
             visit(points_[i], dx * dx + dy * dy);
           }
         }
       }
-      const float reach = static_cast<float>(ring) * static_cast<float>(cell_);
+      const float reach = (static_cast<float>(ring) + side) * static_cast<float>(cell_);
       if (bound() <= reach * reach) return;
     }
+  }
+
+  // empty_rings_[cell]: the Chebyshev distance, in cells, from the cell to the nearest cell that
+  // holds a point (0 for such a cell): that many rings around it are empty. Two chamfer passes.
+  void ComputeEmptyRings() {
+    constexpr std::uint16_t kFar = std::numeric_limits<std::uint16_t>::max();
+    empty_rings_.assign(static_cast<std::size_t>(columns_) * rows_, kFar);
+    for (int cell = 0; cell < columns_ * rows_; ++cell)
+      if (cell_start_[cell + 1] > cell_start_[cell]) empty_rings_[cell] = 0;
+    const auto relax = [&](int r, int c, int dr, int dc) {
+      const int nr = r + dr, nc = c + dc;
+      if (nr < 0 || nr >= rows_ || nc < 0 || nc >= columns_) return;
+      std::uint16_t& here = empty_rings_[r * columns_ + c];
+      const std::uint16_t there = empty_rings_[nr * columns_ + nc];
+      if (there != kFar && there + 1 < here) here = static_cast<std::uint16_t>(there + 1);
+    };
+    for (int r = 0; r < rows_; ++r)
+      for (int c = 0; c < columns_; ++c) {
+        relax(r, c, 0, -1), relax(r, c, -1, -1), relax(r, c, -1, 0), relax(r, c, -1, 1);
+      }
+    for (int r = rows_ - 1; r >= 0; --r)
+      for (int c = columns_ - 1; c >= 0; --c) {
+        relax(r, c, 0, 1), relax(r, c, 1, 1), relax(r, c, 1, 0), relax(r, c, 1, -1);
+      }
+  }
+
+  // The rings around (column, row) that hold no point: below the distance to the grid for a cell
+  // outside it, and below the nearest filled cell's distance, less the way to the grid.
+  int EmptyRings(int column, int row) const {
+    const int c = std::clamp(column, 0, columns_ - 1), r = std::clamp(row, 0, rows_ - 1);
+    const int outside = std::max(std::abs(column - c), std::abs(row - r));
+    return std::max(outside, static_cast<int>(empty_rings_[r * columns_ + c]) - outside);
   }
 
   void Copy(pcl::Indices& indices, std::vector<float>& sq_distances) const {
@@ -172,6 +229,7 @@ class PlanarGridSearch : public pcl::search::KdTree<pcl::PointXYZ> {
   float origin_x_ = 0.0f, origin_y_ = 0.0f;
   int columns_ = 0, rows_ = 0;
   std::vector<int> cell_start_;
+  std::vector<std::uint16_t> empty_rings_;  ///< per cell, see ComputeEmptyRings
   std::vector<Entry> points_;
   mutable std::vector<std::pair<float, int>> best_;
 };
