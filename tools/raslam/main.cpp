@@ -213,6 +213,7 @@ void WriteSummaryJson(JsonWriter& json, const pipeline::RunSummary& summary) {
       .Field("optimization_seconds", lc.optimization_seconds)
       .Field("map_rebuild_seconds", lc.map_rebuild_seconds)
       .Field("path_correction_seconds", lc.path_correction_seconds)
+      .Field("map_rebuilds", lc.map_rebuilds)
       .EndObject();
   json.BeginArray("stages");
   for (const StageTiming& t : summary.timings) {

@@ -48,6 +48,7 @@ void MapCorrector::MoveMaps(const LoopClosureEvent& event) {
     features_->Fuse();
   }
   if (grid_ && event.rebuild_maps) {
+    ++map_rebuilds_;
     grid_->Clear();
     std::vector<grid::OccupancyGrid::PlacedScan> scans;
     scans.reserve(closer_->keyframes().size());

@@ -189,6 +189,7 @@ RunSummary Slam::Summary() const {
     lc.verification_seconds = closer.verification_seconds();
     lc.optimization_seconds = closer.optimization_seconds();
     lc.map_rebuild_seconds = mode_.map_corrector->map_rebuild_seconds();
+    lc.map_rebuilds = mode_.map_corrector->map_rebuilds();
   }
   summary.timings = mode_.pipeline.Timings();
   summary.grid = mode_.grid;

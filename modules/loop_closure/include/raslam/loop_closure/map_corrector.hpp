@@ -41,6 +41,8 @@ class MapCorrector {
   const LoopCloser& closer() const { return *closer_; }
   /// Wall time spent moving the landmarks and rebuilding the grid after optimizations.
   double map_rebuild_seconds() const { return map_rebuild_seconds_; }
+  /// Times the grid was rebuilt from the keyframes.
+  std::size_t map_rebuilds() const { return map_rebuilds_; }
 
  private:
   /// A landmark seen in this frame now follows this frame's keyframe.
@@ -58,6 +60,7 @@ class MapCorrector {
   std::shared_ptr<registration::LocalSubmap> submap_;
   std::map<long, LandmarkAnchor> landmark_anchors_;  ///< by landmark id
   double map_rebuild_seconds_ = 0.0;
+  std::size_t map_rebuilds_ = 0;
 };
 
 }  // namespace raslam::loop_closure

@@ -176,6 +176,7 @@ struct LoopClosureTimes {
   double optimization_seconds = 0.0;     ///< the graph, with its consistency checks
   double map_rebuild_seconds = 0.0;      ///< the grid rebuilt from the keyframes, the landmarks moved
   double path_correction_seconds = 0.0;  ///< every frame's pose put on the graph, at the end
+  std::size_t map_rebuilds = 0;
 };
 
 struct RunSummary {
