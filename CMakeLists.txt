@@ -33,6 +33,7 @@ find_package(ZLIB REQUIRED)
 # PCL's config prints a lot and, asked for everything, drags VTK; ask for what we link.
 find_package(PCL 1.10 REQUIRED COMPONENTS common io search kdtree registration filters sample_consensus)
 find_package(octomap REQUIRED)
+find_package(Threads REQUIRED)
 
 add_subdirectory(modules/core)
 add_subdirectory(modules/io)

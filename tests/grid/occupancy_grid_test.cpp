@@ -347,8 +347,42 @@ TEST(OccupancyGrid, ClampingHoldsAfterManyInserts) {
   EXPECT_EQ(static_cast<float>(grid.LogOdds(laser.x(), laser.y())), low);
 }
 
-// The slice is never rebuilt from the tree; after many scans it still says what the tree says,
-// and the tree's inner nodes are what OcTree::updateInnerOccupancy would make them.
+// Each cell update is OctoMap's own: a cell hit and missed in a random order holds, after each
+// scan, exactly the log-odds OcTree::updateNode gives the same sequence (clamping included), in
+// the slice and in the tree built from it.
+TEST(OccupancyGrid, CellUpdatesAreOctomapsUpdateNode) {
+  OccupancyGrid grid;
+  octomap::OcTree reference(kResolution);
+  reference.setProbHit(0.7);
+  reference.setProbMiss(0.4);
+  reference.setClampingThresMin(0.12);
+  reference.setClampingThresMax(0.97);
+  const Pose2 map_from_laser(0.025, 0.025, 0.0);
+  const Eigen::Vector2i cell = grid.CellOf({1.025, 0.025});  // the end of a 1 m beam along x
+  const octomap::OcTreeKey key = OccupancyGrid::KeyOf(cell.x(), cell.y());
+  std::mt19937 rng(17);
+  for (int i = 0; i < 80; ++i) {
+    // A run of hits or of misses (a 2 m beam crosses the cell), long enough to reach the clamps.
+    const bool hit = (i / 7 + rng() % 2) % 2 == 0;
+    LaserScan scan;
+    scan.angle_min_radians = 0.0;
+    scan.angle_increment_radians = 0.01;
+    scan.ranges_meters = {hit ? 1.0f : 2.0f};
+    grid.InsertScan(scan, map_from_laser);
+    reference.updateNode(key, hit);
+    const octomap::OcTreeNode* expected = reference.search(key);
+    ASSERT_NE(expected, nullptr);
+    ASSERT_EQ(static_cast<float>(grid.LogOdds(cell.x(), cell.y())), expected->getLogOdds()) << "scan " << i;
+    if (i % 10 == 9) {
+      const octomap::OcTreeNode* leaf = grid.tree().search(key);
+      ASSERT_NE(leaf, nullptr);
+      ASSERT_EQ(leaf->getLogOdds(), expected->getLogOdds()) << "scan " << i;
+    }
+  }
+}
+
+// The tree is built from the slice when asked for; after many scans it says what the slice
+// says, and its inner nodes are what OcTree::updateInnerOccupancy would make them.
 TEST(OccupancyGrid, SliceAndInnerNodesMatchTheTreeAfterManyInserts) {
   OccupancyGrid grid;
   InsertDemoFrames(grid, 200);
@@ -454,6 +488,49 @@ TEST(OccupancyGrid, InsertScansMatchesInsertingOneByOneAndClearForgetsAll) {
   }
   EXPECT_EQ(differ, 0);
   EXPECT_EQ(FieldMismatches(batch, points), 0);
+}
+
+// A deferred field is computed once when the deferral ends, equal to brute force; the journal
+// keeps each scan as InsertScan took it; Swap exchanges everything, the tree included.
+TEST(OccupancyGrid, DeferredFieldJournalAndSwap) {
+  sim::Simulator simulator(sim::MakeDemoWorld(), sim::MakeDemoPath());
+  std::vector<LaserScan> scans;
+  std::vector<Pose2> poses;
+  Frame frame;
+  for (int i = 0; i < 40 && simulator.Next(frame); ++i) {
+    scans.push_back(frame.scan);
+    poses.push_back(simulator.ground_truth().back().pose * frame.robot_from_laser);
+  }
+  OccupancyGrid reference, deferred;
+  for (std::size_t i = 0; i < scans.size(); ++i) reference.InsertScan(scans[i], poses[i]);
+  deferred.DeferDistanceField(true);
+  deferred.StartJournal();
+  for (std::size_t i = 0; i < scans.size(); ++i) deferred.InsertScan(scans[i], poses[i]);
+  const std::vector<Eigen::Vector2d> points = QueryPoints(reference, 3000, 29);
+  EXPECT_EQ(deferred.DistanceToObstacleMeters(points.front()), 0.5f) << "the field waits for the deferral to end";
+  deferred.DeferDistanceField(false);
+  EXPECT_EQ(FieldMismatches(deferred, points), 0);
+  const std::vector<OccupancyGrid::JournalEntry> journal = deferred.TakeJournal();
+  ASSERT_EQ(journal.size(), scans.size());
+  EXPECT_EQ(journal[7].scan.ranges_meters, scans[7].ranges_meters);
+  EXPECT_EQ(journal[7].map_from_laser.x(), poses[7].x());
+  EXPECT_TRUE(deferred.TakeJournal().empty());
+  deferred.StopJournal();
+  deferred.InsertScan(scans[0], poses[0]);
+  EXPECT_TRUE(deferred.TakeJournal().empty());
+
+  OccupancyGrid other;
+  other.Swap(reference);
+  EXPECT_EQ(reference.scans_inserted(), 0u);
+  EXPECT_EQ(other.scans_inserted(), scans.size());
+  EXPECT_EQ(FieldMismatches(other, points), 0);
+  std::size_t observed = 0;
+  EXPECT_TRUE(SliceMatchesTree(other, &observed));
+  EXPECT_GT(observed, 1000u);
+  OccupancyGridOptions coarser;
+  coarser.resolution_meters = 0.1;
+  OccupancyGrid coarse(coarser);
+  EXPECT_THROW(coarse.Swap(other), std::invalid_argument);
 }
 
 TEST(OccupancyGrid, GrowingTheWindowKeepsCellsFieldAndTree) {

@@ -164,6 +164,48 @@ TEST(LoopClosureMode, OnTheSimulatedBuildingClosesLoopsAndStaysAsAccurate) {
   }
 }
 
+// Issue 17: the grid rebuilt over the frames after a loop closure, on this thread or on a worker
+// thread, gives the same run either way, pose for pose and cell for cell, and as the rebuild at
+// once it is as accurate as raslam within 10 %.
+TEST(LoopClosureMode, RebuildOverFramesIsTheSameOnOneThreadAndOnTwo) {
+  RunOptions raslam_options, at_once, on_this_thread, on_worker;
+  raslam_options.mode = at_once.mode = on_this_thread.mode = on_worker.mode = Mode::kRaslamLc;
+  raslam_options.mode = Mode::kRaslam;
+  on_this_thread.loop_closure.rebuild_scans_per_frame = on_worker.loop_closure.rebuild_scans_per_frame = 4;
+  on_worker.loop_closure.rebuild_on_worker_thread = true;
+  // The demo's loops move the keyframes by millimetres: rebuild after those too.
+  for (RunOptions* o : {&at_once, &on_this_thread, &on_worker}) o->loop_closure.rebuild_shift_meters = 0.002;
+  const SimulatedRun raslam = RunDemo(true, raslam_options);
+  const SimulatedRun one = RunDemo(true, on_this_thread);
+  const SimulatedRun two = RunDemo(true, on_worker);
+  const SimulatedRun now = RunDemo(true, at_once);
+  ASSERT_EQ(one.summary.laser_trajectory.size(), two.summary.laser_trajectory.size());
+  for (std::size_t i = 0; i < one.summary.laser_trajectory.size(); ++i) {
+    const Pose2& a = one.summary.laser_trajectory[i].pose;
+    const Pose2& b = two.summary.laser_trajectory[i].pose;
+    ASSERT_TRUE(a.x() == b.x() && a.y() == b.y() && a.theta() == b.theta()) << "frame " << i;
+  }
+  ASSERT_TRUE(one.summary.grid && two.summary.grid);
+  const grid::CellBox& box = one.summary.grid->known_bounds();
+  ASSERT_FALSE(box.empty());
+  for (int cy = box.min_cy; cy <= box.max_cy(); ++cy)
+    for (int cx = box.min_cx; cx <= box.max_cx(); ++cx)
+      ASSERT_EQ(one.summary.grid->LogOdds(cx, cy), two.summary.grid->LogOdds(cx, cy)) << cx << ", " << cy;
+  EXPECT_GT(one.summary.loop_closure_times.map_rebuilds, 0u);
+  EXPECT_EQ(one.summary.loop_closure_times.map_rebuilds, two.summary.loop_closure_times.map_rebuilds);
+
+  const auto relations = sim::RelationsFromTruth(one.truth);
+  const auto error = [&](const SimulatedRun& run) {
+    return eval::EvaluateRelations(relations, run.summary.laser_trajectory).translation_meters.mean;
+  };
+  std::printf(
+      "[ measured ] demo with odometry: raslam %.5f m, raslam+lc rebuilt at once %.5f m, over frames %.5f m "
+      "(%zu rebuilds)\n",
+      error(raslam), error(now), error(one), one.summary.loop_closure_times.map_rebuilds);
+  EXPECT_LT(error(one), 1.1 * error(raslam));
+  EXPECT_LT(error(now), 1.1 * error(raslam));
+}
+
 // Issue 4: on the simulated park (90 trunks of radius 0.1-0.5 m and two walls), raslam with
 // trunks extracted from the raw scans beats it without them, with and without odometry, for
 // several noise draws of the simulator. The extractor and the feature map run on raw scans

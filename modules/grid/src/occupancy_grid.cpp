@@ -372,6 +372,7 @@ CellBox Union(const CellBox& a, const CellBox& b) {
 void OccupancyGrid::InsertScan(const LaserScan& scan, const Pose2& map_from_laser) {
   RequireInsertable(scan, map_from_laser, inverse_resolution_, max_origin_cells_, options_.resolution_meters);
   ++scans_inserted_;
+  if (journaling_) journal_.push_back({scan, map_from_laser});
 
   // The beams' end cells, and the box of cells the scan reaches.
   Arrays& a = *arrays_;
@@ -560,6 +561,7 @@ void OccupancyGrid::UpdateDistanceField() {
 }
 
 void OccupancyGrid::InsertScans(const std::vector<PlacedScan>& scans) {
+  const bool deferred = defer_distance_field_;
   defer_distance_field_ = true;
   try {
     for (const PlacedScan& placed : scans) {
@@ -567,12 +569,57 @@ void OccupancyGrid::InsertScans(const std::vector<PlacedScan>& scans) {
       InsertScan(*placed.scan, placed.map_from_laser);
     }
   } catch (...) {
-    defer_distance_field_ = false;
-    RecomputeDistanceField();
+    defer_distance_field_ = deferred;
+    if (!deferred) RecomputeDistanceField();
     throw;
   }
-  defer_distance_field_ = false;
-  RecomputeDistanceField();
+  defer_distance_field_ = deferred;
+  if (!deferred) RecomputeDistanceField();
+}
+
+void OccupancyGrid::DeferDistanceField(bool deferred) {
+  const bool was = defer_distance_field_;
+  defer_distance_field_ = deferred;
+  if (was && !deferred) {
+    RecomputeDistanceField();
+    arrays_->became_occupied.clear();
+    arrays_->stopped_occupied.clear();
+  }
+}
+
+void OccupancyGrid::StartJournal() { journaling_ = true; }
+
+std::vector<OccupancyGrid::JournalEntry> OccupancyGrid::TakeJournal() {
+  std::vector<JournalEntry> taken;
+  taken.swap(journal_);
+  return taken;
+}
+
+void OccupancyGrid::StopJournal() {
+  journaling_ = false;
+  journal_.clear();
+}
+
+void OccupancyGrid::Swap(OccupancyGrid& other) {
+  const OccupancyGridOptions& a = options_;
+  const OccupancyGridOptions& b = other.options_;
+  if (a.resolution_meters != b.resolution_meters || a.hit_probability != b.hit_probability ||
+      a.miss_probability != b.miss_probability || a.clamp_min_probability != b.clamp_min_probability ||
+      a.clamp_max_probability != b.clamp_max_probability || a.occupied_probability != b.occupied_probability ||
+      a.free_probability != b.free_probability || a.max_range_meters != b.max_range_meters ||
+      a.no_return_free_range_meters != b.no_return_free_range_meters ||
+      a.likelihood_max_distance_meters != b.likelihood_max_distance_meters)
+    throw std::invalid_argument("OccupancyGrid::Swap: the grids were made with different options");
+  std::swap(tree_, other.tree_);
+  std::swap(arrays_, other.arrays_);
+  std::swap(bounds_, other.bounds_);
+  std::swap(known_, other.known_);
+  std::swap(scans_inserted_, other.scans_inserted_);
+  std::swap(occupied_cells_, other.occupied_cells_);
+  std::swap(defer_distance_field_, other.defer_distance_field_);
+  std::swap(journaling_, other.journaling_);
+  std::swap(journal_, other.journal_);
+  std::swap(tree_stale_, other.tree_stale_);
 }
 
 void OccupancyGrid::Restore(const std::vector<CellValue>& cells) {

@@ -99,8 +99,7 @@ LoopCloser::LoopCloser(const LoopCloserOptions& options) : options_(options) {
 
 LoopCloser::~LoopCloser() = default;
 
-void LoopCloser::AddKeyframe(const Frame& frame, LoopClosureEvent* event) {
-  const Pose2& pose = frame.map_from_robot.mean;
+void LoopCloser::AddKeyframe(const Frame& frame, const Pose2& pose, LoopClosureEvent* event) {
   Keyframe k;
   k.frame_index = frame.index;
   k.map_from_robot = pose;
@@ -115,27 +114,27 @@ void LoopCloser::AddKeyframe(const Frame& frame, LoopClosureEvent* event) {
   event->keyframe_added = true;
 }
 
-void LoopCloser::AccumulateCovariance(const Frame& frame) {
+void LoopCloser::AccumulateCovariance(const Frame& frame, const Pose2& pose) {
   // The relative uncertainty since the keyframe grows with each increment's (in the increment's
   // frame; to first order the sum of the rotated covariances).
   const Keyframe& k = keyframes_.back();
-  const Pose2 keyframe_from_previous =
-      Between(k.map_from_robot, frame.map_from_robot.mean) * frame.increment.mean.inverse();
+  const Pose2 keyframe_from_previous = Between(k.map_from_robot, pose) * frame.increment.mean.inverse();
   Eigen::Matrix3d d_previous, d_increment;
   ComposeJacobians(keyframe_from_previous, frame.increment.mean, &d_previous, &d_increment);
   covariance_since_keyframe_ = d_previous * covariance_since_keyframe_ * d_previous.transpose() +
                                d_increment * frame.increment.covariance * d_increment.transpose();
 }
 
-LoopClosureEvent LoopCloser::Update(const Frame& frame) {
+LoopClosureEvent LoopCloser::Update(const Frame& frame) { return Update(frame, frame.map_from_robot.mean); }
+
+LoopClosureEvent LoopCloser::Update(const Frame& frame, const Pose2& pose) {
   LoopClosureEvent event;
-  const Pose2& pose = frame.map_from_robot.mean;
   if (anchors_.size() != frame.index) {
     throw std::invalid_argument("LoopCloser::Update: frame " + std::to_string(frame.index) +
                                 " out of order (expected " + std::to_string(anchors_.size()) + ")");
   }
   if (keyframes_.empty()) {
-    AddKeyframe(frame, &event);
+    AddKeyframe(frame, pose, &event);
     graph_.fixed_vertex = 0;
     anchors_.push_back({0, Pose2()});
     last_pose_ = pose;
@@ -144,7 +143,7 @@ LoopClosureEvent LoopCloser::Update(const Frame& frame) {
 
   path_meters_ += Between(last_pose_, pose).translation().norm();
   last_pose_ = pose;
-  AccumulateCovariance(frame);
+  AccumulateCovariance(frame, pose);
   const Pose2 keyframe_from_robot = Between(keyframes_.back().map_from_robot, pose);
   const bool far = keyframe_from_robot.translation().norm() >= options_.keyframe_distance_meters ||
                    std::abs(keyframe_from_robot.theta()) >= options_.keyframe_rotation_radians;
@@ -156,7 +155,7 @@ LoopClosureEvent LoopCloser::Update(const Frame& frame) {
   // A new keyframe, tied to the previous one by the sequential edge.
   const std::size_t previous = keyframes_.size() - 1;
   const Eigen::Matrix3d sequential_covariance = covariance_since_keyframe_;
-  AddKeyframe(frame, &event);
+  AddKeyframe(frame, pose, &event);
   const std::size_t current = keyframes_.size() - 1;
   keyframes_[current].previous_from_this = keyframe_from_robot;
   graph_.AddEdge(previous, current, keyframe_from_robot,

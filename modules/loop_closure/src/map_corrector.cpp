@@ -4,6 +4,8 @@
 #include <stdexcept>
 #include <utility>
 
+#include "map_rebuild.hpp"
+
 namespace raslam::loop_closure {
 
 MapCorrector::MapCorrector(std::shared_ptr<LoopCloser> closer, std::shared_ptr<grid::OccupancyGrid> grid,
@@ -14,18 +16,43 @@ MapCorrector::MapCorrector(std::shared_ptr<LoopCloser> closer, std::shared_ptr<g
   if (!submap_) throw std::invalid_argument("MapCorrector needs a submap");
 }
 
+MapCorrector::~MapCorrector() = default;
+
 LoopClosureEvent MapCorrector::Update(Frame& frame) {
-  const LoopClosureEvent event = closer_->Update(frame);
+  const LoopClosureEvent event =
+      front_moved_ ? closer_->Update(frame, graph_from_front_ * frame.map_from_robot.mean) : closer_->Update(frame);
+  if (event.keyframe_added) front_poses_.push_back(frame.map_from_robot.mean);
   AnchorLandmarks(frame);
-  if (!event.optimized) return event;
-  // An exact rigid move of the belief: its covariance rotates with it.
-  frame.map_from_robot = Compose(PoseGaussian{event.correction, Eigen::Matrix3d::Zero()}, frame.map_from_robot);
-  frame.belief_moved = event.correction;
-  submap_->Transform(event.correction);
   const auto start = std::chrono::steady_clock::now();
-  MoveMaps(event);
+  if (event.optimized) {
+    graph_from_front_ = front_moved_ ? event.correction * graph_from_front_ : event.correction;
+    front_moved_ = true;
+    if (rebuild_) {
+      since_rebuild_ = since_rebuild_moved_ ? event.correction * since_rebuild_ : event.correction;
+      since_rebuild_moved_ = true;
+    }
+    rebuild_wanted_ = rebuild_wanted_ || (grid_ && event.rebuild_maps);
+  }
+  if (rebuild_) {
+    FeedRebuild();
+    if (--rebuild_frames_left_ == 0) FinishRebuild(&frame);
+  } else if (front_moved_) {
+    if (rebuild_wanted_ && closer_->options().rebuild_scans_per_frame > 0) {
+      StartRebuild();
+    } else {
+      if (rebuild_wanted_) RebuildNow();
+      MoveFront(graph_from_front_, GraphPoses(), &frame);
+    }
+  }
   map_rebuild_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return event;
+}
+
+void MapCorrector::Finish() {
+  if (rebuild_) FinishRebuild(nullptr);
+  if (!front_moved_) return;
+  if (rebuild_wanted_) RebuildNow();
+  MoveFront(graph_from_front_, GraphPoses(), nullptr);
 }
 
 void MapCorrector::AnchorLandmarks(const Frame& frame) {
@@ -38,24 +65,88 @@ void MapCorrector::AnchorLandmarks(const Frame& frame) {
   }
 }
 
-void MapCorrector::MoveMaps(const LoopClosureEvent& event) {
+std::vector<Pose2> MapCorrector::GraphPoses() const {
+  std::vector<Pose2> poses;
+  poses.reserve(closer_->keyframes().size());
+  for (const Keyframe& k : closer_->keyframes()) poses.push_back(k.map_from_robot);
+  return poses;
+}
+
+void MapCorrector::RebuildNow() {
+  ++map_rebuilds_;
+  rebuild_wanted_ = false;
+  grid_->Clear();
+  std::vector<grid::OccupancyGrid::PlacedScan> scans;
+  scans.reserve(closer_->keyframes().size());
+  for (const Keyframe& k : closer_->keyframes())
+    if (!k.points_robot.empty()) scans.push_back({&k.scan, k.map_from_robot * k.robot_from_laser});
+  grid_->InsertScans(scans);
+}
+
+void MapCorrector::StartRebuild() {
+  const LoopCloserOptions& options = closer_->options();
+  ++map_rebuilds_;
+  rebuild_wanted_ = false;
+  rebuild_ = std::make_unique<internal::MapRebuild>(grid_->options(), options.rebuild_on_worker_thread);
+  rebuild_poses_ = GraphPoses();
+  std::size_t scans = 0;
+  for (const Keyframe& k : closer_->keyframes()) {
+    if (k.points_robot.empty()) continue;
+    rebuild_->Add(k.scan, k.map_from_robot * k.robot_from_laser);
+    ++scans;
+  }
+  rebuild_graph_from_front_ = graph_from_front_;
+  since_rebuild_ = Pose2();
+  since_rebuild_moved_ = false;
+  const std::size_t per_frame = options.rebuild_scans_per_frame;
+  rebuild_frames_left_ = std::max<std::size_t>(1, (scans + per_frame - 1) / per_frame);
+  grid_->StartJournal();
+}
+
+void MapCorrector::FeedRebuild() {
+  // The scans the grid took since: in the frame the rebuild places the keyframes in. One more
+  // than the share per frame, so that they never pile up for the last frame.
+  for (grid::OccupancyGrid::JournalEntry& entry : grid_->TakeJournal())
+    rebuild_->Add(std::move(entry.scan), rebuild_graph_from_front_ * entry.map_from_laser);
+  rebuild_->Step(closer_->options().rebuild_scans_per_frame + 1);
+}
+
+void MapCorrector::FinishRebuild(Frame* frame) {
+  for (grid::OccupancyGrid::JournalEntry& entry : grid_->TakeJournal())
+    rebuild_->Add(std::move(entry.scan), rebuild_graph_from_front_ * entry.map_from_laser);
+  grid_->StopJournal();
+  rebuild_->FinishInto(*grid_);
+  rebuild_.reset();
+  MoveFront(rebuild_graph_from_front_, rebuild_poses_, frame);
+  // What the graph moved by since the rebuild started is left for the frames that follow.
+  graph_from_front_ = since_rebuild_;
+  front_moved_ = since_rebuild_moved_;
+}
+
+void MapCorrector::MoveFront(const Pose2& front_correction, const std::vector<Pose2>& keyframe_poses, Frame* frame) {
+  if (frame) {
+    // An exact rigid move of the belief: its covariance rotates with it.
+    frame->map_from_robot = Compose(PoseGaussian{front_correction, Eigen::Matrix3d::Zero()}, frame->map_from_robot);
+    frame->belief_moved = front_correction;
+  }
+  submap_->Transform(front_correction);
+  // Where each keyframe goes: its pose on the graph, or for one newer than those, where the
+  // front end's correction takes it.
+  std::vector<Pose2> placed(front_poses_.size());
+  for (std::size_t k = 0; k < front_poses_.size(); ++k)
+    placed[k] = k < keyframe_poses.size() ? keyframe_poses[k] : front_correction * front_poses_[k];
   if (features_) {
     for (std::size_t i = 0; i < features_->landmarks().size(); ++i) {
       const auto anchor = landmark_anchors_.find(features_->landmarks()[i].id);
       if (anchor == landmark_anchors_.end()) continue;
-      features_->MoveLandmark(i, event.keyframe_corrections[anchor->second.keyframe]);
+      const std::size_t k = anchor->second.keyframe;
+      features_->MoveLandmark(i, placed[k] * front_poses_[k].inverse());
     }
     features_->Fuse();
   }
-  if (grid_ && event.rebuild_maps) {
-    ++map_rebuilds_;
-    grid_->Clear();
-    std::vector<grid::OccupancyGrid::PlacedScan> scans;
-    scans.reserve(closer_->keyframes().size());
-    for (const Keyframe& k : closer_->keyframes())
-      if (!k.points_robot.empty()) scans.push_back({&k.scan, k.map_from_robot * k.robot_from_laser});
-    grid_->InsertScans(scans);
-  }
+  front_poses_ = std::move(placed);
+  graph_from_front_ = Pose2();
+  front_moved_ = false;
 }
 
 void MapCorrector::CorrectTrajectory(std::vector<Pose2>* robot_path, Trajectory* laser_trajectory) const {

@@ -247,6 +247,8 @@ std::vector<Binding> BindLoopClosure(RunOptions& o) {
       {"loop_closure", "max_loop_chi_square", &c.max_loop_chi_square, "chi-square, 3 dof"},
       {"loop_closure", "rebuild_shift_meters", &c.rebuild_shift_meters, "m"},
       {"loop_closure", "rebuild_shift_radians", &c.rebuild_shift_radians, "rad"},
+      {"loop_closure", "rebuild_scans_per_frame", &c.rebuild_scans_per_frame, "count, 0 = at once"},
+      {"loop_closure", "rebuild_on_worker_thread", &c.rebuild_on_worker_thread, "bool"},
       {"loop_closure.icp", "coarse_correspondence_distance_meters", &c.icp.coarse_correspondence_distance_meters,
        "m, 0 = off"},
       {"loop_closure.icp", "max_correspondence_distance_meters", &c.icp.max_correspondence_distance_meters, "m"},

@@ -174,6 +174,8 @@ std::vector<Pose2> Slam::RobotPath() const {
 }
 
 RunSummary Slam::Summary() const {
+  // A grid rebuild still under way ends here, so that the maps read below follow the graph.
+  if (mode_.map_corrector) mode_.map_corrector->Finish();
   RunSummary summary = summary_;
   summary.median_effective_sample_size = UpperMedian(effective_sample_sizes_);
   summary.localization.median_map_agreement = UpperMedian(map_agreements_);

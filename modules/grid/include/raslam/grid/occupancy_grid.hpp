@@ -120,6 +120,27 @@ class OccupancyGrid {
   /// consistent with the scans inserted before).
   void InsertScans(const std::vector<PlacedScan>& scans);
 
+  /// While deferred, InsertScan and InsertScans leave the likelihood field behind (queries then
+  /// see the field as it was); ending the deferral computes it once from the cells. For a grid
+  /// built from many scans over time before it is read (loop closure's rebuild).
+  void DeferDistanceField(bool deferred);
+
+  /// A scan as InsertScan took it.
+  struct JournalEntry {
+    LaserScan scan;
+    Pose2 map_from_laser;
+  };
+  /// From now on InsertScan also keeps a copy of each scan and its pose, until StopJournal.
+  void StartJournal();
+  /// The scans inserted since StartJournal or the last TakeJournal, oldest first.
+  std::vector<JournalEntry> TakeJournal();
+  /// Ends the journal and drops what it kept.
+  void StopJournal();
+
+  /// Exchanges everything the two grids hold (cells, field, tree, window, counts, journal).
+  /// Throws std::invalid_argument unless both were made with the same options.
+  void Swap(OccupancyGrid& other);
+
   /// A cell and its log-odds, for Restore.
   struct CellValue {
     int cx = 0;
@@ -236,7 +257,9 @@ class OccupancyGrid {
   std::size_t scans_inserted_ = 0;
   std::size_t occupied_cells_ = 0;
   bool defer_distance_field_ = false;  ///< inside InsertScans
-  mutable bool tree_stale_ = false;    ///< the slice changed since the tree was last built from it
+  bool journaling_ = false;
+  std::vector<JournalEntry> journal_;
+  mutable bool tree_stale_ = false;  ///< the slice changed since the tree was last built from it
 };
 
 }  // namespace raslam::grid

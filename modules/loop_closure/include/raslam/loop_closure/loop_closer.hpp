@@ -76,6 +76,15 @@ struct LoopCloserOptions {
   /// keyframe moved more than this since the last rebuild: LoopClosureEvent::rebuild_maps.
   double rebuild_shift_meters = 0.05;
   double rebuild_shift_radians = 0.01;
+  /// How the grid is rebuilt (MapCorrector). 0: from every keyframe at once, in the frame of the
+  /// loop closure. N > 0: N keyframe scans per frame, after which the scans the frames since
+  /// added follow; the maps and the pose move onto the graph when the rebuild is done, after
+  /// ceil(keyframes / N) frames, and until then the front end goes on in the maps as they were.
+  /// The result does not depend on the wall clock, nor on rebuild_on_worker_thread.
+  std::size_t rebuild_scans_per_frame = 0;
+  /// With rebuild_scans_per_frame > 0: the rebuild runs on a second thread, and the frame the
+  /// rebuild is due in waits for it only if it is not done yet.
+  bool rebuild_on_worker_thread = false;
 
   static registration::IcpOptions StrictIcp();
   static OptimizerOptions RobustOptimizer();
@@ -130,6 +139,9 @@ class LoopCloser {
   /// loops from it and optimize; the event's correction moves the current pose (and what the
   /// caller keeps in the map frame near it) to the optimized graph.
   LoopClosureEvent Update(const Frame& frame);
+  /// The same with the frame at `map_from_robot` in the graph's frame instead of its own
+  /// map_from_robot mean (a caller whose maps follow the graph with a delay, MapCorrector).
+  LoopClosureEvent Update(const Frame& frame, const Pose2& map_from_robot);
 
   /// A loop edge from elsewhere (a place recogniser, a test): keyframe `to` in the frame of
   /// keyframe `from`. It is optimized and checked like the closer's own; returns whether it was
@@ -173,10 +185,11 @@ class LoopCloser {
     std::size_t keyframe = 0;
     Pose2 keyframe_from_robot;
   };
-  /// Appends the keyframe of `frame` (at its pose, with the driven path so far).
-  void AddKeyframe(const Frame& frame, LoopClosureEvent* event);
-  /// The covariance of the motion since the last keyframe, grown by the frame's increment.
-  void AccumulateCovariance(const Frame& frame);
+  /// Appends the keyframe of `frame` (at `pose`, with the driven path so far).
+  void AddKeyframe(const Frame& frame, const Pose2& pose, LoopClosureEvent* event);
+  /// The covariance of the motion since the last keyframe, grown by the frame's increment
+  /// (the frame at `pose`).
+  void AccumulateCovariance(const Frame& frame, const Pose2& pose);
   /// The loop search from keyframe `current`: verifies its candidates and optimizes with the
   /// loop edges found; fills the event's counts, corrections and rebuild flag.
   void CloseLoops(std::size_t current, LoopClosureEvent* event);

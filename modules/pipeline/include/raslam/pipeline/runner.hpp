@@ -101,7 +101,7 @@ struct ModePipeline {
   std::shared_ptr<const ramf::FeatureMap> features;             ///< mode raslam; null otherwise
   std::shared_ptr<const loop_closure::LoopCloser> loop_closer;  ///< mode raslam+lc; null otherwise
   /// Mode raslam+lc: puts the path on the optimized graph; null otherwise.
-  std::shared_ptr<const loop_closure::MapCorrector> map_corrector;
+  std::shared_ptr<loop_closure::MapCorrector> map_corrector;  ///< Slam::Summary finishes its rebuild
   /// Mode localize, and a run that goes on in a saved map: the belief on that map; null otherwise.
   std::shared_ptr<relocalization::MapTracker> tracker;
 };
