@@ -29,6 +29,61 @@ class PlanarIcp : public pcl::IterativeClosestPoint<PointT, PointT, float> {
   int iterations() const { return nr_iterations_; }
 };
 
+// PCL's TransformationEstimation2D for ICP's correspondences, with the same arithmetic in the
+// same order (float centroids summed point by point, demeaned 4 x n matrices, H = S Tᵀ, the
+// angle from H), without its type-erased point iterators, which cost more than the arithmetic.
+class DirectTransformationEstimation2D : public pcl::registration::TransformationEstimation2D<PointT, PointT, float> {
+ public:
+  void estimateRigidTransformation(const pcl::PointCloud<PointT>& source, const pcl::PointCloud<PointT>& target,
+                                   const pcl::Correspondences& correspondences,
+                                   Matrix4& transformation) const override {
+    const int n = static_cast<int>(correspondences.size());
+    Eigen::Matrix<float, 4, 1> source_centroid = Centroid(source, correspondences, true);
+    Eigen::Matrix<float, 4, 1> target_centroid = Centroid(target, correspondences, false);
+    source_centroid[2] = 0.0f;  // as PCL: z is ignored
+    target_centroid[2] = 0.0f;
+    Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic> source_demeaned =
+        Eigen::Matrix<float, 4, Eigen::Dynamic>::Zero(4, n);
+    Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic> target_demeaned =
+        Eigen::Matrix<float, 4, Eigen::Dynamic>::Zero(4, n);
+    for (int i = 0; i < n; ++i) {
+      const PointT& p = source[correspondences[i].index_query];
+      const PointT& q = target[correspondences[i].index_match];
+      source_demeaned(0, i) = p.x - source_centroid[0];
+      source_demeaned(1, i) = p.y - source_centroid[1];
+      source_demeaned(2, i) = p.z - source_centroid[2];
+      target_demeaned(0, i) = q.x - target_centroid[0];
+      target_demeaned(1, i) = q.y - target_centroid[1];
+      target_demeaned(2, i) = q.z - target_centroid[2];
+    }
+    getTransformationFromCorrelation(source_demeaned, source_centroid, target_demeaned, target_centroid,
+                                     transformation);
+  }
+
+ private:
+  // pcl::compute3DCentroid over the finite points the correspondences name.
+  static Eigen::Matrix<float, 4, 1> Centroid(const pcl::PointCloud<PointT>& cloud,
+                                             const pcl::Correspondences& correspondences, bool source) {
+    Eigen::Matrix<float, 4, 1> sum{0, 0, 0, 0};
+    unsigned int count = 0;
+    for (const pcl::Correspondence& c : correspondences) {
+      const PointT& p = cloud[source ? c.index_query : c.index_match];
+      if (!pcl::isFinite(p)) continue;
+      sum[0] += p.x;
+      sum[1] += p.y;
+      sum[2] += p.z;
+      ++count;
+    }
+    Eigen::Matrix<float, 4, 1> centroid = Eigen::Matrix<float, 4, 1>::Zero();
+    if (count > 0) {
+      centroid = sum;
+      centroid /= static_cast<float>(count);
+      centroid[3] = 1;
+    }
+    return centroid;
+  }
+};
+
 Eigen::Matrix4f ToMatrix4(const Pose2& pose) {
   Eigen::Matrix4f m = Eigen::Matrix4f::Identity();
   const float c = static_cast<float>(std::cos(pose.theta()));
@@ -64,8 +119,7 @@ enum class NormalState : std::uint8_t { kUnknown, kValid, kCorner, kInvalid };
 class IcpScanMatcher::Impl {
  public:
   explicit Impl(const IcpOptions& options) : options_(options) {
-    icp_.setTransformationEstimation(
-        std::make_shared<pcl::registration::TransformationEstimation2D<PointT, PointT, float>>());
+    icp_.setTransformationEstimation(std::make_shared<DirectTransformationEstimation2D>());
     icp_.setMaximumIterations(options.max_iterations);
     icp_.setTransformationEpsilon(options.transformation_epsilon);
     icp_.setEuclideanFitnessEpsilon(0.0);

@@ -186,25 +186,37 @@ class PlanarGridSearch : public pcl::search::KdTree<pcl::PointXYZ> {
   // empty_rings_[cell]: the Chebyshev distance, in cells, from the cell to the nearest cell that
   // holds a point (0 for such a cell): that many rings around it are empty. Two chamfer passes.
   void ComputeEmptyRings() {
-    constexpr std::uint16_t kFar = std::numeric_limits<std::uint16_t>::max();
-    empty_rings_.assign(static_cast<std::size_t>(columns_) * rows_, kFar);
-    for (int cell = 0; cell < columns_ * rows_; ++cell)
-      if (cell_start_[cell + 1] > cell_start_[cell]) empty_rings_[cell] = 0;
-    const auto relax = [&](int r, int c, int dr, int dc) {
-      const int nr = r + dr, nc = c + dc;
-      if (nr < 0 || nr >= rows_ || nc < 0 || nc >= columns_) return;
-      std::uint16_t& here = empty_rings_[r * columns_ + c];
-      const std::uint16_t there = empty_rings_[nr * columns_ + nc];
-      if (there != kFar && there + 1 < here) here = static_cast<std::uint16_t>(there + 1);
+    constexpr int kFar = std::numeric_limits<std::uint16_t>::max() - 1;
+    const int width = columns_;
+    empty_rings_.assign(static_cast<std::size_t>(width) * rows_, kFar);
+    std::uint16_t* d = empty_rings_.data();
+    for (int cell = 0; cell < width * rows_; ++cell)
+      if (cell_start_[cell + 1] > cell_start_[cell]) d[cell] = 0;
+    const auto lower = [](std::uint16_t& here, int there) {
+      if (there + 1 < here) here = static_cast<std::uint16_t>(there + 1);
     };
-    for (int r = 0; r < rows_; ++r)
-      for (int c = 0; c < columns_; ++c) {
-        relax(r, c, 0, -1), relax(r, c, -1, -1), relax(r, c, -1, 0), relax(r, c, -1, 1);
+    for (int r = 0; r < rows_; ++r) {  // from the left and from the row below
+      std::uint16_t* row = d + static_cast<std::ptrdiff_t>(r) * width;
+      const std::uint16_t* before = r > 0 ? row - width : nullptr;
+      for (int c = 0; c < width; ++c) {
+        if (c > 0) lower(row[c], row[c - 1]);
+        if (before == nullptr) continue;
+        lower(row[c], before[c]);
+        if (c > 0) lower(row[c], before[c - 1]);
+        if (c + 1 < width) lower(row[c], before[c + 1]);
       }
-    for (int r = rows_ - 1; r >= 0; --r)
-      for (int c = columns_ - 1; c >= 0; --c) {
-        relax(r, c, 0, 1), relax(r, c, 1, 1), relax(r, c, 1, 0), relax(r, c, 1, -1);
+    }
+    for (int r = rows_ - 1; r >= 0; --r) {  // from the right and from the row above
+      std::uint16_t* row = d + static_cast<std::ptrdiff_t>(r) * width;
+      const std::uint16_t* after = r + 1 < rows_ ? row + width : nullptr;
+      for (int c = width - 1; c >= 0; --c) {
+        if (c + 1 < width) lower(row[c], row[c + 1]);
+        if (after == nullptr) continue;
+        lower(row[c], after[c]);
+        if (c + 1 < width) lower(row[c], after[c + 1]);
+        if (c > 0) lower(row[c], after[c - 1]);
       }
+    }
   }
 
   // The rings around (column, row) that hold no point: below the distance to the grid for a cell
