@@ -274,13 +274,23 @@ double OccupancyGrid::EndpointDistanceMeters(const Eigen::Vector2d& point_map, E
   const double x0 = std::floor(fx), y0 = std::floor(fy);
   const double tx = fx - x0, ty = fy - y0;
   const int cx = static_cast<int>(x0) - bounds_.min_cx, cy = static_cast<int>(y0) - bounds_.min_cy;
-  const auto at = [&](int dx, int dy) -> double {
-    const int x = cx + dx, y = cy + dy;
-    if (x < 0 || y < 0 || x >= bounds_.width || y >= bounds_.height) return max_distance_meters_;
-    return arrays_->distance_meters[static_cast<std::size_t>(y) * static_cast<std::size_t>(bounds_.width) +
-                                    static_cast<std::size_t>(x)];
-  };
-  const double d00 = at(0, 0), d10 = at(1, 0), d01 = at(0, 1), d11 = at(1, 1);
+  double d00, d10, d01, d11;
+  if (cx >= 0 && cy >= 0 && cx + 1 < bounds_.width && cy + 1 < bounds_.height) {
+    // All four centres inside the window, the common case: no check per centre.
+    const float* d = arrays_->distance_meters.data() +
+                     static_cast<std::size_t>(cy) * static_cast<std::size_t>(bounds_.width) +
+                     static_cast<std::size_t>(cx);
+    d00 = d[0], d10 = d[1];
+    d01 = d[bounds_.width], d11 = d[bounds_.width + 1];
+  } else {
+    const auto at = [&](int dx, int dy) -> double {
+      const int x = cx + dx, y = cy + dy;
+      if (x < 0 || y < 0 || x >= bounds_.width || y >= bounds_.height) return max_distance_meters_;
+      return arrays_->distance_meters[static_cast<std::size_t>(y) * static_cast<std::size_t>(bounds_.width) +
+                                      static_cast<std::size_t>(x)];
+    };
+    d00 = at(0, 0), d10 = at(1, 0), d01 = at(0, 1), d11 = at(1, 1);
+  }
   const double truncation = max_distance_meters_;
   if (d00 >= truncation && d10 >= truncation && d01 >= truncation && d11 >= truncation) return max_distance_meters_;
   if (gradient) {
