@@ -450,9 +450,12 @@ void OccupancyGrid::CastFreeCells(const Eigen::Vector2d& origin_cells, const Bea
   const std::ptrdiff_t row_step = static_cast<std::ptrdiff_t>(step_y) * bounds_.width;
   std::ptrdiff_t index = static_cast<std::ptrdiff_t>(IndexOfCell(cx, cy));
   std::uint8_t* flags = arrays_->flags.data();
+  const float* log_odds = arrays_->log_odds.data();
   std::vector<std::size_t>& free_cells = arrays_->free_cells;
   for (int steps = std::abs(beam.end_cx - cx) + std::abs(beam.end_cy - cy); steps > 0; --steps) {
-    if ((flags[index] & kTouched) == 0) {
+    // A cell at the lower clamp stays there under a miss (ApplyUpdate's early abort) and is
+    // observed already: nothing to update, nothing to mark.
+    if ((flags[index] & kTouched) == 0 && log_odds[index] > clamp_min_log_odds_) {
       flags[index] |= kTouched;
       free_cells.push_back(static_cast<std::size_t>(index));
     }
