@@ -279,6 +279,42 @@ TEST(Cli, MaxScansReadsTheFirstScansOnly) {
   }
 }
 
+// Issue 17: report.json gives the latency of one scan and loop closure's steps; --scan-times
+// adds scan_times.csv, one row per scan whose stage times sum to no more than its whole time.
+TEST(Cli, ScanTimesAndLatency) {
+  std::string text;
+  for (int k = 0; k < 30; ++k) text += Flaser(10.5 + 0.25 * k, 0.0);
+  const std::string log = testing::WriteText("still.clf", text);
+  const std::string out = testing::MakeTempDir() + "/out";
+  const Outcome o = RunTool("run " + log + " --out " + out + " --mode raslam+lc --scan-times --quiet");
+  ASSERT_EQ(o.status, 0) << o.err;
+  const std::string report = testing::ReadText(out + "/report.json");
+  for (const char* key : {"\"scan_latency\"", "\"p99_seconds\"", "\"max_scan\"", "\"last_over_first_tenth\"",
+                          "\"loop_closure_steps\"", "\"verification_seconds\"", "\"map_rebuilds\""})
+    EXPECT_NE(report.find(key), std::string::npos) << key << " in " << report;
+  std::istringstream csv(testing::ReadText(out + "/scan_times.csv"));
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(header.rfind("scan,seconds,preprocess_seconds,", 0), 0u) << header;
+  EXPECT_NE(header.find(",loop_closure_seconds"), std::string::npos) << header;
+  int rows = 0;
+  for (std::string line; std::getline(csv, line); ++rows) {
+    std::istringstream fields(line);
+    std::string field;
+    std::getline(fields, field, ',');
+    EXPECT_EQ(field, std::to_string(rows));
+    std::getline(fields, field, ',');
+    const double whole = std::stod(field);
+    double stages = 0.0;
+    while (std::getline(fields, field, ',')) stages += std::stod(field);
+    EXPECT_LE(stages, whole + 1e-6) << line;
+  }
+  EXPECT_EQ(rows, 30);
+  const Outcome without = RunTool("run " + log + " --out " + out + "2 --quiet");
+  ASSERT_EQ(without.status, 0) << without.err;
+  EXPECT_FALSE(fs::exists(out + "2/scan_times.csv"));
+}
+
 TEST(Cli, UnknownFormatIsAUsageError) {
   const std::string log = testing::WriteText("log.clf", Flaser(1.0, 0.0));
   const Outcome o = RunTool("run " + log + " --out " + testing::MakeTempDir() + "/out --format rosbag");
