@@ -91,6 +91,17 @@ struct LargeArrayAllocator {
 template <typename T>
 using LargeArray = std::vector<T, LargeArrayAllocator<T>>;
 
+// An OcTree with the options' resolution, sensor model, clamping and occupancy threshold.
+std::unique_ptr<octomap::OcTree> NewTree(const OccupancyGridOptions& o) {
+  auto tree = std::make_unique<octomap::OcTree>(o.resolution_meters);
+  tree->setProbHit(o.hit_probability);
+  tree->setProbMiss(o.miss_probability);
+  tree->setClampingThresMin(o.clamp_min_probability);
+  tree->setClampingThresMax(o.clamp_max_probability);
+  tree->setOccupancyThres(o.occupied_probability);
+  return tree;
+}
+
 constexpr std::uint8_t kObserved = 1;  // some scan updated the cell
 constexpr std::uint8_t kTouched = 2;   // the current scan already updates the cell
 
@@ -108,9 +119,6 @@ struct OccupancyGrid::Arrays {
   LargeArray<float> log_odds;
   LargeArray<std::uint8_t> flags;
   LargeArray<float> distance_meters;
-  /// Per block of 16 x 16 cells (the window is aligned to blocks), the OcTree node at depth 12
-  /// holding them, or null until first needed.
-  std::vector<octomap::OcTreeNode*> block_nodes;
 
   /// The cells within the truncation distance of a centre, as one run of cells per row:
   /// row k spans dx in [-half_width[k], half_width[k]] at dy = row_dy[k], with the distances of
@@ -135,12 +143,7 @@ OccupancyGrid::OccupancyGrid(const OccupancyGridOptions& options)
     : options_(Validated(options)),
       inverse_resolution_(1.0 / options_.resolution_meters),
       max_distance_meters_(static_cast<float>(options_.likelihood_max_distance_meters)),
-      tree_(std::make_unique<octomap::OcTree>(options_.resolution_meters)) {
-  tree_->setProbHit(options_.hit_probability);
-  tree_->setProbMiss(options_.miss_probability);
-  tree_->setClampingThresMin(options_.clamp_min_probability);
-  tree_->setClampingThresMax(options_.clamp_max_probability);
-  tree_->setOccupancyThres(options_.occupied_probability);
+      tree_(NewTree(options_)) {
   hit_log_odds_ = tree_->getProbHitLog();
   miss_log_odds_ = tree_->getProbMissLog();
   occupied_log_odds_ = tree_->getOccupancyThresLog();
@@ -179,7 +182,6 @@ void OccupancyGrid::Clear() {
   std::fill(a.log_odds.begin(), a.log_odds.end(), 0.0f);
   std::fill(a.flags.begin(), a.flags.end(), std::uint8_t{0});
   std::fill(a.distance_meters.begin(), a.distance_meters.end(), max_distance_meters_);
-  std::fill(a.block_nodes.begin(), a.block_nodes.end(), nullptr);  // the tree deleted them
   known_ = CellBox{};
   scans_inserted_ = 0;
   occupied_cells_ = 0;
@@ -471,23 +473,22 @@ void OccupancyGrid::CastFreeCells(const Eigen::Vector2d& origin_cells, const Bea
   }
 }
 
-octomap::OcTreeNode* OccupancyGrid::LeafOf(int cx, int cy, octomap::OcTreeNode** path) const {
+octomap::OcTreeNode* OccupancyGrid::LeafOf(octomap::OcTree& tree, std::vector<octomap::OcTreeNode*>& block_nodes,
+                                           int cx, int cy) const {
   const std::size_t block = static_cast<std::size_t>((cy - bounds_.min_cy) >> kBlockShift) *
                                 static_cast<std::size_t>(bounds_.width >> kBlockShift) +
                             static_cast<std::size_t>((cx - bounds_.min_cx) >> kBlockShift);
   const octomap::OcTreeKey key = KeyOf(cx, cy);
-  octomap::OcTreeNode*& block_node = arrays_->block_nodes[block];
+  octomap::OcTreeNode*& block_node = block_nodes[block];
   if (block_node == nullptr) {
     // A zero update creates the root and the path without changing any value.
-    tree_->updateNode(key, 0.0f, /*lazy_eval=*/true);
-    block_node = tree_->search(key, kBlockDepth);
+    tree.updateNode(key, 0.0f, /*lazy_eval=*/true);
+    block_node = tree.search(key, kBlockDepth);
   }
   octomap::OcTreeNode* node = block_node;
-  path[0] = node;
   for (unsigned depth = kBlockDepth; depth < kTreeDepth; ++depth) {
     const unsigned child = octomap::computeChildIdx(key, static_cast<int>(kTreeDepth - 1 - depth));
-    node = tree_->nodeChildExists(node, child) ? tree_->getNodeChild(node, child) : tree_->createNodeChild(node, child);
-    path[depth - kBlockDepth + 1] = node;
+    node = tree.nodeChildExists(node, child) ? tree.getNodeChild(node, child) : tree.createNodeChild(node, child);
   }
   return node;
 }
@@ -524,21 +525,33 @@ const octomap::OcTree& OccupancyGrid::tree() const {
   return *tree_;
 }
 
+void OccupancyGrid::SyncTree() const {
+  FillTree(*tree_);
+  tree_stale_ = false;
+}
+
+std::unique_ptr<octomap::OcTree> OccupancyGrid::BuildTree() const {
+  std::unique_ptr<octomap::OcTree> tree = NewTree(options_);
+  FillTree(*tree);
+  return tree;
+}
+
 // The tree from the slice: a leaf per observed cell holding its log-odds, inner nodes the maximum
 // of their children; the same tree that updating every leaf and its ancestors scan by scan builds.
-void OccupancyGrid::SyncTree() const {
-  tree_->clear();
-  Arrays& a = *arrays_;
-  std::fill(a.block_nodes.begin(), a.block_nodes.end(), nullptr);
+void OccupancyGrid::FillTree(octomap::OcTree& tree) const {
+  tree.clear();
+  const Arrays& a = *arrays_;
+  // Per block of 16 x 16 cells (the window is aligned to blocks), its node at depth 12.
+  std::vector<octomap::OcTreeNode*> block_nodes(
+      static_cast<std::size_t>(bounds_.width >> kBlockShift) * static_cast<std::size_t>(bounds_.height >> kBlockShift),
+      nullptr);
   for (std::size_t index = 0; index < a.flags.size(); ++index) {
     if ((a.flags[index] & kObserved) == 0) continue;
     const int cx = bounds_.min_cx + static_cast<int>(index % static_cast<std::size_t>(bounds_.width));
     const int cy = bounds_.min_cy + static_cast<int>(index / static_cast<std::size_t>(bounds_.width));
-    octomap::OcTreeNode* path[kTreeDepth - kBlockDepth + 1];
-    LeafOf(cx, cy, path)->setLogOdds(a.log_odds[index]);
+    LeafOf(tree, block_nodes, cx, cy)->setLogOdds(a.log_odds[index]);
   }
-  tree_->updateInnerOccupancy();
-  tree_stale_ = false;
+  tree.updateInnerOccupancy();
 }
 
 // Cells that stopped being occupied: reset their disc to the truncation distance, then splat
@@ -717,9 +730,6 @@ void OccupancyGrid::EnsureCovers(const CellBox& box) {
   LargeArray<float> log_odds(cells, 0.0f);
   LargeArray<std::uint8_t> flags(cells, 0);
   LargeArray<float> distance(cells, max_distance_meters_);
-  const std::size_t block_columns = static_cast<std::size_t>(grown.width / kBlockCells);
-  std::vector<octomap::OcTreeNode*> block_nodes(block_columns * static_cast<std::size_t>(grown.height / kBlockCells),
-                                                nullptr);
   if (!bounds_.empty()) {
     const std::size_t old_width = static_cast<std::size_t>(bounds_.width);
     const std::size_t dx = static_cast<std::size_t>(bounds_.min_cx - grown.min_cx);
@@ -732,19 +742,11 @@ void OccupancyGrid::EnsureCovers(const CellBox& box) {
       std::copy_n(&a.flags[from], old_width, &flags[to]);
       std::copy_n(&a.distance_meters[from], old_width, &distance[to]);
     }
-    const std::size_t old_block_columns = old_width / kBlockCells;
-    const std::size_t bx = dx / kBlockCells;
-    const std::size_t by = dy / kBlockCells;
-    for (std::size_t y = 0; y < static_cast<std::size_t>(bounds_.height / kBlockCells); ++y) {
-      std::copy_n(&a.block_nodes[y * old_block_columns], old_block_columns,
-                  &block_nodes[(y + by) * block_columns + bx]);
-    }
   }
   bounds_ = grown;
   a.log_odds = std::move(log_odds);
   a.flags = std::move(flags);
   a.distance_meters = std::move(distance);
-  a.block_nodes = std::move(block_nodes);
 }
 
 }  // namespace raslam::grid

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 #include <vector>
@@ -20,7 +21,9 @@ void WriteBt(const OccupancyGrid& grid, const std::string& path) {
   // The header of OctoMap's binary format, then the nodes by OcTree::writeBinaryNode: what
   // writeBinaryConst writes, without its progress message on stderr (Debian's liboctomap is
   // built with its debug output on, and library code here does not print).
-  const octomap::OcTree& tree = grid.tree();
+  // A tree of its own, gone when written: the grid does not keep one for the rest of the run.
+  const std::unique_ptr<octomap::OcTree> built = grid.BuildTree();
+  const octomap::OcTree& tree = *built;
   io::AtomicFile file(path);
   std::ostream& out = file.stream();
   out << "# Octomap OcTree binary file\n"

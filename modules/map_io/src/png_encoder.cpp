@@ -33,25 +33,43 @@ std::string EncodePngRgb8(int width, int height, const std::vector<std::uint8_t>
   }
   const std::size_t stride = static_cast<std::size_t>(width) * 3;
   // Every row with filter type 2 (Up): the byte minus the byte above; maps are mostly runs.
-  std::string filtered;
-  filtered.reserve((stride + 1) * static_cast<std::size_t>(height));
+  // Filtered and deflated row by row, so that neither the filtered image nor a buffer of
+  // compressBound's size is ever held whole.
+  z_stream zs{};
+  if (deflateInit(&zs, Z_DEFAULT_COMPRESSION) != Z_OK)
+    throw std::runtime_error("EncodePngRgb8: zlib deflateInit failed");
+  std::string compressed;
+  std::string row_filtered(stride + 1, '\0');
+  std::string out(1 << 16, '\0');
+  const auto deflate_some = [&](const std::string* input, int flush) {
+    if (input != nullptr) {
+      zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(input->data()));
+      zs.avail_in = static_cast<uInt>(input->size());
+    }
+    int status = Z_OK;
+    do {
+      zs.next_out = reinterpret_cast<Bytef*>(out.data());
+      zs.avail_out = static_cast<uInt>(out.size());
+      status = deflate(&zs, flush);
+      if (status == Z_STREAM_ERROR) {
+        deflateEnd(&zs);
+        throw std::runtime_error("EncodePngRgb8: zlib deflate failed");
+      }
+      compressed.append(out.data(), out.size() - zs.avail_out);
+    } while (zs.avail_out == 0 || (flush == Z_FINISH && status != Z_STREAM_END));
+  };
   for (std::size_t y = 0; y < static_cast<std::size_t>(height); ++y) {
-    filtered.push_back(2);
+    row_filtered[0] = 2;
     const std::uint8_t* row = rgb.data() + y * stride;
     const std::uint8_t* row_above = y > 0 ? row - stride : nullptr;
     for (std::size_t i = 0; i < stride; ++i) {
       const std::uint8_t above = row_above != nullptr ? row_above[i] : 0;
-      filtered.push_back(static_cast<char>(static_cast<std::uint8_t>(row[i] - above)));
+      row_filtered[i + 1] = static_cast<char>(static_cast<std::uint8_t>(row[i] - above));
     }
+    deflate_some(&row_filtered, Z_NO_FLUSH);
   }
-  uLongf compressed_size = compressBound(static_cast<uLong>(filtered.size()));
-  std::string compressed(compressed_size, '\0');
-  if (compress2(reinterpret_cast<Bytef*>(compressed.data()), &compressed_size,
-                reinterpret_cast<const Bytef*>(filtered.data()), static_cast<uLong>(filtered.size()),
-                Z_DEFAULT_COMPRESSION) != Z_OK) {
-    throw std::runtime_error("EncodePngRgb8: zlib compress2 failed");
-  }
-  compressed.resize(compressed_size);
+  deflate_some(nullptr, Z_FINISH);
+  deflateEnd(&zs);
 
   std::string header;
   AppendBigEndian32(static_cast<std::uint32_t>(width), &header);

@@ -41,9 +41,11 @@ void StageMaps(io::StagedOutputs& outputs, const RunSummary& summary) {
   }
   const grid::OccupancyGrid& map = *summary.grid;
   map_io::WritePgmYaml(map, outputs.Stage("map.pgm"), outputs.Stage("map.yaml"));
-  outputs.Stage("map.bt", [&](const std::string& path) { map_io::WriteBt(map, path); });
+  // The picture first: the tree map.bt builds is freed after it, but its many small nodes may
+  // stay in the heap and add to the picture's buffers.
   outputs.Stage("map.png",
                 [&](const std::string& path) { map_io::WritePng(path, map, summary.robot_path, landmarks, loops); });
+  outputs.Stage("map.bt", [&](const std::string& path) { map_io::WriteBt(map, path); });
 }
 
 }  // namespace

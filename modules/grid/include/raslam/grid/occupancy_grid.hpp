@@ -211,6 +211,9 @@ class OccupancyGrid {
   /// from it (one pass over the window: a leaf per observed cell, then the inner nodes). Safe to
   /// call concurrently with other const queries; the reference stays valid until the next update.
   const octomap::OcTree& tree() const;
+  /// A tree of its own with what tree() would hold, for a caller that needs it once (writing
+  /// map.bt) and should not keep it alive with the grid.
+  std::unique_ptr<octomap::OcTree> BuildTree() const;
   const OccupancyGridOptions& options() const { return options_; }
   std::size_t scans_inserted() const { return scans_inserted_; }
   /// Cells whose occupancy is kOccupied now.
@@ -229,8 +232,13 @@ class OccupancyGrid {
   void EnsureCovers(const CellBox& box);
   void CastFreeCells(const Eigen::Vector2d& origin_cells, const Beam& beam);
   void ApplyUpdate(std::size_t index, bool hit);
-  octomap::OcTreeNode* LeafOf(int cx, int cy, octomap::OcTreeNode** path) const;
-  /// Rebuilds the tree from the slice (tree() calls it when an update made it stale).
+  /// The leaf of cell (cx, cy) in `tree`, made with its path when missing; `block_nodes` holds
+  /// the tree's node at depth 12 per block of 16 x 16 cells of the window, null until needed.
+  octomap::OcTreeNode* LeafOf(octomap::OcTree& tree, std::vector<octomap::OcTreeNode*>& block_nodes, int cx,
+                              int cy) const;
+  /// `tree` made anew from the slice.
+  void FillTree(octomap::OcTree& tree) const;
+  /// Rebuilds tree_ from the slice (tree() calls it when an update made it stale).
   void SyncTree() const;
   void UpdateDistanceField();
   /// The whole field from the occupied cells of the window.
