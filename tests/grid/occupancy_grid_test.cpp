@@ -68,6 +68,16 @@ std::vector<Pose2> InsertDemoFrames(OccupancyGrid& grid, int frames) {
   return poses;
 }
 
+// The first `count` scans of the simulated demo run, each with its laser's true pose.
+void DemoScans(int count, std::vector<LaserScan>* scans, std::vector<Pose2>* poses) {
+  sim::Simulator simulator(sim::MakeDemoWorld(), sim::MakeDemoPath());
+  Frame frame;
+  for (int i = 0; i < count && simulator.Next(frame); ++i) {
+    scans->push_back(frame.scan);
+    poses->push_back(simulator.ground_truth().back().pose * frame.robot_from_laser);
+  }
+}
+
 // Every cell of the window: the slice holds the leaf's log-odds, or 0 where the tree has no leaf.
 ::testing::AssertionResult SliceMatchesTree(const OccupancyGrid& grid, std::size_t* observed_cells) {
   const CellBox& box = grid.bounds();
@@ -458,14 +468,9 @@ TEST(OccupancyGrid, LikelihoodFieldFollowsCellsThatBecomeFreeAgain) {
 // InsertScans leaves the same cells as InsertScan one by one, and a field equal to brute force
 // (it is computed once at the end); Clear makes every cell unknown again.
 TEST(OccupancyGrid, InsertScansMatchesInsertingOneByOneAndClearForgetsAll) {
-  sim::Simulator simulator(sim::MakeDemoWorld(), sim::MakeDemoPath());
   std::vector<LaserScan> scans;
   std::vector<Pose2> poses;
-  Frame frame;
-  for (int i = 0; i < 80 && simulator.Next(frame); ++i) {
-    scans.push_back(frame.scan);
-    poses.push_back(simulator.ground_truth().back().pose * frame.robot_from_laser);
-  }
+  DemoScans(80, &scans, &poses);
   OccupancyGrid one_by_one, batch;
   for (std::size_t i = 0; i < scans.size(); ++i) one_by_one.InsertScan(scans[i], poses[i]);
   batch.InsertScan(scans[0], poses[0]);
@@ -493,14 +498,9 @@ TEST(OccupancyGrid, InsertScansMatchesInsertingOneByOneAndClearForgetsAll) {
 // A deferred field is computed once when the deferral ends, equal to brute force; the journal
 // keeps each scan as InsertScan took it; Swap exchanges everything, the tree included.
 TEST(OccupancyGrid, DeferredFieldJournalAndSwap) {
-  sim::Simulator simulator(sim::MakeDemoWorld(), sim::MakeDemoPath());
   std::vector<LaserScan> scans;
   std::vector<Pose2> poses;
-  Frame frame;
-  for (int i = 0; i < 40 && simulator.Next(frame); ++i) {
-    scans.push_back(frame.scan);
-    poses.push_back(simulator.ground_truth().back().pose * frame.robot_from_laser);
-  }
+  DemoScans(40, &scans, &poses);
   OccupancyGrid reference, deferred;
   for (std::size_t i = 0; i < scans.size(); ++i) reference.InsertScan(scans[i], poses[i]);
   deferred.DeferDistanceField(true);

@@ -606,11 +606,7 @@ void OccupancyGrid::InsertScans(const std::vector<PlacedScan>& scans) {
 void OccupancyGrid::DeferDistanceField(bool deferred) {
   const bool was = defer_distance_field_;
   defer_distance_field_ = deferred;
-  if (was && !deferred) {
-    RecomputeDistanceField();
-    arrays_->became_occupied.clear();
-    arrays_->stopped_occupied.clear();
-  }
+  if (was && !deferred) RecomputeDistanceField();
 }
 
 void OccupancyGrid::StartJournal() { journaling_ = true; }

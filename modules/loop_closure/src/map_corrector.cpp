@@ -72,15 +72,19 @@ std::vector<Pose2> MapCorrector::GraphPoses() const {
   return poses;
 }
 
-void MapCorrector::RebuildNow() {
-  ++map_rebuilds_;
-  rebuild_wanted_ = false;
-  grid_->Clear();
+std::vector<grid::OccupancyGrid::PlacedScan> MapCorrector::KeyframeScans() const {
   std::vector<grid::OccupancyGrid::PlacedScan> scans;
   scans.reserve(closer_->keyframes().size());
   for (const Keyframe& k : closer_->keyframes())
     if (!k.points_robot.empty()) scans.push_back({&k.scan, k.map_from_robot * k.robot_from_laser});
-  grid_->InsertScans(scans);
+  return scans;
+}
+
+void MapCorrector::RebuildNow() {
+  ++map_rebuilds_;
+  rebuild_wanted_ = false;
+  grid_->Clear();
+  grid_->InsertScans(KeyframeScans());
 }
 
 void MapCorrector::StartRebuild() {
@@ -89,31 +93,30 @@ void MapCorrector::StartRebuild() {
   rebuild_wanted_ = false;
   rebuild_ = std::make_unique<internal::MapRebuild>(grid_->options(), options.rebuild_on_worker_thread);
   rebuild_poses_ = GraphPoses();
-  std::size_t scans = 0;
-  for (const Keyframe& k : closer_->keyframes()) {
-    if (k.points_robot.empty()) continue;
-    rebuild_->Add(k.scan, k.map_from_robot * k.robot_from_laser);
-    ++scans;
-  }
+  const std::vector<grid::OccupancyGrid::PlacedScan> scans = KeyframeScans();
+  for (const grid::OccupancyGrid::PlacedScan& placed : scans) rebuild_->Add(*placed.scan, placed.map_from_laser);
   rebuild_graph_from_front_ = graph_from_front_;
   since_rebuild_ = Pose2();
   since_rebuild_moved_ = false;
   const std::size_t per_frame = options.rebuild_scans_per_frame;
-  rebuild_frames_left_ = std::max<std::size_t>(1, (scans + per_frame - 1) / per_frame);
+  rebuild_frames_left_ = std::max<std::size_t>(1, (scans.size() + per_frame - 1) / per_frame);
   grid_->StartJournal();
 }
 
-void MapCorrector::FeedRebuild() {
-  // The scans the grid took since: in the frame the rebuild places the keyframes in. One more
-  // than the share per frame, so that they never pile up for the last frame.
+void MapCorrector::QueueJournal() {
+  // In the frame the rebuild places the keyframes in.
   for (grid::OccupancyGrid::JournalEntry& entry : grid_->TakeJournal())
     rebuild_->Add(std::move(entry.scan), rebuild_graph_from_front_ * entry.map_from_laser);
+}
+
+void MapCorrector::FeedRebuild() {
+  // One more than the share per frame, so that the scans since never pile up for the last frame.
+  QueueJournal();
   rebuild_->Step(closer_->options().rebuild_scans_per_frame + 1);
 }
 
 void MapCorrector::FinishRebuild(Frame* frame) {
-  for (grid::OccupancyGrid::JournalEntry& entry : grid_->TakeJournal())
-    rebuild_->Add(std::move(entry.scan), rebuild_graph_from_front_ * entry.map_from_laser);
+  QueueJournal();
   grid_->StopJournal();
   rebuild_->FinishInto(*grid_);
   rebuild_.reset();

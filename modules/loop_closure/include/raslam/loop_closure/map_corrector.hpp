@@ -68,11 +68,15 @@ class MapCorrector {
   void AnchorLandmarks(const Frame& frame);
   /// The keyframes' poses on the graph now.
   std::vector<Pose2> GraphPoses() const;
+  /// Every keyframe's scan that has points, with its laser's pose on the graph.
+  std::vector<grid::OccupancyGrid::PlacedScan> KeyframeScans() const;
   /// The grid rebuilt from every keyframe's scan at its pose on the graph, in place.
   void RebuildNow();
   /// Queues every keyframe's scan at its pose on the graph for a new grid.
   void StartRebuild();
-  /// Hands the rebuild the scans the grid took since, and lets it insert its share.
+  /// Hands the rebuild the scans the grid took since it started (its journal).
+  void QueueJournal();
+  /// QueueJournal, then lets the rebuild insert its share.
   void FeedRebuild();
   /// Swaps the rebuilt grid in and moves the belief, the submap and the landmarks onto the
   /// graph as the rebuild saw it. `frame` may be null (Finish).
